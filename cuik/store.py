@@ -1,0 +1,149 @@
+"""The constraint store: variables with domains, equations and loop contractors.
+
+Both front ends compile into this one structure: an ``equations`` model adds its
+equations directly, the kinematic layer adds one loop constraint per cycle (as
+symbolic equations, and optionally as a dedicated contractor such as the paper's
+planar loop contractor).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Protocol, Sequence, runtime_checkable
+
+import numpy as np
+import sympy as sp
+
+
+@runtime_checkable
+class Contractor(Protocol):
+    """A contractor on a batch of boxes: ``contract(lo, hi) -> (lo, hi)``.
+
+    ``variables`` holds the store indices it reads or narrows; the propagation
+    agenda re-queues it when one of them shrinks. ``contract`` receives arrays of
+    shape ``(B, n)`` (``n`` = number of store variables) and returns arrays of the
+    same shape, each box narrowed to a sub-box that still holds every point of
+    the box that satisfies the constraint. A box proved empty has ``lo > hi`` in
+    some component (emptiness is a value, never an exception).
+    """
+
+    variables: np.ndarray
+
+    def contract(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        ...
+
+
+@dataclass
+class Variable:
+    """An unknown with its initial domain ``[lo, hi]``."""
+
+    name: str
+    lo: float
+    hi: float
+    symbol: sp.Symbol
+
+
+@dataclass
+class Equation:
+    """An equation ``expr = 0``.
+
+    ``primary`` equations form the square system handed to interval Newton
+    (when their count equals the number of unknowns); the others only prune (HC4).
+    ``source`` says where it came from, for messages and ``cuik equations``.
+    """
+
+    expr: sp.Expr
+    name: str
+    primary: bool = True
+    source: str = ""
+
+
+@dataclass
+class ConstraintStore:
+    """Variables with domains, equations ``f(x) = 0`` and extra contractors.
+
+    Examples
+    --------
+    >>> store = ConstraintStore()
+    >>> x = store.add_variable("x", -2, 2)
+    >>> store.add_equation(x**2 - 1)
+    >>> store.names
+    ['x']
+    """
+
+    variables: list[Variable] = field(default_factory=list)
+    equations: list[Equation] = field(default_factory=list)
+    contractors: list[Contractor] = field(default_factory=list)
+    name: str = ""
+
+    # -- variables -------------------------------------------------------------
+    def add_variable(self, name: str, lo: float, hi: float) -> sp.Symbol:
+        """Add the unknown ``name`` with domain ``[lo, hi]``; return its sympy symbol."""
+        if name in self._index():
+            raise ValueError(f"variable {name!r} declared twice")
+        lo, hi = float(lo), float(hi)
+        if math.isnan(lo) or math.isnan(hi) or lo > hi:
+            raise ValueError(f"variable {name!r}: empty range [{lo}, {hi}]")
+        symbol = sp.Symbol(name, real=True)
+        self.variables.append(Variable(name, lo, hi, symbol))
+        return symbol
+
+    def _index(self) -> dict[str, int]:
+        return {v.name: i for i, v in enumerate(self.variables)}
+
+    def index(self, name: str) -> int:
+        """Position of variable ``name`` in every box."""
+        return self._index()[name]
+
+    def symbol(self, name: str) -> sp.Symbol:
+        """The sympy symbol of variable ``name``."""
+        return self.variables[self.index(name)].symbol
+
+    @property
+    def names(self) -> list[str]:
+        """The unknowns, in the order of every box's components."""
+        return [v.name for v in self.variables]
+
+    @property
+    def symbols(self) -> list[sp.Symbol]:
+        return [v.symbol for v in self.variables]
+
+    def initial_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """The initial domains as two arrays of shape ``(n,)``."""
+        lo = np.array([v.lo for v in self.variables], dtype=float)
+        hi = np.array([v.hi for v in self.variables], dtype=float)
+        return lo, hi
+
+    # -- constraints -----------------------------------------------------------
+    def add_equation(self, expr: sp.Expr, *, name: str | None = None,
+                     primary: bool = True, source: str = "") -> None:
+        """Add the equation ``expr = 0``.
+
+        Raises
+        ------
+        ValueError
+            If ``expr`` uses a symbol that is not a store variable.
+        """
+        expr = sp.sympify(expr)
+        known = set(self.symbols)
+        unknown = [s for s in expr.free_symbols if s not in known]
+        if unknown:
+            raise ValueError(f"equation uses unknown symbols {sorted(map(str, unknown))}")
+        self.equations.append(Equation(expr, name or f"e{len(self.equations) + 1}", primary, source))
+
+    def add_contractor(self, contractor: Contractor) -> None:
+        """Add a dedicated contractor (for instance a planar loop contractor)."""
+        self.contractors.append(contractor)
+
+    def primary_equations(self) -> list[Equation]:
+        return [e for e in self.equations if e.primary]
+
+    def is_square(self) -> bool:
+        """True when the primary equations are as many as the unknowns."""
+        return len(self.primary_equations()) == len(self.variables) > 0
+
+
+def box_to_lists(lo: Sequence[float], hi: Sequence[float]) -> list[list[float]]:
+    """A box as ``[[lo, hi], ...]`` (the JSON form of the CLI contract)."""
+    return [[float(a), float(b)] for a, b in zip(lo, hi)]
