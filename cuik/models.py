@@ -1,0 +1,145 @@
+"""Reading model files: TOML, dispatched on the top-level ``kind``.
+
+A front end registers a loader ``load(path, data) -> Model`` for its kinds in
+:data:`LOADERS` (by module path, imported only when needed). Every error a model
+file can cause is a :class:`~cuik.errors.ModelError` naming the file and field.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from .errors import ModelError
+from .store import ConstraintStore
+
+#: kind -> "module:function" of its loader
+LOADERS = {
+    "equations": "cuik.equations_model:load",
+    "linkage": "mechanisms.linkage:load",
+    "urdf": "mechanisms.urdf:load",
+}
+
+
+@dataclass
+class Model:
+    """A model compiled into a constraint store.
+
+    ``describe(result) -> list[str]`` optionally renders solutions in the front
+    end's own terms (joint values by joint name); ``plot(result, file)``
+    optionally draws them. ``solve_options`` holds the file's ``[solve]`` table.
+    """
+
+    name: str
+    kind: str
+    path: Path
+    store: ConstraintStore
+    solve_options: dict[str, Any] = field(default_factory=dict)
+    describe: Callable[..., list[str]] | None = None
+    plot: Callable[..., None] | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """Parse a TOML file, turning every failure into a one-line :class:`ModelError`."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ModelError("no such file", file=str(path)) from None
+    except IsADirectoryError:
+        raise ModelError("is a directory, not a model file", file=str(path)) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ModelError(f"cannot read: {exc}", file=str(path)) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelError(f"TOML syntax error: {exc}", file=str(path)) from None
+
+
+def load_model(path: str | Path, kinds: tuple[str, ...] | None = None) -> Model:
+    """Read the model file at ``path`` and compile it with the loader of its kind."""
+    path = Path(path)
+    data = read_toml(path)
+    kind = data.get("kind")
+    allowed = kinds or tuple(LOADERS)
+    if kind is None:
+        raise ModelError("missing field 'kind'", file=str(path), field="kind")
+    if kind not in allowed:
+        raise ModelError(f"kind {kind!r} is not one of {', '.join(allowed)}", file=str(path), field="kind")
+    module, func = LOADERS[kind].split(":")
+    return getattr(importlib.import_module(module), func)(path, data)
+
+
+# -- field helpers shared by the loaders -------------------------------------------
+
+def check_fields(table: dict, allowed: set[str], *, file: Path, where: str = "") -> None:
+    """Reject a field the format does not know (never silently ignore it)."""
+    for key in table:
+        if key not in allowed:
+            name = f"{where}.{key}" if where else key
+            raise ModelError(f"unknown field '{key}'", file=str(file), field=name)
+
+
+def number(value: Any, *, file: Path, field: str) -> float:
+    """A finite real number, or a clear error."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ModelError(f"expected a number, got {value!r}", file=str(file), field=field)
+    value = float(value)
+    if math.isnan(value):
+        raise ModelError("NaN is not a value", file=str(file), field=field)
+    return value
+
+
+def interval(value: Any, *, file: Path, field: str) -> tuple[float, float]:
+    """A range ``[lo, hi]`` (``lo <= hi``) or a plain number (a point range)."""
+    if isinstance(value, list):
+        if len(value) != 2:
+            raise ModelError(f"a range has two elements [lo, hi], got {len(value)}", file=str(file), field=field)
+        lo = number(value[0], file=file, field=field)
+        hi = number(value[1], file=file, field=field)
+        if lo > hi:
+            raise ModelError(f"empty range [{value[0]}, {value[1]}]", file=str(file), field=field)
+        return lo, hi
+    x = number(value, file=file, field=field)
+    return x, x
+
+
+def vector(value: Any, size: int, *, file: Path, field: str) -> list[float]:
+    """A list of ``size`` finite numbers."""
+    if not isinstance(value, list) or len(value) != size:
+        raise ModelError(f"expected {size} numbers, got {value!r}", file=str(file), field=field)
+    return [number(v, file=file, field=f"{field}[{i}]") for i, v in enumerate(value)]
+
+
+def solve_options(data: dict, *, file: Path) -> dict[str, Any]:
+    """The optional ``[solve]`` table: ``epsilon``, ``bisect``, ``max_boxes``, ``timeout``."""
+    table = data.get("solve", {})
+    if not isinstance(table, dict):
+        raise ModelError("[solve] must be a table", file=str(file), field="solve")
+    check_fields(table, {"epsilon", "bisect", "max_boxes", "timeout"}, file=file, where="solve")
+    out: dict[str, Any] = {}
+    if "epsilon" in table:
+        eps = number(table["epsilon"], file=file, field="solve.epsilon")
+        if eps <= 0:
+            raise ModelError("epsilon must be positive", file=str(file), field="solve.epsilon")
+        out["epsilon"] = eps
+    if "bisect" in table:
+        if not isinstance(table["bisect"], bool):
+            raise ModelError("expected true or false", file=str(file), field="solve.bisect")
+        out["bisect"] = table["bisect"]
+    if "max_boxes" in table:
+        n = table["max_boxes"]
+        if isinstance(n, bool) or not isinstance(n, int) or n <= 0:
+            raise ModelError("expected a positive integer", file=str(file), field="solve.max_boxes")
+        out["max_boxes"] = n
+    if "timeout" in table:
+        t = number(table["timeout"], file=file, field="solve.timeout")
+        if t <= 0:
+            raise ModelError("timeout must be positive", file=str(file), field="solve.timeout")
+        out["timeout"] = t
+    return out
