@@ -13,10 +13,12 @@ call :func:`add_loops` to put its loop equations into a
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass, field
 from typing import Iterable, Sequence, Union
 
+import numpy as np
 import sympy as sp
 
 from .store import ConstraintStore
@@ -88,6 +90,11 @@ def is_planar(chain: Iterable[Elementary]) -> bool:
     return all(e.kind in PLANAR_KINDS for e in chain)
 
 
+#: constants of a folded rotation closer than this to 0 or ±1 are snapped to it
+#: (``cos(pi/2)`` computed in floats is 6e-17: the model means 0)
+SNAP = 1e-14
+
+
 def elementary_matrix(e: Elementary, symbols: dict[str, sp.Symbol]) -> sp.Matrix:
     """The 4×4 homogeneous matrix of one elementary transform."""
     p = e.parameter(symbols)
@@ -101,11 +108,85 @@ def elementary_matrix(e: Elementary, symbols: dict[str, sp.Symbol]) -> sp.Matrix
     return m
 
 
-def chain_matrix(chain: Sequence[Elementary], symbols: dict[str, sp.Symbol]) -> sp.Matrix:
-    """The 4×4 product ``E1 · E2 · … · Ek`` (the identity for an empty chain)."""
-    m = sp.eye(4)
+def elementary_numeric(e: Elementary, values: dict[str, float] | None = None) -> np.ndarray:
+    """The 4×4 matrix of one elementary transform as floats.
+
+    ``values`` gives the value of each variable parameter by name.
+    """
+    p = e.sign * float(values[e.value] if e.is_variable else e.value)
+    m = np.eye(4)
+    if e.kind[0] == "T":
+        m["xyz".index(e.kind[1]), 3] = p
+        return m
+    c, s = math.cos(p), math.sin(p)
+    i, j = {"x": (1, 2), "y": (2, 0), "z": (0, 1)}[e.kind[1]]
+    m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
+    return m
+
+
+def chain_transform(chain: Sequence[Elementary], values: dict[str, float] | None = None) -> np.ndarray:
+    """The numeric 4×4 product ``E1 · … · Ek`` at the given variable values.
+
+    Forward kinematics in floats: what a solution box's midpoint is checked with.
+
+    Examples
+    --------
+    >>> chain_transform(link(("Rz", "q"), ("Tx", 2.0)), {"q": 0.0})[:3, 3].tolist()
+    [2.0, 0.0, 0.0]
+    """
+    m = np.eye(4)
     for e in chain:
-        m = m * elementary_matrix(e, symbols)
+        m = m @ elementary_numeric(e, values)
+    return m
+
+
+def _snap(m: np.ndarray) -> np.ndarray:
+    out = m.copy()
+    for target in (0.0, 1.0, -1.0):
+        out[np.abs(out - target) < SNAP] = target
+    return out
+
+
+def _folded(chain: Sequence[Elementary]) -> list:
+    """The chain with every run of constant transforms multiplied into one float matrix."""
+    out: list = []
+    run = None
+    for e in chain:
+        if e.is_variable:
+            if run is not None:
+                out.append(_snap(run))
+                run = None
+            out.append(e)
+        else:
+            run = elementary_numeric(e) if run is None else run @ elementary_numeric(e)
+    if run is not None:
+        out.append(_snap(run))
+    return out
+
+
+def _constant_matrix(c: np.ndarray) -> sp.Matrix:
+    def entry(v: float):
+        if v == 0.0:
+            return sp.Integer(0)
+        if v in (1.0, -1.0):
+            return sp.Integer(int(v))
+        return sp.Float(v)
+    return sp.Matrix(4, 4, [entry(float(v)) for v in c.ravel()])
+
+
+def chain_matrix(chain: Sequence[Elementary], symbols: dict[str, sp.Symbol]) -> sp.Matrix:
+    """The 4×4 product ``E1 · E2 · … · Ek`` (the identity for an empty chain).
+
+    Runs of constant transforms are first multiplied in floats (entries within
+    :data:`SNAP` of 0 or ±1 snapped), so that every entry of the result is a
+    short sum over the variable transforms only.
+    """
+    m = sp.eye(4)
+    for item in _folded(chain):
+        if isinstance(item, Elementary):
+            m = m * elementary_matrix(item, symbols)
+        else:
+            m = m * _constant_matrix(item)
     return m
 
 
@@ -115,23 +196,187 @@ def planar_closure(chain: Sequence[Elementary], symbols: dict[str, sp.Symbol]):
     ``Tx(a)`` adds ``a·(cos φ, sin φ)``, ``Ty(b)`` adds ``b·(-sin φ, cos φ)`` and
     ``Rz(θ)`` adds θ to φ, where φ is the angle accumulated so far; so
     ``x = Σ_k a_k cos φ_k - b_k sin φ_k`` and ``y = Σ_k a_k sin φ_k + b_k cos φ_k``.
-    Keeping the angle sums unexpanded gives each variable few occurrences, which
-    is what makes forward-backward contraction tight.
+    A run of constant translations ``(u, v)`` at one angle is written
+    ``r·(cos(φ + γ), sin(φ + γ))`` with ``r = |(u, v)|``, ``γ = atan2(v, u)``, so
+    that φ occurs once per run. Keeping the angle sums unexpanded gives each
+    variable few occurrences, which is what makes forward-backward contraction tight.
     """
     phi = sp.Integer(0)
     x = sp.Integer(0)
     y = sp.Integer(0)
+    u = v = 0.0  # pending constant translation, in the current frame
+
+    def flush(x, y):
+        if u == 0.0 and v == 0.0:
+            return x, y
+        if v == 0.0:
+            return x + sp.Float(u) * sp.cos(phi), y + sp.Float(u) * sp.sin(phi)
+        if u == 0.0:
+            return x - sp.Float(v) * sp.sin(phi), y + sp.Float(v) * sp.cos(phi)
+        r, g = math.hypot(u, v), math.atan2(v, u)
+        return x + sp.Float(r) * sp.cos(phi + sp.Float(g)), y + sp.Float(r) * sp.sin(phi + sp.Float(g))
+
     for e in chain:
+        if e.kind not in PLANAR_KINDS:
+            raise ValueError(f"{e.kind} is not planar")
+        if not e.is_variable and e.kind != "Rz":
+            if e.kind == "Tx":
+                u += e.sign * float(e.value)
+            else:
+                v += e.sign * float(e.value)
+            continue
+        x, y = flush(x, y)
+        u = v = 0.0
         p = e.parameter(symbols)
         if e.kind == "Rz":
             phi = phi + p
         elif e.kind == "Tx":
             x, y = x + p * sp.cos(phi), y + p * sp.sin(phi)
-        elif e.kind == "Ty":
-            x, y = x - p * sp.sin(phi), y + p * sp.cos(phi)
         else:
-            raise ValueError(f"{e.kind} is not planar")
+            x, y = x - p * sp.sin(phi), y + p * sp.cos(phi)
+    x, y = flush(x, y)
     return phi, x, y
+
+
+def _half_cost(chain: Sequence[Elementary], planar: bool) -> tuple[int, int]:
+    """(variables in the translation part, occurrences of variables there) of a forward chain.
+
+    A variable rotation occurs once in every later translation run (a run of
+    constant translations counts once in a planar chain, where it is folded).
+    """
+    rotations: list[str] = []
+    seen: set[str] = set()
+    occurrences = 0
+    pending = False
+    for e in chain:
+        if e.kind[0] == "T":
+            if e.is_variable:
+                occurrences += 1 + len(rotations)
+                seen.add(e.value)
+                seen.update(rotations)
+            elif planar:
+                pending = True
+            else:
+                occurrences += len(rotations)
+                seen.update(rotations)
+        else:
+            if pending:
+                occurrences += len(rotations)
+                seen.update(rotations)
+                pending = False
+            if e.is_variable:
+                rotations.append(e.value)
+    if pending:
+        occurrences += len(rotations)
+        seen.update(rotations)
+    return len(seen), occurrences
+
+
+def split_loop(chain: Sequence[Elementary]) -> tuple[Link, Link]:
+    """Split the loop ``chain = I`` into ``A · B = I``, to be written ``A = B⁻¹``.
+
+    The loop is read from any start (a cyclic shift of a loop is the same loop,
+    in another frame) and cut in two; the cut chosen minimises, over the
+    translation part of ``A`` and of ``B⁻¹``, first the number of variables that
+    occur, then the number of their occurrences, then the larger number of
+    variables in one half. Each side of ``A = B⁻¹`` then holds about half of the
+    variables, which is what makes HC4 tight (and, for a 6R arm with a spherical
+    wrist, isolates the wrist centre equations).
+
+    Notes
+    -----
+    Cost ``O(n³)`` for ``n`` elementary transforms (a cheap count on each of the
+    ``O(n²)`` candidates; only cuts next to a variable are tried).
+    """
+    chain = tuple(chain)
+    n = len(chain)
+    planar = is_planar(chain)
+    variables = [k for k, e in enumerate(chain) if e.is_variable]
+    if n < 2 or len(variables) < 2:
+        return chain, ()
+    cuts = sorted({k for v in variables for k in (v, (v + 1) % n)})
+    best = None
+    for s in cuts:
+        rotated = chain[s:] + chain[:s]
+        for m in range(1, n):
+            if (s + m) % n not in cuts:
+                continue
+            a, b = rotated[:m], rotated[m:]
+            va, oa = _half_cost(a, planar)
+            vb, ob = _half_cost(inverse(b), planar)
+            ka = sum(e.is_variable for e in a)
+            kb = sum(e.is_variable for e in b)
+            cost = (va + vb, oa + ob, max(ka, kb), s, m)
+            if best is None or cost < best[0]:
+                best = (cost, a, b)
+    return best[1], best[2]
+
+
+def _is_identity_zero(expr: sp.Expr) -> bool:
+    """True when ``expr`` is (numerically) identically zero: an equation ``0 = 0``."""
+    if expr == 0:
+        return True
+    free = sorted(expr.free_symbols, key=str)
+    if not free:
+        return abs(float(expr)) < 1e-12
+    f = sp.lambdify(free, expr, "math")
+    rng = np.random.default_rng(12345)
+    for _ in range(4):
+        try:
+            if abs(f(*rng.uniform(-3.0, 3.0, len(free)))) > 1e-12:
+                return False
+        except (ValueError, ZeroDivisionError, OverflowError):
+            return False
+    return True
+
+
+def loop_equations(chain: Sequence[Elementary], symbols: dict[str, sp.Symbol], split: bool = True):
+    """The equations ``expr = 0`` of the loop ``chain = I``.
+
+    Returns a list of ``(label, expr, primary)``. With ``split`` (the default)
+    the loop is first cut by :func:`split_loop` into ``A · B = I`` and written
+    ``A = B⁻¹``, each side with about half of the variables.
+
+    Planar loops give ``x_A - x_{B⁻¹} = 0``, ``y_A - y_{B⁻¹} = 0``, ``sin φ = 0``
+    (primary: the square part that interval Newton uses) and ``cos φ - 1 = 0``
+    (which keeps φ ≡ 0 mod 2π, not π), φ the sum of all the loop's angles.
+
+    Spatial loops give the translation ``t_A - t_{B⁻¹}`` and, with
+    ``N = R_{B⁻¹}ᵀ R_A`` (the rotation of the whole loop, ``= I``), the entries
+    ``N21, N02, N10`` (primary: near the identity they are the rotation vector, so
+    the square system is regular wherever the mechanism is); the nine rotation
+    entries ``R_A - R_{B⁻¹}`` prune only. Without ``split``, ``A`` is the whole
+    loop and ``B⁻¹ = I``. Equations that reduce to identities are dropped.
+    """
+    chain = tuple(chain)
+    a, b = split_loop(chain) if split else (chain, ())
+    if is_planar(chain):
+        phi_a, xa, ya = planar_closure(a, symbols)
+        phi_b, xb, yb = planar_closure(inverse(b), symbols)
+        phi = phi_a - phi_b
+        candidates = [("x", xa - xb, True), ("y", ya - yb, True),
+                      ("sin", sp.sin(phi), True), ("cos", sp.cos(phi) - 1, False)]
+    else:
+        ma = chain_matrix(a, symbols)
+        mb = chain_matrix(inverse(b), symbols)
+        if not b:
+            n = ma
+            candidates = [("tx", ma[0, 3], True), ("ty", ma[1, 3], True), ("tz", ma[2, 3], True)]
+        else:
+            n = mb[:3, :3].T * ma[:3, :3]
+            candidates = [(f"t{'xyz'[i]}", ma[i, 3] - mb[i, 3], True) for i in range(3)]
+        candidates += [("r21", n[2, 1], True), ("r02", n[0, 2], True), ("r10", n[1, 0], True)]
+        if not b:
+            candidates += [("r00", ma[0, 0] - 1, False), ("r11", ma[1, 1] - 1, False),
+                           ("r22", ma[2, 2] - 1, False)]
+        else:
+            candidates += [(f"R{i}{j}", ma[i, j] - mb[i, j], False) for i in range(3) for j in range(3)]
+    out = []
+    for label, expr, primary in candidates:
+        if _is_identity_zero(expr):
+            continue  # an identity
+        out.append((label, expr, primary))
+    return out
 
 
 @dataclass
@@ -272,34 +517,6 @@ class KinematicGraph:
 
     def cycle_variables(self, cycle: Cycle) -> set[str]:
         return {el.value for el in cycle.chain(self) if el.is_variable}
-
-
-def loop_equations(chain: Sequence[Elementary], symbols: dict[str, sp.Symbol]):
-    """The equations ``expr = 0`` of the loop ``chain = I``.
-
-    Returns a list of ``(label, expr, primary)``. Planar loops give
-    ``x = 0``, ``y = 0``, ``sin φ = 0`` (primary: the square part that interval
-    Newton uses) and ``cos φ - 1 = 0`` (which keeps φ ≡ 0 mod 2π, not π).
-    Spatial loops give the translation and the rotation entries ``R21, R02, R10``
-    (primary: near the identity they are the rotation vector) and the diagonal
-    ``Rii - 1`` (pruning only). Equations that reduce to identities are dropped.
-    """
-    if is_planar(chain):
-        phi, x, y = planar_closure(chain, symbols)
-        candidates = [("x", x, True), ("y", y, True),
-                      ("sin", sp.sin(phi), True), ("cos", sp.cos(phi) - 1, False)]
-    else:
-        m = chain_matrix(chain, symbols)
-        candidates = [("tx", m[0, 3], True), ("ty", m[1, 3], True), ("tz", m[2, 3], True),
-                      ("r21", m[2, 1], True), ("r02", m[0, 2], True), ("r10", m[1, 0], True),
-                      ("r00", m[0, 0] - 1, False), ("r11", m[1, 1] - 1, False),
-                      ("r22", m[2, 2] - 1, False)]
-    out = []
-    for label, expr, primary in candidates:
-        if expr == 0 or (not expr.free_symbols and abs(float(expr)) < 1e-12):
-            continue  # an identity
-        out.append((label, expr, primary))
-    return out
 
 
 def add_loops(store: ConstraintStore, graph: KinematicGraph,

@@ -1,0 +1,192 @@
+"""Contractors: HC4 forward-backward on one equation, and the interval Krawczyk test.
+
+A contractor narrows a batch of boxes ``(B, n)`` without ever removing a point
+that satisfies its constraint (see :class:`cuik.store.Contractor`).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import sympy as sp
+
+from . import interval as I
+from .tape import Tape
+
+
+class HC4Contractor:
+    """Forward-backward (HC4-revise) contraction of one equation ``f(x) = 0``.
+
+    Contracts ``[x]`` to a box holding ``[x] ∩ {x | f(x) = 0}``: the forward pass
+    evaluates every subexpression over the box, the root is intersected with
+    ``[0, 0]``, and the backward pass projects each node onto its arguments.
+
+    Parameters
+    ----------
+    expr : sympy expression
+        ``f``; the equation is ``f = 0``.
+    symbols : sequence of sympy symbols
+        All store variables, in box order.
+    name : str
+        For messages.
+    """
+
+    def __init__(self, expr: sp.Expr, symbols: Sequence[sp.Symbol], name: str = ""):
+        self.name = name
+        self.expr = expr
+        self.tape = Tape([expr], symbols)
+        self.variables = np.array(self.tape.used_vars, dtype=int)
+
+    def __repr__(self) -> str:
+        return f"HC4Contractor({self.name or self.expr})"
+
+    def contract(self, lo: np.ndarray, hi: np.ndarray):
+        """Narrow the boxes in place; empty boxes get ``lo = +inf, hi = -inf``."""
+        B = lo.shape[0]
+        tape = self.tape
+        L, H = tape.forward(lo, hi)
+        root = tape.outputs[0]
+        rl, rh = I.intersect(L[root], H[root], 0.0, 0.0)
+        empty = np.broadcast_to(rl > rh, (B,)).copy()
+        if tape.forward_empty is not None:
+            empty |= tape.forward_empty
+        if root < tape.nvars:  # the equation is a bare variable: x = 0
+            L[root], H[root] = rl, rh
+        else:
+            L[root], H[root] = np.broadcast_to(rl, (B,)), np.broadcast_to(rh, (B,))
+            empty |= tape.backward(L, H, B)
+        for v in tape.used_vars:
+            lo[:, v] = np.maximum(lo[:, v], L[v])
+            hi[:, v] = np.minimum(hi[:, v], H[v])
+        if empty.any():
+            cols = self.variables
+            lo[np.ix_(empty, cols)] = np.inf
+            hi[np.ix_(empty, cols)] = -np.inf
+        return lo, hi
+
+
+def _point_times_interval(C, xlo, xhi):
+    """Element-wise ``c · [x]`` for float arrays ``c`` (exact), rounded outward."""
+    with np.errstate(invalid="ignore"):
+        a, b = C * xlo, C * xhi
+    a = np.where(np.isnan(a), 0.0, a)
+    b = np.where(np.isnan(b), 0.0, b)
+    return I.down(np.minimum(a, b)), I.up(np.maximum(a, b))
+
+
+def _sum_last(lo, hi):
+    """Rigorous sum over the last axis: ``Σ [x_k]`` with one rounding per term."""
+    slo, shi = lo[..., 0], hi[..., 0]
+    for k in range(1, lo.shape[-1]):
+        slo, shi = I.add(slo, shi, lo[..., k], hi[..., k])
+    return slo, shi
+
+
+class Krawczyk:
+    """The interval Krawczyk operator on a square system ``F(x) = 0``.
+
+    For a box ``X`` with midpoint ``m`` and ``C ≈ mid(J(X))⁻¹``::
+
+        K(X) = m - C·F(m) + (I - C·J(X)) · (X - m)
+
+    Every zero of ``F`` in ``X`` lies in ``K(X)``, so ``X ← X ∩ K(X)`` is a
+    contraction; and when ``K(X)`` lies in the interior of ``X``, ``X`` holds
+    exactly one zero (Krawczyk 1969, Moore 1977), which certifies the box.
+
+    Parameters
+    ----------
+    exprs : sequence of sympy expressions
+        ``F``, as many as there are variables.
+    symbols : sequence of sympy symbols
+        The variables, in box order.
+    """
+
+    def __init__(self, exprs: Sequence[sp.Expr], symbols: Sequence[sp.Symbol]):
+        n = len(symbols)
+        if len(exprs) != n:
+            raise ValueError(f"Krawczyk needs a square system, got {len(exprs)} equations in {n} unknowns")
+        self.n = n
+        self.f_tape = Tape(list(exprs), symbols)
+        jac = [sp.diff(e, s) for e in exprs for s in symbols]
+        self.j_tape = Tape(jac, symbols)
+
+    def jacobian(self, lo, hi):
+        """The interval Jacobian ``J(X)`` as two arrays ``(B, n, n)``."""
+        L, H = self.j_tape.forward(lo, hi)
+        B, n = lo.shape[0], self.n
+        jl = np.empty((B, n * n))
+        jh = np.empty((B, n * n))
+        for k, o in enumerate(self.j_tape.outputs):
+            jl[:, k], jh[:, k] = L[o], H[o]
+        return jl.reshape(B, n, n), jh.reshape(B, n, n)
+
+    def values(self, lo, hi):
+        """The interval values ``F(X)`` as two arrays ``(B, n)``."""
+        L, H = self.f_tape.forward(lo, hi)
+        B = lo.shape[0]
+        fl = np.empty((B, self.n))
+        fh = np.empty((B, self.n))
+        for k, o in enumerate(self.f_tape.outputs):
+            fl[:, k], fh[:, k] = L[o], H[o]
+        return fl, fh
+
+    def contract(self, lo, hi):
+        """One Krawczyk step on a batch of boxes.
+
+        Returns
+        -------
+        lo, hi : arrays ``(B, n)``
+            ``X ∩ K(X)`` (empty rows: proved to hold no zero).
+        certified : bool array ``(B,)``
+            ``K(X) ⊂ int X``: exactly one zero in the box.
+        jacobian : pair of arrays ``(B, n, n)``
+            ``J(X)`` on the input boxes, for the bisection heuristic.
+        """
+        B, n = lo.shape
+        jl, jh = self.jacobian(lo, hi)
+        m = I.midpoint(lo, hi)
+        fl, fh = self.values(m, m)
+        certified = np.zeros(B, dtype=bool)
+        finite = (np.isfinite(jl).all(axis=(1, 2)) & np.isfinite(jh).all(axis=(1, 2))
+                  & np.isfinite(fl).all(axis=1) & np.isfinite(fh).all(axis=1)
+                  & np.isfinite(lo).all(axis=1) & np.isfinite(hi).all(axis=1))
+        if not finite.any():
+            return lo, hi, certified, (jl, jh)
+        idx = np.nonzero(finite)[0]
+        Jm = 0.5 * (jl[idx] + jh[idx])
+        C = np.zeros_like(Jm)
+        with np.errstate(all="ignore"):
+            conds = np.linalg.cond(Jm)
+        det_ok = np.isfinite(conds) & (conds < 1e14)
+        if det_ok.any():
+            C[det_ok] = np.linalg.inv(Jm[det_ok])
+        idx = idx[det_ok]
+        C = C[det_ok]
+        if len(idx) == 0:
+            return lo, hi, certified, (jl, jh)
+        X_lo, X_hi, mm = lo[idx], hi[idx], m[idx]
+        # C·F(m)
+        cflo, cfhi = _sum_last(*_point_times_interval(C, fl[idx][:, None, :], fh[idx][:, None, :]))
+        # C·J(X): (B, n, n), sum over the middle index
+        plo, phi = _point_times_interval(C[:, :, :, None], jl[idx][:, None, :, :], jh[idx][:, None, :, :])
+        cjlo, cjhi = _sum_last(np.moveaxis(plo, 2, 3), np.moveaxis(phi, 2, 3))
+        eye = np.eye(n)[None]
+        rlo, rhi = I.sub(eye, eye, cjlo, cjhi)          # I - C·J(X)
+        dlo, dhi = I.sub(X_lo, X_hi, mm, mm)            # X - m
+        qlo, qhi = I.mul(rlo, rhi, dlo[:, None, :], dhi[:, None, :])
+        slo, shi = _sum_last(qlo, qhi)                  # (I - CJ)(X - m)
+        klo, khi = I.sub(mm, mm, cflo, cfhi)          # m - C·F(m)
+        klo, khi = I.add(klo, khi, slo, shi)
+        ok = np.isfinite(klo).all(axis=1) & np.isfinite(khi).all(axis=1)
+        certified[idx] = ok & np.all((X_lo < klo) & (khi < X_hi), axis=1)
+        nlo, nhi = I.intersect(X_lo, X_hi, klo, khi)
+        nlo = np.where(ok[:, None], nlo, X_lo)
+        nhi = np.where(ok[:, None], nhi, X_hi)
+        empty = np.any(nlo > nhi, axis=1)
+        nlo[empty] = np.inf
+        nhi[empty] = -np.inf
+        lo = lo.copy()
+        hi = hi.copy()
+        lo[idx], hi[idx] = nlo, nhi
+        return lo, hi, certified, (jl, jh)

@@ -1,0 +1,110 @@
+"""Propagation of contractors to a fixpoint, with an agenda.
+
+When a contractor narrows a variable by more than :data:`SHRINK_RATIO` of its
+width (in some box of the batch), every contractor that reads that variable goes
+back on the agenda; so information from a new constraint flows on through shared
+variables to old ones (the paper's back-propagation), and a constraint whose
+variables did not move is never re-run. This is the AC3 scheme of ibex's
+``CtcPropag``.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Iterable
+
+import numpy as np
+
+from .contract import HC4Contractor
+from .store import ConstraintStore, Contractor
+
+#: a variable "shrank" when its width fell by more than this fraction
+SHRINK_RATIO = 0.01
+
+
+class Propagator:
+    """An agenda over a growing list of contractors.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> store = ConstraintStore()
+    >>> x = store.add_variable("x", 0, 10); y = store.add_variable("y", 0, 10)
+    >>> store.add_equation(x - 2 * y); store.add_equation(y - 3)
+    >>> prop = Propagator.from_store(store)
+    >>> lo, hi = store.initial_box()
+    >>> lo, hi = prop.run(lo[None].copy(), hi[None].copy())
+    >>> bool(lo[0, 0] <= 6 <= hi[0, 0] and hi[0, 0] - lo[0, 0] < 1e-12)
+    True
+    """
+
+    def __init__(self, contractors: Iterable[Contractor] = (), ratio: float = SHRINK_RATIO,
+                 max_steps: int | None = None):
+        self.contractors: list[Contractor] = []
+        self.readers: dict[int, list[int]] = {}
+        self.ratio = ratio
+        self.max_steps = max_steps
+        self.steps = 0  # contractor calls, over the propagator's life
+        for c in contractors:
+            self.add(c)
+
+    @classmethod
+    def from_store(cls, store: ConstraintStore, **kwargs) -> "Propagator":
+        """HC4 contractors for every equation of the store, then its own contractors."""
+        symbols = store.symbols
+        contractors = [HC4Contractor(e.expr, symbols, e.name) for e in store.equations
+                       if e.expr.free_symbols]
+        contractors += list(store.contractors)
+        return cls(contractors, **kwargs)
+
+    def add(self, contractor: Contractor) -> int:
+        """Register a contractor; return its index (for an agenda)."""
+        k = len(self.contractors)
+        self.contractors.append(contractor)
+        for v in np.asarray(contractor.variables).tolist():
+            self.readers.setdefault(v, []).append(k)
+        return k
+
+    def run(self, lo: np.ndarray, hi: np.ndarray, agenda: Iterable[int] | None = None):
+        """Contract the boxes ``(B, n)`` to a fixpoint of the contractors.
+
+        Parameters
+        ----------
+        lo, hi : arrays (B, n)
+            The boxes; narrowed in place and returned.
+        agenda : iterable of int, optional
+            The contractors to start from (default: all of them).
+
+        Returns
+        -------
+        lo, hi : arrays (B, n)
+            Empty boxes have ``lo > hi`` in some component; they are left as they are.
+        """
+        queue = deque(range(len(self.contractors)) if agenda is None else agenda)
+        queued = set(queue)
+        limit = self.max_steps or 50 * max(len(self.contractors), 1) + 1000
+        steps = 0
+        alive = ~np.any(lo > hi, axis=1)
+        while queue and steps < limit:
+            k = queue.popleft()
+            queued.discard(k)
+            c = self.contractors[k]
+            cols = c.variables
+            old_w = hi[:, cols] - lo[:, cols]
+            lo, hi = c.contract(lo, hi)
+            steps += 1
+            new_w = hi[:, cols] - lo[:, cols]
+            now_alive = ~np.any(lo > hi, axis=1)
+            if not now_alive.any():
+                break
+            alive = now_alive
+            with np.errstate(invalid="ignore"):
+                shrunk = (new_w < old_w * (1.0 - self.ratio)) | (np.isinf(old_w) & np.isfinite(new_w))
+            moved = shrunk[alive].any(axis=0)
+            for v in cols[moved].tolist():
+                for r in self.readers.get(v, ()):
+                    if r != k and r not in queued:
+                        queue.append(r)
+                        queued.add(r)
+        self.steps += steps
+        return lo, hi

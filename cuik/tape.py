@@ -1,0 +1,272 @@
+"""sympy expressions compiled into a flat tape of interval operations.
+
+After common-subexpression elimination (``sympy.cse``), every node of the
+expression DAG becomes one instruction ``(op, arguments)`` on a numbered slot;
+slots ``0 … n-1`` are the variables. :meth:`Tape.forward` evaluates every slot on
+a batch of boxes; :meth:`Tape.backward` walks the instructions in reverse and
+projects each result back onto its arguments (HC4-revise). Because the tape is a
+topological order of the DAG, a shared subexpression is projected only after all
+its users have narrowed it.
+
+The tape is printable (``str(tape)``) so that what the solver runs can be read.
+
+References
+----------
+F. Benhamou, F. Goualard, L. Granvilliers, J.-F. Puget, "Revising hull and box
+consistency", ICLP 1999 (HC4).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Sequence
+
+import numpy as np
+import sympy as sp
+
+from . import interval as I
+
+#: instruction names and their arity (``const`` and ``var`` are leaves)
+UNARY = ("neg", "sqr", "pow", "sqrt", "exp", "log", "sin", "cos", "tan", "abs", "scale")
+BINARY = ("add", "sub", "mul", "div")
+#: instructions whose result can be empty on a non-empty argument
+PARTIAL = frozenset({"sqrt", "log", "div", "pow"})
+
+
+def enclose_number(value: sp.Expr) -> tuple[float, float]:
+    """A float interval holding the exact real ``value`` (a sympy number or constant).
+
+    Integers and floats exactly representable stay points; a rational such as
+    the decimal ``0.4077`` (parsed exactly) gets the two floats around it.
+    """
+    if value.is_Integer and abs(int(value)) < 2 ** 53:
+        v = float(int(value))
+        return v, v
+    if value.is_Rational:
+        frac = Fraction(int(value.p), int(value.q))
+        v = float(frac)
+        if Fraction(v) == frac:
+            return v, v
+        return (float(I.down(v)), v) if Fraction(v) > frac else (v, float(I.up(v)))
+    if value.is_Float:
+        v = float(value)
+        if Fraction(v) == Fraction(str(sp.Rational(value))):
+            return v, v
+    v = float(sp.N(value, 30))
+    return float(I.down(v)), float(I.up(v))
+
+
+@dataclass
+class Instruction:
+    op: str
+    out: int
+    args: tuple[int, ...] = ()
+    const: float | int | tuple[float, float] | None = None
+
+    def __str__(self) -> str:
+        args = ", ".join(f"s{a}" for a in self.args)
+        if self.op == "const":
+            return f"s{self.out} = {self.const}"
+        extra = f"{self.const}, " if self.const is not None else ""
+        return f"s{self.out} = {self.op}({extra}{args})"
+
+
+class Tape:
+    """A flat program computing several sympy expressions of the variables.
+
+    Parameters
+    ----------
+    exprs : sequence of sympy expressions
+        The outputs.
+    symbols : sequence of sympy symbols
+        The variables, in box order (slot ``i`` is variable ``i``).
+
+    Examples
+    --------
+    >>> x, y = sp.symbols("x y")
+    >>> t = Tape([x * y + x], [x, y])
+    >>> lo, hi = t.forward(np.array([[1.0, 2.0]]), np.array([[2.0, 3.0]]))
+    >>> float(lo[t.outputs[0]][0]) <= 3.0, float(hi[t.outputs[0]][0]) >= 8.0
+    (True, True)
+    """
+
+    def __init__(self, exprs: Sequence[sp.Expr], symbols: Sequence[sp.Symbol]):
+        self.nvars = len(symbols)
+        self.instructions: list[Instruction] = []
+        self._slot: dict[sp.Basic, int] = {s: i for i, s in enumerate(symbols)}
+        self._nslots = self.nvars
+        replacements, reduced = sp.cse(list(exprs), optimizations=None)
+        for sym, sub in replacements:
+            self._slot[sym] = self._emit(sub)
+        self.outputs = [self._emit(e) for e in reduced]
+        self._const_slots = frozenset(ins.out for ins in self.instructions if ins.op == "const")
+        self.used_vars = sorted({a for ins in self.instructions for a in ins.args if a < self.nvars}
+                                | {o for o in self.outputs if o < self.nvars})
+
+    def __str__(self) -> str:
+        lines = [str(ins) for ins in self.instructions]
+        lines.append("outputs: " + ", ".join(f"s{o}" for o in self.outputs))
+        return "\n".join(lines)
+
+    # -- compilation -----------------------------------------------------------
+    def _new(self, op, args=(), const=None) -> int:
+        out = self._nslots
+        self._nslots += 1
+        self.instructions.append(Instruction(op, out, tuple(args), const))
+        return out
+
+    def _const(self, value) -> int:
+        key = ("const", value)
+        if key not in self._slot:
+            self._slot[key] = self._new("const", const=enclose_number(value))
+        return self._slot[key]
+
+    def _emit(self, e: sp.Expr) -> int:
+        if e in self._slot:
+            return self._slot[e]
+        slot = self._compile(e)
+        self._slot[e] = slot
+        return slot
+
+    def _compile(self, e: sp.Expr) -> int:
+        if e.is_Number or e.is_NumberSymbol:
+            return self._const(e)
+        if e.is_Add:
+            coeff, terms = e.as_coeff_add()
+            slot = None
+            for t in terms:
+                c, rest = t.as_coeff_Mul()
+                negative = c.is_Number and c < 0
+                s = self._emit(-t if negative else t)
+                if slot is None:
+                    slot = self._new("neg", (s,)) if negative else s
+                else:
+                    slot = self._new("sub" if negative else "add", (slot, s))
+            if coeff != 0:
+                slot = self._new("add", (slot, self._const(coeff)))
+            return slot
+        if e.is_Mul:
+            coeff, factors = e.as_coeff_mul()
+            num, den = [], []
+            for f in factors:
+                if f.is_Pow and f.exp.is_Number and f.exp < 0:
+                    den.append(f.base ** (-f.exp))
+                else:
+                    num.append(f)
+            slot = None
+            for f in num:
+                s = self._emit(f)
+                slot = s if slot is None else self._new("mul", (slot, s))
+            if den:
+                d = None
+                for f in den:
+                    s = self._emit(f)
+                    d = s if d is None else self._new("mul", (d, s))
+                if slot is None:
+                    slot = self._const(sp.Integer(1))
+                slot = self._new("div", (slot, d))
+            if coeff != 1:
+                lo, hi = enclose_number(coeff)
+                if lo == hi:
+                    slot = self._new("scale", (slot,), lo)
+                else:
+                    slot = self._new("mul", (slot, self._const(coeff)))
+            return slot
+        if e.is_Pow:
+            base, ex = e.args
+            b = self._emit(base)
+            if ex.is_Integer:
+                n = int(ex)
+                if n == 2:
+                    return self._new("sqr", (b,))
+                return self._new("pow", (b,), n)
+            if ex == sp.Rational(1, 2):
+                return self._new("sqrt", (b,))
+            if ex == sp.Rational(-1, 2):
+                return self._new("div", (self._const(sp.Integer(1)), self._new("sqrt", (b,))))
+            # general power: b^e = exp(e log b), b > 0
+            return self._emit(sp.exp(ex * sp.log(base)))
+        name = {sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.exp: "exp",
+                sp.log: "log", sp.Abs: "abs"}.get(e.func)
+        if name is not None and len(e.args) == 1:
+            return self._new(name, (self._emit(e.args[0]),))
+        if e.func is sp.exp:
+            return self._new("exp", (self._emit(e.args[0]),))
+        raise ValueError(f"cannot compile {e!r} ({e.func.__name__}) into interval operations")
+
+    # -- evaluation ------------------------------------------------------------
+    def forward(self, lo: np.ndarray, hi: np.ndarray):
+        """Evaluate every slot on a batch of boxes ``(B, n)``.
+
+        Returns two lists of arrays (or floats for constants) indexed by slot, and
+        sets ``self.forward_empty``: True for boxes where some partial operation
+        (``sqrt`` of negatives, division by ``[0, 0]``…) had an empty result.
+        """
+        L: list = [None] * self._nslots
+        H: list = [None] * self._nslots
+        for i in self.used_vars:  # only the variables read: a store may hold thousands
+            L[i], H[i] = lo[:, i], hi[:, i]
+        empty = None
+        for ins in self.instructions:
+            op, a = ins.op, ins.args
+            if op == "const":
+                L[ins.out], H[ins.out] = ins.const
+                continue
+            if op in BINARY:
+                f = _FORWARD2[op]
+                r = f(L[a[0]], H[a[0]], L[a[1]], H[a[1]])
+            elif op == "scale":
+                r = I.scale(ins.const, L[a[0]], H[a[0]])
+            elif op == "pow":
+                r = I.pow_int(L[a[0]], H[a[0]], ins.const)
+            else:
+                r = _FORWARD1[op](L[a[0]], H[a[0]])
+            L[ins.out], H[ins.out] = r
+            if op in PARTIAL:
+                bad = r[0] > r[1]
+                empty = bad if empty is None else (empty | bad)
+        self.forward_empty = empty
+        return L, H
+
+    def backward(self, L: list, H: list, B: int):
+        """Project every instruction, in reverse, onto its arguments (in place).
+
+        Expects the output slots already intersected with their target values.
+        Returns a boolean array ``(B,)``: True where some slot became empty.
+        """
+        empty = np.zeros(B, dtype=bool)
+        for ins in reversed(self.instructions):
+            op, a, o = ins.op, ins.args, ins.out
+            if op == "const":
+                continue
+            zl, zh = L[o], H[o]
+            if op in BINARY:
+                x, y = a
+                nxl, nxh, nyl, nyh = _BACKWARD2[op](zl, zh, L[x], H[x], L[y], H[y])
+                if x not in self._const_slots:
+                    L[x], H[x] = nxl, nxh
+                    empty |= np.broadcast_to(nxl > nxh, (B,))
+                if y not in self._const_slots:
+                    L[y], H[y] = I.intersect(L[y], H[y], nyl, nyh) if x == y else (nyl, nyh)
+                    empty |= np.broadcast_to(L[y] > H[y], (B,))
+                continue
+            (x,) = a
+            if op == "scale":
+                r = I.bwd_scale(ins.const, zl, zh, L[x], H[x])
+            elif op == "pow":
+                r = I.bwd_pow_int(zl, zh, L[x], H[x], ins.const)
+            else:
+                r = _BACKWARD1[op](zl, zh, L[x], H[x])
+            L[x], H[x] = r
+            empty |= np.broadcast_to(r[0] > r[1], (B,))
+        return empty
+
+
+_FORWARD2 = {"add": I.add, "sub": I.sub, "mul": I.mul, "div": I.div}
+_FORWARD1 = {"neg": I.neg, "sqr": I.sqr, "sqrt": I.sqrt, "exp": I.exp, "log": I.log,
+             "sin": I.sin, "cos": I.cos, "tan": I.tan, "abs": I.abs_}
+_BACKWARD2 = {"add": I.bwd_add, "sub": I.bwd_sub, "mul": I.bwd_mul, "div": I.bwd_div}
+_BACKWARD1 = {"neg": I.bwd_neg, "sqr": I.bwd_sqr, "sqrt": I.bwd_sqrt, "exp": I.bwd_exp,
+              "log": I.bwd_log, "sin": I.bwd_sin, "cos": I.bwd_cos, "tan": I.bwd_tan,
+              "abs": I.bwd_abs}
