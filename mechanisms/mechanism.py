@@ -1,0 +1,123 @@
+"""A compiled mechanism: its kinematic graph, its unknowns, and the way back to joints.
+
+Both readers (:mod:`mechanisms.linkage`, :mod:`mechanisms.urdf`) build a
+:class:`Mechanism`; it turns solution boxes back into joint values (``describe``),
+evaluates the loops and the frames at a configuration (forward kinematics in
+floats), and holds what the plots draw (the anchor points of every body).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from cuik.kinematics import KinematicGraph, chain_transform, inverse, is_planar
+from cuik.store import ConstraintStore
+
+
+@dataclass
+class Joint:
+    """A joint's unknown: ``kind`` is ``"angle"`` (radians) or ``"length"``."""
+
+    name: str
+    kind: str
+    lo: float
+    hi: float
+
+
+@dataclass
+class Mechanism:
+    """Frames, links, unknowns and the drawing of a mechanism.
+
+    ``anchors`` maps each body (frame) to the points, in its own frame, that a
+    drawing joins (its joints); ``store`` holds one variable per unknown joint,
+    in the order of :attr:`joints`.
+    """
+
+    name: str
+    graph: KinematicGraph
+    store: ConstraintStore
+    joints: list[Joint] = field(default_factory=list)
+    anchors: dict[str, list[np.ndarray]] = field(default_factory=dict)
+
+    # -- structure -------------------------------------------------------------
+    @property
+    def planar(self) -> bool:
+        """True when every link is planar (``Tx Ty Rz`` only)."""
+        return all(is_planar(e.link) for e in self.graph.edges)
+
+    @property
+    def dof(self) -> int:
+        """Unknowns minus primary equations: 0 for a mechanism with isolated assembly modes."""
+        return len(self.store.variables) - len(self.store.primary_equations())
+
+    def values(self, x: Sequence[float]) -> dict[str, float]:
+        """The configuration ``x`` (one value per unknown) by joint name."""
+        return {j.name: float(v) for j, v in zip(self.joints, x)}
+
+    # -- forward kinematics ----------------------------------------------------
+    def frames(self, x: Sequence[float]) -> dict[str, np.ndarray]:
+        """The 4×4 pose of every frame in the root frame at configuration ``x``.
+
+        ``T_f = Π_{steps root ⇝ f} L_e^{±1}`` along the expansion tree.
+        """
+        values = self.values(x)
+        out = {}
+        for frame in self.graph.depth:
+            m = np.eye(4)
+            for eid, forward in self.graph.path_from_root(frame):
+                lk = self.graph.edges[eid].link
+                m = m @ chain_transform(lk if forward else inverse(lk), values)
+            out[frame] = m
+        return out
+
+    def loop_residual(self, x: Sequence[float]) -> float:
+        """``max_cycles max |L1 · … · Ln - I|`` at configuration ``x`` (0 when every loop closes)."""
+        values = self.values(x)
+        worst = 0.0
+        for cycle in self.graph.cycles:
+            m = chain_transform(cycle.chain(self.graph), values)
+            worst = max(worst, float(np.max(np.abs(m - np.eye(4)))))
+        return worst
+
+    def points(self, x: Sequence[float]) -> dict[str, np.ndarray]:
+        """Every body's anchors in the root frame, an array of shape ``(k, 3)``."""
+        frames = self.frames(x)
+        out = {}
+        for body, pts in self.anchors.items():
+            if body in frames and pts:
+                p = np.array([np.append(q, 1.0) for q in pts]).T
+                out[body] = (frames[body] @ p)[:3].T
+        return out
+
+    # -- reporting -------------------------------------------------------------
+    def describe(self, result) -> list[str]:
+        """Text lines: every solution as joint values by joint name.
+
+        An angle is shown as the midpoint of its interval wrapped to ``(-π, π]``,
+        with the half-width of the interval.
+        """
+        lines = []
+        if not self.joints:
+            return ["no unknowns: every joint is fixed"]
+        for k, cluster in enumerate(result.solutions, 1):
+            flag = "certified" if cluster.certified else "not certified"
+            mid = (np.asarray(cluster.lo) + np.asarray(cluster.hi)) / 2
+            half = (np.asarray(cluster.hi) - np.asarray(cluster.lo)) / 2
+            parts = []
+            for j, m, h in zip(self.joints, mid, half):
+                v = wrap(m) if j.kind == "angle" else m
+                parts.append(f"{j.name} = {v:.9g} ± {h:.2g}")
+            lines.append(f"solution {k} ({cluster.boxes} boxes, {flag}): " + ", ".join(parts))
+        if not result.solutions:
+            lines.append("no solution")
+        return lines
+
+
+def wrap(angle: float) -> float:
+    """``angle`` modulo 2π, in ``(-π, π]``."""
+    a = math.remainder(float(angle), 2 * math.pi)
+    return math.pi if a == -math.pi else a
