@@ -294,7 +294,8 @@ def cos(lo, hi):
     rhi = np.maximum(a, b)
     rlo = _down_k(rlo) - TRIG_ABS
     rhi = _up_k(rhi) + TRIG_ABS
-    wide = ~((hi - lo) < 6.0) | ~np.isfinite(lo) | ~np.isfinite(hi)
+    with _quiet():
+        wide = ~((hi - lo) < 6.0) | ~np.isfinite(lo) | ~np.isfinite(hi)
     has_max = wide | _contains_point_of(lo, hi, 0.0, 0.0, TWO_PI[0], TWO_PI[1])
     has_min = wide | _contains_point_of(lo, hi, PI[0], PI[1], TWO_PI[0], TWO_PI[1])
     rhi = np.where(has_max, 1.0, np.minimum(rhi, 1.0))
@@ -309,7 +310,8 @@ def sin(lo, hi):
         a, b = np.sin(lo), np.sin(hi)
     rlo = _down_k(np.minimum(a, b)) - TRIG_ABS
     rhi = _up_k(np.maximum(a, b)) + TRIG_ABS
-    wide = ~((hi - lo) < 6.0) | ~np.isfinite(lo) | ~np.isfinite(hi)
+    with _quiet():
+        wide = ~((hi - lo) < 6.0) | ~np.isfinite(lo) | ~np.isfinite(hi)
     has_max = wide | _contains_point_of(lo, hi, HALF_PI[0], HALF_PI[1], TWO_PI[0], TWO_PI[1])
     has_min = wide | _contains_point_of(lo, hi, -HALF_PI[1], -HALF_PI[0], TWO_PI[0], TWO_PI[1])
     rhi = np.where(has_max, 1.0, np.minimum(rhi, 1.0))
@@ -323,8 +325,9 @@ def tan(lo, hi):
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     with _quiet():
         a, b = np.tan(lo), np.tan(hi)
-    pole = ~((hi - lo) < 3.0) | ~np.isfinite(lo) | ~np.isfinite(hi) | \
-        _contains_point_of(lo, hi, HALF_PI[0], HALF_PI[1], PI[0], PI[1])
+    with _quiet():
+        pole = ~((hi - lo) < 3.0) | ~np.isfinite(lo) | ~np.isfinite(hi) | \
+            _contains_point_of(lo, hi, HALF_PI[0], HALF_PI[1], PI[0], PI[1])
     return np.where(pole, -INF, _down_k(a) - TRIG_ABS), np.where(pole, INF, _up_k(b) + TRIG_ABS)
 
 
@@ -464,7 +467,8 @@ def bwd_cos(zlo, zhi, xlo, xhi):
     """
     xlo, xhi, zlo, zhi = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (xlo, xhi, zlo, zhi)))
     empty = (zhi < -1.0) | (zlo > 1.0)
-    ok = np.isfinite(xlo) & np.isfinite(xhi) & ((xhi - xlo) < 6.0)
+    with _quiet():
+        ok = np.isfinite(xlo) & np.isfinite(xhi) & ((xhi - xlo) < 6.0)
     alo, ahi = _acos_enclosure(zlo, zhi)
     with _quiet():
         k = np.floor(np.where(ok, xlo, 0.0) / TWO_PI[1])
@@ -495,8 +499,9 @@ def bwd_sin(zlo, zhi, xlo, xhi):
 def bwd_tan(zlo, zhi, xlo, xhi):
     """z = tan x: on a branch free of poles, ``x ← x ∩ (atan[z] + kπ)``."""
     xlo, xhi, zlo, zhi = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (xlo, xhi, zlo, zhi)))
-    pole = ~((xhi - xlo) < 3.0) | ~np.isfinite(xlo) | ~np.isfinite(xhi) | \
-        _contains_point_of(xlo, xhi, HALF_PI[0], HALF_PI[1], PI[0], PI[1])
+    with _quiet():
+        pole = ~((xhi - xlo) < 3.0) | ~np.isfinite(xlo) | ~np.isfinite(xhi) | \
+            _contains_point_of(xlo, xhi, HALF_PI[0], HALF_PI[1], PI[0], PI[1])
     with _quiet():
         k = np.round(np.where(pole, 0.0, 0.5 * (xlo + xhi)) / PI[0])
         alo = _down_k(np.arctan(zlo)) - TRIG_ABS

@@ -19,7 +19,7 @@ from .contract import HC4Contractor
 from .store import ConstraintStore, Contractor
 
 #: a variable "shrank" when its width fell by more than this fraction
-SHRINK_RATIO = 0.01
+SHRINK_RATIO = 0.1
 
 
 class Propagator:

@@ -1,0 +1,53 @@
+"""The ``equations`` model kind: a system of equations with variable ranges."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .errors import ExpressionError, ModelError
+from .models import Model, check_fields, interval, solve_options
+from .parse import parse_equation
+from .store import ConstraintStore
+
+FIELDS = {"kind", "name", "equations", "variables", "solve"}
+
+
+def load(path: Path, data: dict) -> Model:
+    """Compile an ``equations`` model (see docs/models.md) into a store.
+
+    Raises
+    ------
+    ModelError
+        For an unknown field, a missing or empty table, a bad range, or an
+        equation that does not parse (the message names ``equations[k]``).
+    """
+    file = str(path)
+    check_fields(data, FIELDS, file=path)
+    name = data.get("name", path.stem)
+    if not isinstance(name, str):
+        raise ModelError("expected a string", file=file, field="name")
+    variables = data.get("variables")
+    if not isinstance(variables, dict) or not variables:
+        raise ModelError("missing or empty [variables] table", file=file, field="variables")
+    equations = data.get("equations")
+    if not isinstance(equations, list) or not equations:
+        raise ModelError("missing or empty list of equations", file=file, field="equations")
+    store = ConstraintStore(name=name)
+    for var, rng in variables.items():
+        if var in ("pi",) or not var.isidentifier():
+            raise ModelError(f"{var!r} cannot name a variable", file=file, field=f"variables.{var}")
+        lo, hi = interval(rng, file=path, field=f"variables.{var}")
+        store.add_variable(var, lo, hi)
+    symbols = {v.name: v.symbol for v in store.variables}
+    for k, text in enumerate(equations):
+        where = f"equations[{k}]"
+        try:
+            expr = parse_equation(text, symbols)
+        except ExpressionError as exc:
+            raise ModelError(exc.message, file=file, field=where) from None
+        if not expr.free_symbols:
+            if expr == 0:
+                continue  # an identity such as "1 = 1"
+        store.add_equation(expr, name=where, source=str(text))
+    return Model(name=name, kind="equations", path=path, store=store,
+                 solve_options=solve_options(data, file=path))

@@ -1,0 +1,348 @@
+"""Branch-and-prune: contraction to a fixpoint, optional bisection, certified clusters.
+
+The loop works on batches of boxes (numpy arrays ``(B, n)``): each batch is
+contracted by the propagator (HC4 on every equation and the store's own
+contractors, to a fixpoint) and, for square systems, by interval Krawczyk
+steps; boxes proved empty are dropped, boxes narrower than ``epsilon`` (or
+certified and converged) are solutions, the others are bisected. No step
+removes a true solution: every zero inside the initial box ends in a solution
+box or, when a limit stops the run, in an unfinished box.
+
+Solution boxes that touch or overlap form one cluster; a cluster whose hull the
+Krawczyk test certifies holds exactly one solution.
+"""
+
+from __future__ import annotations
+
+import enum
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from . import interval as I
+from .contract import Krawczyk
+from .propagate import Propagator
+from .store import ConstraintStore, box_to_lists
+
+#: boxes contracted together in one batch
+BATCH = 256
+#: Krawczyk steps on a box that is already certified, to converge it below epsilon
+NEWTON_STEPS = 8
+#: a bisection splits a variable at this fraction of its width (not 1/2, so that
+#: symmetric problems do not put their roots on the cut)
+SPLIT = 0.4551
+
+
+class Status(enum.Enum):
+    """How a run ended."""
+
+    SOLVED = "solved"            #: every box processed; at least one solution box
+    INFEASIBLE = "infeasible"    #: every box was discarded: proved, no solution in the initial box
+    LIMIT = "limit"              #: stopped by --max-boxes or --timeout; unfinished boxes remain
+
+    @property
+    def exit_code(self) -> int:
+        return {Status.SOLVED: 0, Status.INFEASIBLE: 1, Status.LIMIT: 3}[self]
+
+
+@dataclass
+class Cluster:
+    """Solution boxes that touch or overlap: their hull and how many they are."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+    boxes: int
+    certified: bool
+    members: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list, repr=False)
+
+    def contains(self, point) -> bool:
+        point = np.asarray(point, dtype=float)
+        return bool(np.all(self.lo <= point) and np.all(point <= self.hi))
+
+    def to_json(self) -> dict:
+        return {"box": box_to_lists(self.lo, self.hi), "boxes": self.boxes, "certified": self.certified}
+
+
+@dataclass
+class SolveResult:
+    """The outcome of :func:`solve`."""
+
+    status: Status
+    variables: list[str]
+    solutions: list[Cluster]
+    unfinished: list[tuple[np.ndarray, np.ndarray]]
+    stats: dict
+    bisect: bool
+    epsilon: float
+
+    def to_json(self, model_name: str) -> dict:
+        """The ``cuik solve --json`` document of the CLI contract."""
+        return {
+            "model": model_name,
+            "bisect": self.bisect,
+            "epsilon": self.epsilon,
+            "status": self.status.value,
+            "variables": list(self.variables),
+            "solutions": [c.to_json() for c in self.solutions],
+            "unfinished": [box_to_lists(lo, hi) for lo, hi in self.unfinished],
+            "stats": dict(self.stats),
+        }
+
+
+def _bisection_scores(lo, hi, jac):
+    """Which variable to split: *smear-sum-relative* where the Jacobian is finite,
+    else the widest variable.
+
+    ``score_j = Σ_i |J_ij| w_j / Σ_k |J_ik| w_k`` with ``|J_ij|`` the magnitude of
+    the interval derivative and ``w`` the widths (Kearfott's smear heuristic).
+    """
+    w = hi - lo
+    scores = np.where(np.isfinite(w), w, 1e300)
+    if jac is not None:
+        jl, jh = jac
+        mag = np.maximum(np.abs(jl), np.abs(jh))
+        with np.errstate(all="ignore"):
+            smear = mag * w[:, None, :]
+            rel = smear / smear.sum(axis=2, keepdims=True)
+            s = np.nansum(rel, axis=1)
+        good = np.isfinite(s).all(axis=1) & (s.sum(axis=1) > 0) & np.isfinite(w).all(axis=1)
+        # never split a variable already below the resolution when others are not
+        s = np.where(w > 0, s, -1.0)
+        scores = np.where(good[:, None], s, scores)
+    return scores
+
+
+def _clusters(boxes_lo, boxes_hi, certified):
+    """Group boxes that touch or overlap (union-find on pairwise intersection)."""
+    S = len(boxes_lo)
+    parent = list(range(S))
+
+    def find(a):
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    if S:
+        L = np.array(boxes_lo)
+        H = np.array(boxes_hi)
+        for i in range(S):
+            touch = np.all((L[i] <= H[i + 1:]) & (L[i + 1:] <= H[i]), axis=1)
+            for j in np.nonzero(touch)[0] + i + 1:
+                ra, rb = find(i), find(int(j))
+                if ra != rb:
+                    parent[rb] = ra
+    groups: dict[int, list[int]] = {}
+    for i in range(S):
+        groups.setdefault(find(i), []).append(i)
+    return list(groups.values())
+
+
+def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
+          max_boxes: int | None = None, timeout: float | None = None,
+          batch: int = BATCH, progress: Callable[[dict], None] | None = None,
+          initial: tuple[np.ndarray, np.ndarray] | None = None) -> SolveResult:
+    """Branch-and-prune on the store.
+
+    Parameters
+    ----------
+    store : ConstraintStore
+        Variables, equations and contractors.
+    epsilon : float
+        A box narrower than this in every variable is a solution box.
+    bisect : bool
+        Without bisection the answer is the pruned initial box (at most one solution).
+    max_boxes, timeout : optional
+        Limits: when one is reached, the boxes not yet processed are reported as
+        unfinished (never dropped) and the status is :attr:`Status.LIMIT`.
+    batch : int
+        Boxes contracted together.
+    progress : callable, optional
+        Called about once a second with the statistics so far.
+    initial : pair of arrays, optional
+        A start box other than the store's domains.
+
+    Returns
+    -------
+    SolveResult
+    """
+    t0 = time.perf_counter()
+    names = store.names
+    n = len(names)
+    prop = Propagator.from_store(store)
+    newton = None
+    if store.is_square():
+        newton = Krawczyk([e.expr for e in store.primary_equations()], store.symbols)
+    lo0, hi0 = initial if initial is not None else store.initial_box()
+    stack_lo = [np.asarray(lo0, dtype=float)[None]]
+    stack_hi = [np.asarray(hi0, dtype=float)[None]]
+    pending = 1
+    sol_lo, sol_hi, sol_cert = [], [], []
+    stats = {"boxes_processed": 0, "bisections": 0, "empty_boxes": 0, "solution_boxes": 0,
+             "certified_boxes": 0, "seconds": 0.0}
+    last_report = t0
+    stopped = False
+
+    while pending:
+        if (max_boxes is not None and stats["boxes_processed"] >= max_boxes) or \
+                (timeout is not None and time.perf_counter() - t0 >= timeout):
+            stopped = True
+            break
+        # take the newest boxes (depth-first keeps the stack small)
+        take = batch if max_boxes is None else max(1, min(batch, max_boxes - stats["boxes_processed"]))
+        parts_lo, parts_hi, got = [], [], 0
+        while stack_lo and got < take:
+            blo, bhi = stack_lo.pop(), stack_hi.pop()
+            need = take - got
+            if len(blo) > need:
+                stack_lo.append(blo[:-need])
+                stack_hi.append(bhi[:-need])
+                blo, bhi = blo[-need:], bhi[-need:]
+            parts_lo.append(blo)
+            parts_hi.append(bhi)
+            got += len(blo)
+        pending -= got
+        lo = np.concatenate(parts_lo).copy()
+        hi = np.concatenate(parts_hi).copy()
+        stats["boxes_processed"] += got
+
+        lo, hi, certified, jac = _contract(prop, newton, lo, hi, epsilon)
+        alive = ~np.any(lo > hi, axis=1) & ~np.any(np.isnan(lo) | np.isnan(hi), axis=1)
+        stats["empty_boxes"] += int((~alive).sum())
+        lo, hi, certified = lo[alive], hi[alive], certified[alive]
+        if jac is not None:
+            jac = (jac[0][alive], jac[1][alive])
+        if not len(lo):
+            continue
+        w = hi - lo
+        small = np.all(w <= epsilon, axis=1)
+        done = small | (not bisect)
+        if done.any():
+            sol_lo.extend(lo[done])
+            sol_hi.extend(hi[done])
+            sol_cert.extend(certified[done])
+        rest = ~done
+        if rest.any():
+            rlo, rhi = lo[rest], hi[rest]
+            scores = _bisection_scores(rlo, rhi, None if jac is None else (jac[0][rest], jac[1][rest]))
+            # a variable at resolution is never split while another is wider than epsilon
+            scores = np.where((rhi - rlo) > epsilon, scores, -np.inf)
+            var = np.argmax(scores, axis=1)
+            rows = np.arange(len(rlo))
+            a, b = rlo[rows, var], rhi[rows, var]
+            with np.errstate(invalid="ignore", over="ignore"):
+                cut = a + SPLIT * (b - a)
+            cut = np.where(np.isfinite(cut), cut, I.midpoint(a, b))
+            cut = np.clip(cut, a, b)
+            left_hi = rhi.copy()
+            left_hi[rows, var] = cut
+            right_lo = rlo.copy()
+            right_lo[rows, var] = cut
+            stack_lo.append(np.concatenate([right_lo, rlo]))
+            stack_hi.append(np.concatenate([rhi, left_hi]))
+            pending += 2 * len(rlo)
+            stats["bisections"] += len(rlo)
+        now = time.perf_counter()
+        if progress is not None and now - last_report >= 1.0:
+            last_report = now
+            progress({**stats, "pending": pending, "seconds": now - t0})
+
+    unfinished = []
+    if stopped:
+        for blo, bhi in zip(stack_lo, stack_hi):
+            unfinished.extend(zip(blo, bhi))
+    clusters = _make_clusters(sol_lo, sol_hi, sol_cert, newton)
+    stats["solution_boxes"] = len(sol_lo)
+    stats["certified_boxes"] = int(np.sum(sol_cert)) if sol_cert else 0
+    stats["seconds"] = round(time.perf_counter() - t0, 6)
+    if stopped and unfinished:
+        status = Status.LIMIT
+    elif clusters:
+        status = Status.SOLVED
+    else:
+        status = Status.INFEASIBLE
+    return SolveResult(status, names, clusters, unfinished, stats, bisect, epsilon)
+
+
+def _contract(prop: Propagator, newton: Krawczyk | None, lo, hi, epsilon):
+    """Propagate to a fixpoint, then Krawczyk; iterate while Krawczyk helps."""
+    B = lo.shape[0]
+    lo, hi = prop.run(lo, hi)
+    certified = np.zeros(B, dtype=bool)
+    jac = None
+    if newton is None:
+        return lo, hi, certified, jac
+    for step in range(NEWTON_STEPS):
+        alive = ~np.any(lo > hi, axis=1)
+        if not alive.any():
+            break
+        idx = np.nonzero(alive)[0]
+        w_before = hi[idx] - lo[idx]
+        nlo, nhi, cert, j = newton.contract(lo[idx], hi[idx])
+        if jac is None:
+            jac = (np.zeros((B, newton.n, newton.n)), np.zeros((B, newton.n, newton.n)))
+        jac[0][idx], jac[1][idx] = j
+        lo[idx], hi[idx] = nlo, nhi
+        certified[idx] |= cert
+        w_after = nhi - nlo
+        # keep iterating only where Krawczyk contracted a lot (it converges
+        # quadratically on a certified box) and the box is still above epsilon
+        gain = np.all(w_after <= 0.5 * w_before + 1e-300, axis=1) | cert
+        active = gain & ~np.all(w_after <= epsilon, axis=1)
+        if not active.any():
+            break
+        if step == 0:
+            # re-run the propagator on boxes Krawczyk narrowed
+            lo, hi = prop.run(lo, hi)
+    return lo, hi, certified, jac
+
+
+def _certify_hull(newton: Krawczyk, lo, hi):
+    """Try to prove that the box ``[lo, hi]`` (a cluster's hull) holds exactly one zero.
+
+    Contraction often leaves a box so thin that rounding makes ``K(X) ⊂ int X``
+    impossible, so the test runs on an inflated box ``X' ⊇ X``
+    (``X' = m + (1 + δ)(X - m) ± η``, ε-inflation after Rump). If ``K(X') ⊂ int X'``,
+    ``X'`` holds exactly one zero, which lies in ``X' ∩ K(X')``: that box replaces
+    the hull. Every zero of ``X`` is in ``X'``, hence in the new box: nothing is lost.
+    """
+    m = I.midpoint(lo, hi)
+    for delta, eta in ((0.0, 0.0), (0.1, 1e-12), (1.0, 1e-10), (10.0, 1e-8)):
+        r = 0.5 * (hi - lo) * (1 + delta) + eta * (1.0 + np.abs(m))
+        xlo, xhi = I.down(np.minimum(lo, m - r)), I.up(np.maximum(hi, m + r))
+        klo, khi, cert, _ = newton.contract(xlo[None].copy(), xhi[None].copy())
+        if cert[0]:
+            return klo[0], khi[0], True
+    return lo, hi, False
+
+
+def _make_clusters(sol_lo, sol_hi, sol_cert, newton):
+    groups = _clusters(sol_lo, sol_hi, sol_cert)
+    clusters = []
+    for g in groups:
+        glo = np.min([sol_lo[i] for i in g], axis=0)
+        ghi = np.max([sol_hi[i] for i in g], axis=0)
+        certified = False
+        if newton is not None:
+            if len(g) == 1 and sol_cert[g[0]]:
+                certified = True
+            else:
+                glo, ghi, certified = _certify_hull(newton, glo, ghi)
+        clusters.append(Cluster(glo, ghi, len(g), certified,
+                                [(sol_lo[i], sol_hi[i]) for i in g]))
+    clusters.sort(key=lambda c: tuple(c.lo))
+    return clusters
+
+
+def progress_printer(stream=sys.stderr):
+    """A ``progress`` callback that rewrites one status line on a terminal."""
+
+    def report(s):
+        stream.write(f"\r  {s['boxes_processed']} boxes, {s['pending']} pending, "
+                     f"{s['solution_boxes'] if 'solution_boxes' in s else 0} solutions, {s['seconds']:.1f} s ")
+        stream.flush()
+
+    return report
