@@ -174,19 +174,109 @@ def _constant_matrix(c: np.ndarray) -> sp.Matrix:
     return sp.Matrix(4, 4, [entry(float(v)) for v in c.ravel()])
 
 
+_PLANE = {"x": (1, 2), "y": (2, 0), "z": (0, 1)}
+
+
+def _rotate_constant(axis: str, phi, v):
+    """``Rk(φ) · v`` for a constant vector ``v``, each component with one occurrence of φ.
+
+    In the plane ``(i, j)`` of axis ``k``: ``w_i = r cos(φ + γ)``, ``w_j = r sin(φ + γ)``
+    with ``r = |(v_i, v_j)|``, ``γ = atan2(v_j, v_i)``; ``w_k = v_k``.
+    """
+    i, j = _PLANE[axis]
+    w = [sp.Float(x) if x not in (0.0, 1.0, -1.0) else sp.Integer(int(x)) for x in v]
+    vi, vj = float(v[i]), float(v[j])
+    if vi == 0.0 and vj == 0.0:
+        return w
+    if vj == 0.0:
+        w[i], w[j] = sp.Float(vi) * sp.cos(phi), sp.Float(vi) * sp.sin(phi)
+    elif vi == 0.0:
+        w[i], w[j] = -sp.Float(vj) * sp.sin(phi), sp.Float(vj) * sp.cos(phi)
+    else:
+        r, g = math.hypot(vi, vj), math.atan2(vj, vi)
+        w[i], w[j] = sp.Float(r) * sp.cos(phi + sp.Float(g)), sp.Float(r) * sp.sin(phi + sp.Float(g))
+    return w
+
+
+def _axis_of(c: np.ndarray) -> tuple[str, float] | None:
+    """``(axis, angle)`` when the rotation of ``c`` is about one coordinate axis, else None."""
+    r = c[:3, :3]
+    for k, name in enumerate("xyz"):
+        if r[k, k] == 1.0:
+            i, j = _PLANE[name]
+            return name, math.atan2(r[j, i], r[i, i])
+    return None
+
+
 def chain_matrix(chain: Sequence[Elementary], symbols: dict[str, sp.Symbol]) -> sp.Matrix:
     """The 4×4 product ``E1 · E2 · … · Ek`` (the identity for an empty chain).
 
     Runs of constant transforms are first multiplied in floats (entries within
-    :data:`SNAP` of 0 or ±1 snapped), so that every entry of the result is a
-    short sum over the variable transforms only.
+    :data:`SNAP` of 0 or ±1 snapped). Rotations about one axis are then kept as
+    a pending ``Rk(φ)`` with φ an unexpanded angle sum, for as long as only
+    translations and rotations about the same axis follow: the product is
+    ``[R · Rk(φ), t]`` and a translation ``v`` adds ``R · (Rk(φ) v)``, written
+    with one occurrence of φ per component (see :func:`_rotate_constant`). So
+    ``Rz(θ2) Tx(a) Rz(θ3)`` gives ``cos(θ2 + θ3)``, never its expansion: few
+    occurrences of each variable, hence tight forward-backward contraction.
     """
-    m = sp.eye(4)
+    rot = sp.eye(3)
+    t = sp.zeros(3, 1)
+    pending: list = [None, sp.Integer(0)]  # axis, angle
+
+    def flush():
+        axis, phi = pending
+        if axis is not None:
+            m = sp.eye(3)
+            i, j = _PLANE[axis]
+            c, s_ = sp.cos(phi), sp.sin(phi)
+            m[i, i], m[i, j], m[j, i], m[j, j] = c, -s_, s_, c
+            pending[0], pending[1] = None, sp.Integer(0)
+            return rot * m
+        return rot
+
+    def add_translation(v):
+        axis, phi = pending
+        w = _rotate_constant(axis, phi, v) if axis is not None else \
+            [sp.Float(x) if x not in (0.0, 1.0, -1.0) else sp.Integer(int(x)) for x in v]
+        return t + rot * sp.Matrix(w)
+
     for item in _folded(chain):
         if isinstance(item, Elementary):
-            m = m * elementary_matrix(item, symbols)
+            p = item.parameter(symbols)
+            axis = item.kind[1]
+            if item.kind[0] == "R":
+                if pending[0] not in (None, axis):
+                    rot = flush()
+                pending[0], pending[1] = axis, pending[1] + p
+            else:
+                k = "xyz".index(axis)
+                if pending[0] is None or pending[0] == axis:
+                    t = t + p * rot[:, k]
+                else:
+                    i, j = _PLANE[pending[0]]
+                    col = [sp.Integer(0)] * 3
+                    col[k] = sp.Integer(1)
+                    phi = pending[1]
+                    if k == i:
+                        col[i], col[j] = sp.cos(phi), sp.sin(phi)
+                    else:  # k == j
+                        col[i], col[j] = -sp.sin(phi), sp.cos(phi)
+                    t = t + p * (rot * sp.Matrix(col))
         else:
-            m = m * _constant_matrix(item)
+            c = item
+            if np.any(c[:3, 3] != 0.0):
+                t = add_translation(c[:3, 3])
+            if not np.array_equal(c[:3, :3], np.eye(3)):
+                about = _axis_of(c)
+                if about is not None and pending[0] in (None, about[0]):
+                    pending[0], pending[1] = about[0], pending[1] + sp.Float(about[1])
+                else:
+                    rot = flush() * _constant_matrix(c)[:3, :3]
+    rot = flush()
+    m = sp.eye(4)
+    m[:3, :3] = rot
+    m[:3, 3] = t
     return m
 
 

@@ -145,7 +145,11 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
             raise ModelError(f"{jname!r} is {kind}; [fixed] holds movable joints", file=f, field=f"fixed.{jname}")
         number(value, file=path, field=f"fixed.{jname}")
 
-    root = robot.base_link
+    children = {j.child for j in joints}
+    roots = sorted(lk for lk in links if lk not in children)
+    if len(roots) != 1:
+        raise ModelError(f"the URDF's links must form one tree, found roots {roots}", file=f, field="urdf")
+    root = roots[0]
     store = ConstraintStore(name=name)
     graph = KinematicGraph(root)
     mech = Mechanism(name=name, graph=graph, store=store)

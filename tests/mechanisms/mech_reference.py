@@ -191,3 +191,57 @@ def puma_ik(target, tool=PUMA_TOOL) -> list[np.ndarray]:
                 th6 = math.atan2(m[2, 1] / sb, -m[2, 0] / sb)
                 out.append(wrap([th1, th2, th3, th4, -b, th6]))
     return out
+
+
+def watt(theta2=0.7):
+    """Assembly modes of models/linkages/watt-six-bar.toml: ``(A, B, O4, C, D, O6)``.
+
+    Loop 1: circles ``|B - A| = 3.5``, ``|B - O4| = 3`` (O4 = (4, 0)); the rocker's
+    frame sits at O4 with its x axis toward B, its point C at (1.5, 1.5).
+    Loop 2: circles ``|D - C| = 4``, ``|D - O6| = 3`` (O6 = (7, 3)).
+    """
+    pa = 1.5 * np.array([math.cos(theta2), math.sin(theta2)])
+    o4, o6 = np.array([4.0, 0.0]), np.array([7.0, 3.0])
+    out = []
+    for pb in circles(pa, 3.5, o4, 3.0):
+        phc, phr = ang(pb - pa), ang(pb - o4)
+        rr = np.array([[math.cos(phr), -math.sin(phr)], [math.sin(phr), math.cos(phr)]])
+        pc = o4 + rr @ np.array([1.5, 1.5])
+        for pd in circles(pc, 4.0, o6, 3.0):
+            ph5, ph6 = ang(pd - pc), ang(o6 - pd)
+            out.append(wrap([phc - theta2, phr - phc, phr, ph5 - phr, ph6 - ph5, -ph6]))
+    return out
+
+
+def planar_3r_ik(x, y, phi, l1=1.0, l2=0.8, l3=0.5):
+    """Both inverse-kinematics solutions of the planar 3R arm ``(q1, q2, q3)``."""
+    wx, wy = x - l3 * math.cos(phi), y - l3 * math.sin(phi)
+    c2 = (wx * wx + wy * wy - l1 * l1 - l2 * l2) / (2 * l1 * l2)
+    out = []
+    for s in (1, -1):
+        q2 = s * math.acos(c2)
+        q1 = math.atan2(wy, wx) - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2))
+        out.append(wrap([q1, q2, phi - q1 - q2]))
+    return out
+
+
+def rpr3_joint_angles(t, psi, base, platform, rho):
+    """The joint form ``(A1, B1, A2, B2, A3, B3)`` of a 3-RPR pose ``(t, ψ)``.
+
+    ``A_i`` is the absolute angle of leg i, ``B_i = ψ - A_i`` (relative angles).
+    """
+    A = np.asarray(base, float)
+    P = np.asarray(platform, float)
+    b1 = A[0] + rho[0] * np.array([math.cos(t), math.sin(t)])
+    rot2 = np.array([[math.cos(psi), -math.sin(psi)], [math.sin(psi), math.cos(psi)]])
+    out = []
+    for i in range(3):
+        bi = b1 + rot2 @ P[i]
+        leg = ang(bi - A[i])
+        out += [leg, psi - leg]
+    return wrap(out)
+
+
+def rpy_matrix(xyz, rpy) -> np.ndarray:
+    """The 4×4 pose ``Trans(xyz) · Rz(y) Ry(p) Rx(r)``."""
+    return trans(*xyz) @ rot("z", rpy[2]) @ rot("y", rpy[1]) @ rot("x", rpy[0])
