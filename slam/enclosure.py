@@ -1,0 +1,184 @@
+"""Enclosures of poses and landmarks in the frame of pose 1.
+
+The pose of a frame ``F`` is the product of the links along a path from pose 1
+to ``F`` (section II of the paper): ``P_F = L_{1,2} ⋯ L_{k,F}``, each link with
+its contracted ranges. Several paths give several enclosures of the same pose,
+and their intersection (modulo 2π in θ) is one too. We use the path of least
+error (Dijkstra, the weight of a link being ``w_x + w_y + w_θ·max(1, |t|)``,
+its widths and its length), the path in the expansion tree, and an optional
+sweep that intersects every frame with its neighbours' boxes moved along their
+links.
+"""
+
+from __future__ import annotations
+
+import math
+
+import networkx as nx
+import numpy as np
+
+from cuik import interval as iv
+from cuik.kinematics import Elementary, inverse
+from cuik.planar import _prefixes_reduced, _transforms_plain, intersect_mod_2pi, rotate, shift_2pi
+
+from .online import LinkRecord, SlamSession, landmark_frame, pose_frame
+
+Box = tuple[np.ndarray, np.ndarray]  # lo, hi of (x, y, θ)
+
+
+def _link_chain(rec: LinkRecord, forward: bool):
+    e = (Elementary("Tx", rec.cols[0]), Elementary("Ty", rec.cols[1]), Elementary("Rz", rec.cols[2]))
+    return e if forward else inverse(e)
+
+
+def path_product(session: SlamSession, steps: list[tuple[LinkRecord, bool]]) -> Box:
+    """The interval pose ``L_1 ⋯ L_m`` of a path (links with their directions),
+    in the session's arithmetic (``(θ, x, y)`` or plain 3×3 matrices)."""
+    chain = [e for rec, fw in steps for e in _link_chain(rec, fw)]
+    if not chain:
+        return np.zeros(3), np.zeros(3)
+    code = {"Tx": 0, "Ty": 1, "Rz": 2}
+    kind = np.array([code[e.kind] for e in chain])
+    cols = np.array([e.value for e in chain])
+    sign = np.array([e.sign for e in chain])[:, None]
+    a, b = session.lo[0, cols][:, None], session.hi[0, cols][:, None]
+    vlo, vhi = np.where(sign > 0, a, -b), np.where(sign > 0, b, -a)
+    if session.reduction:
+        tl, th, xl, xh, yl, yh = (p[-1, 0] for p in _prefixes_reduced(kind, vlo, vhi))
+    else:
+        pre, _ = _transforms_plain_prefix(kind, vlo, vhi)
+        tl, th, xl, xh, yl, yh = pre
+    return np.array([xl, yl, tl]), np.array([xh, yh, th])
+
+
+def _transforms_plain_prefix(kind, vlo, vhi):
+    pre, suf = _transforms_plain(kind, vlo, vhi)
+    return tuple(float(pre[i][-1, 0]) for i in (0, 1, 10, 11, 12, 13)), None
+
+
+def _weight(session: SlamSession, rec: LinkRecord) -> float:
+    lo, hi = session.link_box(rec)
+    w = hi - lo
+    length = math.hypot(0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]))
+    return float(w[0] + w[1] + w[2] * max(1.0, length))
+
+
+def map_graph(session: SlamSession) -> nx.MultiGraph:
+    """The accepted links as an undirected multigraph weighted by their error."""
+    g = nx.MultiGraph()
+    g.add_node(pose_frame(1))
+    for rec in session.links:
+        g.add_edge(rec.source, rec.target, rec=rec, weight=_weight(session, rec))
+    return g
+
+
+def _centre_angle(lo: np.ndarray, hi: np.ndarray) -> Box:
+    """Shift θ by a multiple of 2π so that its centre lies in (-π, π]."""
+    c = 0.5 * (lo[2] + hi[2])
+    k = -math.floor((c + math.pi) / (2 * math.pi))
+    if k:
+        tl, th = shift_2pi(np.array([lo[2]]), np.array([hi[2]]), k)
+        lo, hi = lo.copy(), hi.copy()
+        lo[2], hi[2] = tl[0], th[0]
+    return lo, hi
+
+
+def _intersect(a: Box, b: Box) -> Box:
+    lo, hi = np.maximum(a[0], b[0]), np.minimum(a[1], b[1])
+    tl, th = intersect_mod_2pi(np.array([a[0][2]]), np.array([a[1][2]]), np.array([b[0][2]]),
+                               np.array([b[1][2]]))
+    lo[2], hi[2] = tl[0], th[0]
+    return lo, hi
+
+
+def _tree_steps(session: SlamSession, frame: str, by_edge: dict[int, LinkRecord]):
+    steps = []
+    for eid, forward in session.graph.path_from_root(frame):
+        rec = by_edge.get(eid)
+        if rec is None:
+            return None
+        steps.append((rec, forward))
+    return steps
+
+
+def _move(box: Box, rec_box: Box, forward: bool) -> Box:
+    """The box of the frame at the other end of a link: ``P·L`` or ``P·L⁻¹``."""
+    (px, py, pt), (qx, qy, qt) = box
+    (lx, ly, lt), (mx, my, mt) = rec_box
+    P = [np.array([v]) for v in (px, qx, py, qy, pt, qt)]
+    L = [np.array([v]) for v in (lx, mx, ly, my, lt, mt)]
+    if forward:
+        rx = rotate(P[4], P[5], L[0], L[1], L[2], L[3])
+        x, y = iv.add(P[0], P[1], rx[0], rx[1]), iv.add(P[2], P[3], rx[2], rx[3])
+        t = iv.add(P[4], P[5], L[4], L[5])
+    else:
+        t = iv.sub(P[4], P[5], L[4], L[5])
+        rx = rotate(t[0], t[1], L[0], L[1], L[2], L[3])
+        x, y = iv.sub(P[0], P[1], rx[0], rx[1]), iv.sub(P[2], P[3], rx[2], rx[3])
+    return (np.array([x[0][0], y[0][0], t[0][0]]), np.array([x[1][0], y[1][0], t[1][0]]))
+
+
+def enclosures(session: SlamSession, *, sweeps: int = 2, tree: bool = True) -> dict[str, Box]:
+    """Boxes ``(lo, hi)`` of ``(x, y, θ)`` for every frame reached from pose 1.
+
+    Keys are frame names (:func:`~slam.online.pose_frame`,
+    :func:`~slam.online.landmark_frame`). θ is shifted so that its centre lies
+    in (-π, π]; the true angle lies in the box modulo 2π.
+
+    Notes
+    -----
+    Cost: one Dijkstra over the map (``O(E log V)``) and one product per frame
+    along its path (``O(depth)``), plus ``sweeps`` passes over the links.
+    """
+    g = map_graph(session)
+    root = pose_frame(1)
+    dist, paths = nx.single_source_dijkstra(g, root, weight="weight")
+    by_edge = {r.edge: r for r in session.links}
+    boxes: dict[str, Box] = {}
+    for frame, nodes in paths.items():
+        steps = []
+        for a, b in zip(nodes[:-1], nodes[1:]):
+            data = min(g.get_edge_data(a, b).values(), key=lambda d: d["weight"])
+            rec = data["rec"]
+            steps.append((rec, rec.source == a))
+        box = path_product(session, steps)
+        if tree and frame in session.graph.depth:
+            ts = _tree_steps(session, frame, by_edge)
+            if ts is not None and ts != steps:
+                box = _intersect(box, path_product(session, ts))
+        boxes[frame] = box
+    if session.reduction:
+        for _ in range(sweeps):
+            for rec in session.links:
+                if rec.source in boxes and rec.target in boxes:
+                    lb = session.link_box(rec)
+                    if rec.target != root:
+                        boxes[rec.target] = _intersect(boxes[rec.target], _move(boxes[rec.source], lb, True))
+                    if rec.source != root:
+                        boxes[rec.source] = _intersect(boxes[rec.source], _move(boxes[rec.target], lb, False))
+    return {f: _centre_angle(*b) for f, b in boxes.items()}
+
+
+def report(session: SlamSession, **options) -> tuple[list[tuple[str, Box]], list[tuple[str, Box]]]:
+    """``(poses, landmarks)``: lists of ``(name, box)`` in the scenario's names."""
+    boxes = enclosures(session, **options)
+    poses = [(str(k), boxes[pose_frame(k)]) for k in range(1, session.steps + 1) if pose_frame(k) in boxes]
+    lms = []
+    seen = []
+    for rec in session.links:
+        if rec.landmark is not None and rec.landmark not in seen:
+            seen.append(rec.landmark)
+    for name in seen:
+        if landmark_frame(name) in boxes:
+            lms.append((name, boxes[landmark_frame(name)]))
+    return poses, lms
+
+
+def contains(box: Box, truth, tol: float = 0.0) -> bool:
+    """True when the true ``(x, y, θ)`` lies in the box (θ modulo 2π)."""
+    lo, hi = box
+    x, y, t = truth
+    if not (lo[0] - tol <= x <= hi[0] + tol and lo[1] - tol <= y <= hi[1] + tol):
+        return False
+    k = round((0.5 * (lo[2] + hi[2]) - t) / (2 * math.pi))
+    return any(lo[2] - tol <= t + j * 2 * math.pi <= hi[2] + tol for j in (k - 1, k, k + 1))
