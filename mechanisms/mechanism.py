@@ -42,6 +42,8 @@ class Mechanism:
     store: ConstraintStore
     joints: list[Joint] = field(default_factory=list)
     anchors: dict[str, list[np.ndarray]] = field(default_factory=dict)
+    #: the tree forward kinematics follows (an URDF's own joints); default :attr:`graph`'s
+    fk_graph: KinematicGraph | None = None
 
     # -- structure -------------------------------------------------------------
     @property
@@ -62,14 +64,16 @@ class Mechanism:
     def frames(self, x: Sequence[float]) -> dict[str, np.ndarray]:
         """The 4×4 pose of every frame in the root frame at configuration ``x``.
 
-        ``T_f = Π_{steps root ⇝ f} L_e^{±1}`` along the expansion tree.
+        ``T_f = Π_{steps root ⇝ f} L_e^{±1}`` along the tree of :attr:`fk_graph`
+        (forward kinematics of an URDF's open chain), else the expansion tree.
         """
         values = self.values(x)
+        graph = self.fk_graph or self.graph
         out = {}
-        for frame in self.graph.depth:
+        for frame in graph.depth:
             m = np.eye(4)
-            for eid, forward in self.graph.path_from_root(frame):
-                lk = self.graph.edges[eid].link
+            for eid, forward in graph.path_from_root(frame):
+                lk = graph.edges[eid].link
                 m = m @ chain_transform(lk if forward else inverse(lk), values)
             out[frame] = m
         return out

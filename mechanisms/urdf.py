@@ -152,7 +152,7 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
     root = roots[0]
     store = ConstraintStore(name=name)
     graph = KinematicGraph(root)
-    mech = Mechanism(name=name, graph=graph, store=store)
+    mech = Mechanism(name=name, graph=graph, store=store, fk_graph=KinematicGraph(root))
     anchors: dict[str, list[np.ndarray]] = {lk: [np.zeros(3)] for lk in links}
 
     def unknown(jname: str, kind: str, lo: float, hi: float, field: str) -> str | float:
@@ -196,6 +196,7 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
             q = unknown(j.name, "length", lo, hi, field=f"urdf: joint {j.name}")
             chain += motion_chain("T", axis, q)
         graph.add_link(j.parent, j.child, tuple(chain), name=j.name)
+        mech.fk_graph.add_link(j.parent, j.child, tuple(chain), name=j.name)
         anchors.setdefault(j.parent, []).append(np.array(xyz))
 
     for k, c in enumerate(closures):
@@ -264,6 +265,7 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
             raise ModelError(f"type must be 'pose' or 'joint', got {ctype!r}", file=f, field=f"{where}.type")
 
     graph.rebuild_tree()
+    mech.fk_graph.rebuild_tree()
     loose = graph.unreachable()
     if loose:
         raise ModelError(f"link {loose[0]!r} is not connected to the root {root!r}", file=f, field="urdf")
