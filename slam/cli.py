@@ -1,0 +1,137 @@
+"""``cuik slam`` and ``cuik simulate``: the SLAM front end's commands.
+
+The lead's :mod:`cuik.cli` adds the common flags (``--json``, ``--epsilon``,
+``--no-bisect``, ``--max-boxes``, ``--timeout``) and calls these functions.
+SLAM never bisects, so ``--epsilon``, ``--no-bisect`` and ``--max-boxes`` change
+nothing; ``--timeout`` stops between steps (exit 3, the boxes of the steps done).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+from cuik.errors import CuikInputError
+
+EXIT_OK, EXIT_LIMIT = 0, 3
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return v
+
+
+def configure_slam_parser(parser: argparse.ArgumentParser) -> None:
+    """The flags of ``cuik slam`` that only SLAM has."""
+    parser.add_argument("--no-landmarks", action="store_true", help="odometry only")
+    parser.add_argument("--no-reduction", action="store_true",
+                        help="plain interval arithmetic, without the paper's overestimation reductions")
+    parser.add_argument("--steps", type=_positive_int, metavar="K", help="the first K steps only")
+    parser.add_argument("--plot", metavar="FILE", help="draw the boxes (.png or .svg)")
+
+
+def configure_simulate_parser(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``cuik simulate``."""
+    from .simulate import PRESETS
+    parser.add_argument("preset", help=f"one of: {', '.join(PRESETS)}")
+    parser.add_argument("--seed", type=int, default=1, help="seed of the measurement errors (default 1)")
+    parser.add_argument("--out", metavar="FILE", help="write the scenario here (default: stdout)")
+
+
+def _interval(lo, hi, i):
+    return [float(lo[i]), float(hi[i])]
+
+
+def _entry(name, box):
+    lo, hi = box
+    return {"name": name, "x": _interval(lo, hi, 0), "y": _interval(lo, hi, 1), "theta": _interval(lo, hi, 2)}
+
+
+def _row(name, box, truth):
+    from .enclosure import contains
+    lo, hi = box
+    c = [(a + b) / 2 for a, b in zip(lo, hi)]
+    h = [(b - a) / 2 for a, b in zip(lo, hi)]
+    inside = "-" if truth is None else ("yes" if contains(box, truth) else "NO")
+    return (f"{name:>12} {c[0]:10.4f} {c[1]:10.4f} {c[2]:9.4f}   ±{h[0]:<9.4f} ±{h[1]:<9.4f} "
+            f"±{h[2]:<8.5f} {inside}")
+
+
+def run_slam(args) -> int:
+    """Run a scenario step by step and print (or ``--json``) every enclosure."""
+    from .enclosure import report
+    from .online import SlamSession
+    from .scenario import read_scenario
+    if args.plot and Path(args.plot).suffix.lower() not in (".png", ".svg"):
+        raise CuikInputError(f"a plot is a .png or .svg file, got {args.plot!r}", field="--plot")
+    scenario = read_scenario(args.model)
+    t0 = time.perf_counter()
+    session = SlamSession(name=scenario.name, reduction=not args.no_reduction,
+                          landmarks=not args.no_landmarks)
+    todo = scenario.steps[: args.steps or len(scenario.steps)]
+    status = EXIT_OK
+    timeout = getattr(args, "timeout", None)
+    for st in todo:
+        if timeout is not None and time.perf_counter() - t0 > timeout:
+            status = EXIT_LIMIT
+            break
+        session.add_step(st, noise=scenario.odometry_noise)
+    poses, lms = report(session)
+    seconds = time.perf_counter() - t0
+    truth = scenario.truth
+    if args.json:
+        doc = {"scenario": scenario.name, "steps": session.steps,
+               "poses": [_entry(n, b) for n, b in poses],
+               "landmarks": [_entry(n, b) for n, b in lms],
+               "rejected": session.rejected,
+               "stats": {"cycles": session.cycles, "seconds": round(seconds, 6),
+                         "contractions": session.prop.steps, "reduction": not args.no_reduction,
+                         "landmarks": not args.no_landmarks, "complete": status == EXIT_OK}}
+        print(json.dumps(doc))
+    else:
+        print(f"scenario {scenario.name}: {session.steps} steps, {session.cycles} cycles, "
+              f"{'reduced' if not args.no_reduction else 'plain'} arithmetic, "
+              f"{'with' if not args.no_landmarks else 'without'} landmarks, {seconds:.3f} s")
+        head = f"{'frame':>12} {'x':>10} {'y':>10} {'theta':>9}   {'half-widths':<31} truth inside"
+        print(head)
+        for n, b in poses:
+            print(_row(n, b, truth.poses[int(n) - 1] if truth else None))
+        for n, b in lms:
+            print(_row(n, b, truth.landmarks.get(n) if truth else None))
+        for r in session.rejected:
+            print(f"rejected: step {r['step']}, landmark {r['landmark']}: {r['reason']}")
+        if status == EXIT_LIMIT:
+            print(f"stopped by --timeout after {session.steps} of {len(todo)} steps")
+    if args.plot:
+        from .plot import draw
+        sub = truth
+        if truth is not None:
+            from .scenario import Truth
+            seen = {n for n, _ in lms}
+            sub = Truth(truth.poses[: session.steps], {k: v for k, v in truth.landmarks.items() if k in seen})
+        draw([(poses, lms)], args.plot, truth=sub, title=f"{scenario.name}: {session.steps} steps")
+    return status
+
+
+def run_simulate(args) -> int:
+    """Write the scenario of a preset with ground truth."""
+    from .scenario import to_toml
+    from .simulate import simulate
+    text = to_toml(simulate(args.preset, args.seed))
+    if args.out:
+        try:
+            Path(args.out).write_text(text, encoding="utf-8")
+        except OSError as exc:
+            raise CuikInputError(f"cannot write: {exc}", file=args.out) from None
+    else:
+        sys.stdout.write(text)
+    return EXIT_OK
