@@ -156,6 +156,8 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
         nxg.add_edge(a, b, key=jname)
         anchors.setdefault(a, []).append(np.array([pa[0], pa[1], 0.0]))
         anchors.setdefault(b, []).append(np.array([pb[0], pb[1], 0.0]))
+        if jtype == "prismatic":
+            mech.segments.append((a, np.array([pa[0], pa[1], 0.0]), b, np.array([pb[0], pb[1], 0.0])))
 
     if ground not in nxg:
         raise ModelError(f"no joint connects the ground {ground!r}", file=f, field="ground")

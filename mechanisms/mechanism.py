@@ -42,6 +42,9 @@ class Mechanism:
     store: ConstraintStore
     joints: list[Joint] = field(default_factory=list)
     anchors: dict[str, list[np.ndarray]] = field(default_factory=dict)
+    #: segments a drawing shows between two bodies, ``(body_a, p_a, body_b, p_b)``
+    #: (a prismatic joint: from its point on one body to its point on the other)
+    segments: list[tuple[str, np.ndarray, str, np.ndarray]] = field(default_factory=list)
     #: the tree forward kinematics follows (an URDF's own joints); default :attr:`graph`'s
     fk_graph: KinematicGraph | None = None
 

@@ -1,0 +1,102 @@
+"""Drawings of a mechanism's solutions (matplotlib, imported only here).
+
+- isolated solutions (assembly modes, inverse-kinematics solutions): one panel
+  per solution, the mechanism drawn at the midpoint of its cluster; planar
+  mechanisms in the plane, spatial ones in 3-D;
+- one degree of freedom left: the cover of the configuration curve, every
+  solution box projected on the plane of the first two unknowns.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .mechanism import Mechanism
+
+
+def _draw_planar(ax, mech: Mechanism, x, title: str) -> None:
+    pts = mech.points(x)
+    ground = mech.graph.root
+    for body, p in pts.items():
+        color = "0.35" if body == ground else "C0"
+        if len(p) >= 3 and body != ground:
+            ax.fill(p[:, 0], p[:, 1], color="C0", alpha=0.15, lw=0)
+        if len(p) >= 2:
+            ring = np.vstack([p, p[:1]]) if len(p) >= 3 else p
+            ax.plot(ring[:, 0], ring[:, 1], color=color, lw=2 if body != ground else 1,
+                    ls="-" if body != ground else "--")
+    frames = mech.frames(x)
+    for a, pa, b, pb in mech.segments:
+        u = (frames[a] @ np.append(pa, 1.0))[:2]
+        v = (frames[b] @ np.append(pb, 1.0))[:2]
+        ax.plot([u[0], v[0]], [u[1], v[1]], color="C1", lw=3, solid_capstyle="round")
+    # joints: where two bodies meet
+    for body, p in pts.items():
+        ax.plot(p[:, 0], p[:, 1], "o", ms=4, mfc="white", mec="k")
+    if ground in pts:
+        g = pts[ground]
+        ax.plot(g[:, 0], g[:, 1], "^", ms=9, color="0.35")
+    ax.set_aspect("equal")
+    ax.set_title(title, fontsize=9)
+    ax.tick_params(labelsize=7)
+
+
+def _draw_spatial(ax, mech: Mechanism, x, title: str) -> None:
+    frames = mech.frames(x)
+    graph = mech.fk_graph or mech.graph
+    for e in graph.edges:
+        if e.source in frames and e.target in frames:
+            a, b = frames[e.source][:3, 3], frames[e.target][:3, 3]
+            ax.plot([a[0], b[0]], [a[1], b[1]], [a[2], b[2]], "-o", color="C0", ms=3, lw=2)
+    ax.set_title(title, fontsize=9)
+    ax.tick_params(labelsize=6)
+
+
+def plot(mech: Mechanism, result, file: str | Path) -> None:
+    """Draw the solutions of ``result`` into ``file`` (``.png`` or ``.svg``)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    sols = list(result.solutions)
+    if mech.dof >= 1 and len(mech.joints) >= 2:
+        fig, ax = plt.subplots(figsize=(6, 5))
+        i, j = 0, 1
+        for k, c in enumerate(sols):
+            for lo, hi in (c.members or [(c.lo, c.hi)]):
+                ax.add_patch(Rectangle((lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j],
+                                       fc=f"C{k % 10}", ec=f"C{k % 10}", alpha=0.5, lw=0.5))
+        for lo, hi in result.unfinished:
+            ax.add_patch(Rectangle((lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j], fc="none", ec="red", lw=0.5))
+        a, b = mech.joints[i], mech.joints[j]
+        ax.set_xlim(max(a.lo, -10 * math.pi), min(a.hi, 10 * math.pi))
+        ax.set_ylim(max(b.lo, -10 * math.pi), min(b.hi, 10 * math.pi))
+        ax.set_xlabel(a.name)
+        ax.set_ylabel(b.name)
+        ax.set_title(f"{mech.name}: cover of the configuration curve "
+                     f"({sum(c.boxes for c in sols)} boxes)", fontsize=10)
+    else:
+        n = max(1, len(sols))
+        cols = min(n, 3)
+        rows = math.ceil(n / cols)
+        kw = {} if mech.planar else {"subplot_kw": {"projection": "3d"}}
+        fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3.8 * rows), squeeze=False, **kw)
+        for k, ax in enumerate(axes.ravel()):
+            if k >= len(sols):
+                ax.set_axis_off()
+                continue
+            c = sols[k]
+            x = (np.asarray(c.lo) + np.asarray(c.hi)) / 2
+            title = f"solution {k + 1}" + (" (certified)" if c.certified else "")
+            (_draw_planar if mech.planar else _draw_spatial)(ax, mech, x, title)
+        if not sols:
+            axes[0, 0].text(0.5, 0.5, "no solution", ha="center", va="center")
+        fig.suptitle(f"{mech.name}: {len(sols)} solution{'s' if len(sols) != 1 else ''}")
+    fig.tight_layout()
+    fig.savefig(str(file))
+    plt.close(fig)
