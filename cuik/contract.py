@@ -190,3 +190,68 @@ class Krawczyk:
         hi = hi.copy()
         lo[idx], hi[idx] = nlo, nhi
         return lo, hi, certified, (jl, jh)
+
+
+class HansenSengupta(Krawczyk):
+    """Preconditioned interval Gauss-Seidel (the Hansen-Sengupta operator).
+
+    With ``C ≈ mid(J(X))⁻¹``, ``A = C·J(X)``, ``b = -C·F(m)`` and ``y = X - m``,
+    every zero satisfies ``A (x - m) ∋ b``; sweeping ``i = 1 … n``::
+
+        y_i ← y_i ∩ (b_i - Σ_{j≠i} A_ij y_j) / A_ii
+
+    (relational division where ``0 ∈ A_ii``) keeps every zero. When every
+    quotient lies in the interior of the old ``y_i`` (and ``0 ∉ A_ii``), ``X``
+    holds exactly one zero (Hansen & Sengupta 1981; Neumaier 1990, Thm 5.1.8).
+    Usually tighter than :class:`Krawczyk`, at the same cost.
+    """
+
+    def contract(self, lo, hi):
+        B, n = lo.shape
+        jl, jh = self.jacobian(lo, hi)
+        m = I.midpoint(lo, hi)
+        fl, fh = self.values(m, m)
+        certified = np.zeros(B, dtype=bool)
+        finite = (np.isfinite(jl).all(axis=(1, 2)) & np.isfinite(jh).all(axis=(1, 2))
+                  & np.isfinite(fl).all(axis=1) & np.isfinite(fh).all(axis=1)
+                  & np.isfinite(lo).all(axis=1) & np.isfinite(hi).all(axis=1))
+        if not finite.any():
+            return lo, hi, certified, (jl, jh)
+        idx = np.nonzero(finite)[0]
+        Jm = 0.5 * (jl[idx] + jh[idx])
+        with np.errstate(all="ignore"):
+            conds = np.linalg.cond(Jm)
+        ok = np.isfinite(conds) & (conds < 1e14)
+        idx = idx[ok]
+        if len(idx) == 0:
+            return lo, hi, certified, (jl, jh)
+        C = np.linalg.inv(Jm[ok])
+        X_lo, X_hi, mm = lo[idx], hi[idx], m[idx]
+        cflo, cfhi = _sum_last(*_point_times_interval(C, fl[idx][:, None, :], fh[idx][:, None, :]))
+        blo, bhi = -cfhi, -cflo                                   # b = -C·F(m)
+        plo, phi = _point_times_interval(C[:, :, :, None], jl[idx][:, None, :, :], jh[idx][:, None, :, :])
+        alo, ahi = _sum_last(np.moveaxis(plo, 2, 3), np.moveaxis(phi, 2, 3))   # A = C·J(X)
+        ylo, yhi = I.sub(X_lo, X_hi, mm, mm)                     # y = X - m
+        inside = np.ones(len(idx), dtype=bool)
+        for i in range(n):
+            slo, shi = blo[:, i], bhi[:, i]
+            for j in range(n):
+                if j != i:
+                    tlo, thi = I.mul(alo[:, i, j], ahi[:, i, j], ylo[:, j], yhi[:, j])
+                    slo, shi = I.sub(slo, shi, tlo, thi)
+            diag_lo, diag_hi = alo[:, i, i], ahi[:, i, i]
+            regular = (diag_lo > 0) | (diag_hi < 0)
+            qlo, qhi = I.div(slo, shi, diag_lo, diag_hi)
+            inside &= regular & (ylo[:, i] < qlo) & (qhi < yhi[:, i])
+            nlo, nhi, _, _ = I.bwd_mul(slo, shi, ylo[:, i], yhi[:, i], diag_lo, diag_hi)
+            ylo[:, i], yhi[:, i] = nlo, nhi
+        nlo, nhi = I.add(ylo, yhi, mm, mm)
+        nlo, nhi = I.intersect(X_lo, X_hi, nlo, nhi)
+        empty = np.any(~(nlo <= nhi), axis=1)
+        nlo[empty] = np.inf
+        nhi[empty] = -np.inf
+        certified[idx] = inside & ~empty
+        lo = lo.copy()
+        hi = hi.copy()
+        lo[idx], hi[idx] = nlo, nhi
+        return lo, hi, certified, (jl, jh)

@@ -23,7 +23,7 @@ from typing import Callable
 import numpy as np
 
 from . import interval as I
-from .contract import Krawczyk
+from .contract import HansenSengupta, Krawczyk
 from .propagate import Propagator
 from .store import ConstraintStore, box_to_lists
 
@@ -34,6 +34,10 @@ NEWTON_STEPS = 8
 #: a bisection splits a variable at this fraction of its width (not 1/2, so that
 #: symmetric problems do not put their roots on the cut)
 SPLIT = 0.4551
+
+
+#: the interval Newton operators, by name
+NEWTON = {"gauss-seidel": HansenSengupta, "krawczyk": Krawczyk}
 
 
 class Status(enum.Enum):
@@ -144,7 +148,8 @@ def _clusters(boxes_lo, boxes_hi, certified):
 def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
           max_boxes: int | None = None, timeout: float | None = None,
           batch: int = BATCH, progress: Callable[[dict], None] | None = None,
-          initial: tuple[np.ndarray, np.ndarray] | None = None) -> SolveResult:
+          initial: tuple[np.ndarray, np.ndarray] | None = None,
+          shave_slices: int = 0, newton_method: str = "gauss-seidel") -> SolveResult:
     """Branch-and-prune on the store.
 
     Parameters
@@ -175,7 +180,7 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
     prop = Propagator.from_store(store)
     newton = None
     if store.is_square():
-        newton = Krawczyk([e.expr for e in store.primary_equations()], store.symbols)
+        newton = NEWTON[newton_method]([e.expr for e in store.primary_equations()], store.symbols)
     lo0, hi0 = initial if initial is not None else store.initial_box()
     stack_lo = [np.asarray(lo0, dtype=float)[None]]
     stack_hi = [np.asarray(hi0, dtype=float)[None]]
@@ -209,7 +214,7 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
         hi = np.concatenate(parts_hi).copy()
         stats["boxes_processed"] += got
 
-        lo, hi, certified, jac = _contract(prop, newton, lo, hi, epsilon)
+        lo, hi, certified, jac = _contract(prop, newton, lo, hi, epsilon, shave_slices)
         alive = ~np.any(lo > hi, axis=1) & ~np.any(np.isnan(lo) | np.isnan(hi), axis=1)
         stats["empty_boxes"] += int((~alive).sum())
         lo, hi, certified = lo[alive], hi[alive], certified[alive]
@@ -267,10 +272,52 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
     return SolveResult(status, names, clusters, unfinished, stats, bisect, epsilon)
 
 
-def _contract(prop: Propagator, newton: Krawczyk | None, lo, hi, epsilon):
-    """Propagate to a fixpoint, then Krawczyk; iterate while Krawczyk helps."""
+def shave(prop: Propagator, lo, hi, slices: int = 3):
+    """Constructive-interval-disjunction (CID) contraction of a batch of boxes.
+
+    For every variable ``j``, the box is cut into ``slices`` slices along ``j``,
+    each slice is propagated, and the hull of what remains replaces the box;
+    the results for all ``j`` are intersected::
+
+        X ← ∩_j hull_k propagate(X with x_j ∈ slice_k)
+
+    Every solution lies in some slice and survives its propagation, so it stays
+    in the hull (Trombettoni & Chabert 2007, "Constructive interval disjunction").
+    All ``B · n · slices`` slice boxes are propagated together, as one batch.
+    """
+    B, n = lo.shape
+    w = hi - lo
+    cols = [j for j in range(n) if np.any(np.isfinite(w[:, j]) & (w[:, j] > 0))]
+    if not cols:
+        return lo, hi
+    k = len(cols)
+    # (B, k, slices, n) slice boxes
+    slo = np.repeat(np.repeat(lo[:, None, None, :], k, axis=1), slices, axis=2)
+    shi = np.repeat(np.repeat(hi[:, None, None, :], k, axis=1), slices, axis=2)
+    frac = np.arange(slices + 1) / slices
+    for a, j in enumerate(cols):
+        cuts = lo[:, j, None] + frac[None, :] * w[:, j, None]  # (B, slices+1)
+        cuts[:, 0], cuts[:, -1] = lo[:, j], hi[:, j]
+        slo[:, a, :, j] = cuts[:, :-1]
+        shi[:, a, :, j] = cuts[:, 1:]
+    flo, fhi = prop.run(slo.reshape(-1, n), shi.reshape(-1, n))
+    flo, fhi = flo.reshape(B, k, slices, n), fhi.reshape(B, k, slices, n)
+    dead = np.any(flo > fhi, axis=3, keepdims=True)
+    hlo = np.where(dead, np.inf, flo).min(axis=2)    # hull over the slices: (B, k, n)
+    hhi = np.where(dead, -np.inf, fhi).max(axis=2)
+    nlo = np.maximum(lo, hlo.max(axis=1))            # intersection over the variables
+    nhi = np.minimum(hi, hhi.min(axis=1))
+    return nlo, nhi
+
+
+def _contract(prop: Propagator, newton: Krawczyk | None, lo, hi, epsilon, slices=0):
+    """Propagate to a fixpoint (and shave), then Krawczyk; iterate while Krawczyk helps."""
     B = lo.shape[0]
     lo, hi = prop.run(lo, hi)
+    if slices:
+        alive = ~np.any(lo > hi, axis=1)
+        if alive.any():
+            lo[alive], hi[alive] = shave(prop, lo[alive], hi[alive], slices)
     certified = np.zeros(B, dtype=bool)
     jac = None
     if newton is None:
