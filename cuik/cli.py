@@ -51,6 +51,7 @@ def _solving_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-bisect", action="store_true", help="contract only: the answer is the pruned initial box")
     p.add_argument("--max-boxes", type=_positive_int, help="stop after processing this many boxes")
     p.add_argument("--timeout", type=_positive_float, help="stop after this many seconds")
+    p.add_argument("--shave", type=int, metavar="K", help="CID shaving with K slices per variable (0: off)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -96,6 +97,10 @@ def _solve_args(args, model) -> dict:
         opts["max_boxes"] = args.max_boxes
     if args.timeout is not None:
         opts["timeout"] = args.timeout
+    if getattr(args, "shave", None) is not None:
+        if args.shave < 0:
+            raise CuikInputError("--shave: expected a non-negative integer")
+        opts["shave_slices"] = args.shave
     return opts
 
 

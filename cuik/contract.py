@@ -32,30 +32,33 @@ class HC4Contractor:
         For messages.
     """
 
-    def __init__(self, expr: sp.Expr, symbols: Sequence[sp.Symbol], name: str = ""):
+    def __init__(self, expr: sp.Expr | Sequence[sp.Expr], symbols: Sequence[sp.Symbol], name: str = ""):
         self.name = name
-        self.expr = expr
-        self.tape = Tape([expr], symbols)
+        self.exprs = list(expr) if isinstance(expr, (list, tuple)) else [expr]
+        self.tape = Tape(self.exprs, symbols)
         self.variables = np.array(self.tape.used_vars, dtype=int)
 
     def __repr__(self) -> str:
-        return f"HC4Contractor({self.name or self.expr})"
+        return f"HC4Contractor({self.name or self.exprs})"
 
     def contract(self, lo: np.ndarray, hi: np.ndarray):
-        """Narrow the boxes in place; empty boxes get ``lo = +inf, hi = -inf``."""
+        """Narrow the boxes in place; empty boxes get ``lo = +inf, hi = -inf``.
+
+        With several equations the tape is their common DAG (shared
+        subexpressions evaluated once) and every root is intersected with 0.
+        """
         B = lo.shape[0]
         tape = self.tape
         L, H = tape.forward(lo, hi)
-        root = tape.outputs[0]
-        rl, rh = I.intersect(L[root], H[root], 0.0, 0.0)
-        empty = np.broadcast_to(rl > rh, (B,)).copy()
-        if tape.forward_empty is not None:
-            empty |= tape.forward_empty
-        if root < tape.nvars:  # the equation is a bare variable: x = 0
-            L[root], H[root] = rl, rh
-        else:
-            L[root], H[root] = np.broadcast_to(rl, (B,)), np.broadcast_to(rh, (B,))
-            empty |= tape.backward(L, H, B)
+        empty = np.zeros(B, dtype=bool) if tape.forward_empty is None else tape.forward_empty.copy()
+        for root in tape.outputs:
+            rl, rh = I.intersect(L[root], H[root], 0.0, 0.0)
+            empty |= np.broadcast_to(rl > rh, (B,))
+            if root < tape.nvars:  # the equation is a bare variable: x = 0
+                L[root], H[root] = np.maximum(L[root], rl), np.minimum(H[root], rh)
+            else:
+                L[root], H[root] = np.broadcast_to(rl, (B,)), np.broadcast_to(rh, (B,))
+        empty |= tape.backward(L, H, B)
         for v in tape.used_vars:
             lo[:, v] = np.maximum(lo[:, v], L[v])
             hi[:, v] = np.minimum(hi[:, v], H[v])

@@ -117,11 +117,12 @@ def vector(value: Any, size: int, *, file: Path, field: str) -> list[float]:
 
 
 def solve_options(data: dict, *, file: Path) -> dict[str, Any]:
-    """The optional ``[solve]`` table: ``epsilon``, ``bisect``, ``max_boxes``, ``timeout``."""
+    """The optional ``[solve]`` table: ``epsilon``, ``bisect``, ``max_boxes``, ``timeout``,
+    ``shave`` (CID slices per variable, 0 = off)."""
     table = data.get("solve", {})
     if not isinstance(table, dict):
         raise ModelError("[solve] must be a table", file=str(file), field="solve")
-    check_fields(table, {"epsilon", "bisect", "max_boxes", "timeout"}, file=file, where="solve")
+    check_fields(table, {"epsilon", "bisect", "max_boxes", "timeout", "shave"}, file=file, where="solve")
     out: dict[str, Any] = {}
     if "epsilon" in table:
         eps = number(table["epsilon"], file=file, field="solve.epsilon")
@@ -137,6 +138,12 @@ def solve_options(data: dict, *, file: Path) -> dict[str, Any]:
         if isinstance(n, bool) or not isinstance(n, int) or n <= 0:
             raise ModelError("expected a positive integer", file=str(file), field="solve.max_boxes")
         out["max_boxes"] = n
+    if "shave" in table:
+        n = table["shave"]
+        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+            raise ModelError("expected a non-negative integer (slices per variable; 0 = off)",
+                             file=str(file), field="solve.shave")
+        out["shave_slices"] = n
     if "timeout" in table:
         t = number(table["timeout"], file=file, field="solve.timeout")
         if t <= 0:

@@ -49,11 +49,20 @@ class Propagator:
             self.add(c)
 
     @classmethod
-    def from_store(cls, store: ConstraintStore, **kwargs) -> "Propagator":
-        """HC4 contractors for every equation of the store, then its own contractors."""
+    def from_store(cls, store: ConstraintStore, grouped: bool = False, **kwargs) -> "Propagator":
+        """HC4 contractors for the equations of the store, then its own contractors.
+
+        ``grouped`` compiles all equations into one HC4 contractor over their
+        common DAG, so that shared subexpressions are evaluated once per pass:
+        the better choice for small dense systems; one contractor per equation
+        is the better one for large sparse ones, where the agenda pays.
+        """
         symbols = store.symbols
-        contractors = [HC4Contractor(e.expr, symbols, e.name) for e in store.equations
-                       if e.expr.free_symbols]
+        equations = [e for e in store.equations if e.expr.free_symbols]
+        if grouped and equations:
+            contractors = [HC4Contractor([e.expr for e in equations], symbols, "all equations")]
+        else:
+            contractors = [HC4Contractor(e.expr, symbols, e.name) for e in equations]
         contractors += list(store.contractors)
         return cls(contractors, **kwargs)
 
@@ -103,7 +112,7 @@ class Propagator:
             moved = shrunk[alive].any(axis=0)
             for v in cols[moved].tolist():
                 for r in self.readers.get(v, ()):
-                    if r != k and r not in queued:
+                    if r not in queued:
                         queue.append(r)
                         queued.add(r)
         self.steps += steps

@@ -149,7 +149,8 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
           max_boxes: int | None = None, timeout: float | None = None,
           batch: int = BATCH, progress: Callable[[dict], None] | None = None,
           initial: tuple[np.ndarray, np.ndarray] | None = None,
-          shave_slices: int = 0, newton_method: str = "gauss-seidel") -> SolveResult:
+          shave_slices: int = 0, newton_method: str = "gauss-seidel",
+          grouped: bool = False) -> SolveResult:
     """Branch-and-prune on the store.
 
     Parameters
@@ -177,7 +178,7 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
     t0 = time.perf_counter()
     names = store.names
     n = len(names)
-    prop = Propagator.from_store(store)
+    prop = Propagator.from_store(store, grouped=grouped)
     newton = None
     if store.is_square():
         newton = NEWTON[newton_method]([e.expr for e in store.primary_equations()], store.symbols)

@@ -1,0 +1,21 @@
+"""Shared test helpers."""
+
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+MODELS = ROOT / "models"
+
+
+@pytest.fixture
+def models_dir() -> Path:
+    return MODELS
+
+
+def in_some_box(point, boxes, tol=0.0) -> bool:
+    """True when ``point`` lies in one of the boxes ``[[lo, hi], ...]`` (JSON form)."""
+    for box in boxes:
+        if all(lo - tol <= p <= hi + tol for p, (lo, hi) in zip(point, box)):
+            return True
+    return False

@@ -1,0 +1,150 @@
+"""The `cuik` command: JSON documents, exit codes, and one-line errors for bad input."""
+
+import json
+import math
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from cuik.cli import main
+
+from conftest import MODELS, in_some_box
+
+
+def run(argv, capsys):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_solve_json_document(capsys):
+    code, out, err = run(["solve", str(MODELS / "equations" / "circle-parabola.toml"), "--json"], capsys)
+    assert code == 0
+    doc = json.loads(out)
+    assert doc["model"] == "circle-meets-parabola"
+    assert doc["variables"] == ["x", "y"]
+    assert doc["bisect"] is True and doc["epsilon"] == 1e-8
+    assert len(doc["solutions"]) == 2
+    x2 = (1 + math.sqrt(13)) / 2
+    for s in (-1, 1):
+        assert in_some_box([s * math.sqrt(x2), x2 - 1], [sol["box"] for sol in doc["solutions"]])
+    for sol in doc["solutions"]:
+        assert sol["certified"] is True and sol["boxes"] >= 1
+    assert doc["unfinished"] == []
+    assert {"boxes_processed", "bisections", "seconds"} <= set(doc["stats"])
+
+
+def test_epsilon_flag_overrides_model(capsys):
+    code, out, _ = run(["solve", str(MODELS / "equations" / "circle-parabola.toml"), "--json",
+                        "--epsilon", "1e-3"], capsys)
+    assert json.loads(out)["epsilon"] == 1e-3
+
+
+def test_no_bisect_gives_one_box(capsys):
+    code, out, _ = run(["solve", str(MODELS / "equations" / "3rpr.toml"), "--json", "--no-bisect"], capsys)
+    doc = json.loads(out)
+    assert code == 0 and doc["bisect"] is False and len(doc["solutions"]) == 1
+
+
+def test_compare_json_runs(capsys):
+    code, out, _ = run(["compare", str(MODELS / "equations" / "3rpr.toml"), "--json"], capsys)
+    doc = json.loads(out)
+    assert code == 0
+    r1, r2 = doc["runs"]
+    assert r1["bisect"] is False and len(r1["solutions"]) == 1
+    assert r2["bisect"] is True and len(r2["solutions"]) == 6
+
+
+def test_compare_table(capsys):
+    code, out, _ = run(["compare", str(MODELS / "equations" / "circle-parabola.toml")], capsys)
+    assert code == 0 and "prune only" in out and "cluster 2" in out
+
+
+def test_infeasible_exit_1(capsys):
+    code, out, _ = run(["solve", str(MODELS / "equations" / "two-circles-apart.toml"), "--json"], capsys)
+    assert code == 1 and json.loads(out)["solutions"] == []
+
+
+def test_limit_exit_3(capsys):
+    code, out, _ = run(["solve", str(MODELS / "equations" / "3rpr.toml"), "--json", "--max-boxes", "3"], capsys)
+    doc = json.loads(out)
+    assert code == 3 and doc["unfinished"]
+
+
+def test_timeout_exit_3(capsys):
+    code, out, _ = run(["solve", str(MODELS / "equations" / "kin1.toml"), "--json", "--timeout", "0.5"], capsys)
+    doc = json.loads(out)
+    assert code == 3 and doc["unfinished"]
+
+
+def test_equations_command(capsys):
+    code, out, _ = run(["equations", str(MODELS / "equations" / "circle-parabola.toml")], capsys)
+    assert code == 0 and "x in [-3, 3]" in out and "= 0" in out
+    code, out, _ = run(["equations", str(MODELS / "equations" / "circle-parabola.toml"), "--json"], capsys)
+    doc = json.loads(out)
+    assert [u["name"] for u in doc["unknowns"]] == ["x", "y"] and len(doc["equations"]) == 2
+
+
+BAD = {
+    "syntax": ('kind = "equations"\nequations = ["x = 1"\n', "TOML syntax error"),
+    "unknown-field": ('kind = "equations"\nequations = ["x = 1"]\ncolour = 3\n[variables]\nx = [0, 2]\n',
+                      "unknown field 'colour'"),
+    "empty-range": ('kind = "equations"\nequations = ["x = 1"]\n[variables]\nx = [3, 1]\n', "variables.x"),
+    "nan": ('kind = "equations"\nequations = ["x = 1"]\n[variables]\nx = [nan, 1]\n', "NaN"),
+    "no-parse": ('kind = "equations"\nequations = ["x = = 1"]\n[variables]\nx = [0, 2]\n', "equations[0]"),
+    "unknown-name": ('kind = "equations"\nequations = ["x = z"]\n[variables]\nx = [0, 2]\n', "unknown name 'z'"),
+    "unknown-function": ('kind = "equations"\nequations = ["foo(x) = 1"]\n[variables]\nx = [0, 2]\n',
+                         "unknown function"),
+    "unknown-kind": ('kind = "spaceship"\n', "kind"),
+    "no-kind": ('name = "x"\n', "missing field 'kind'"),
+    "three-elements": ('kind = "equations"\nequations = ["x = 1"]\n[variables]\nx = [0, 1, 2]\n', "two elements"),
+    "bad-epsilon": ('kind = "equations"\nequations = ["x = 1"]\n[variables]\nx = [0, 2]\n[solve]\nepsilon = -1\n',
+                    "solve.epsilon"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_input_one_line_exit_2(case, tmp_path, capsys):
+    text, needle = BAD[case]
+    path = tmp_path / f"{case}.toml"
+    path.write_text(text)
+    code, out, err = run(["solve", str(path)], capsys)
+    assert code == 2
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert str(path) in lines[0] and needle in lines[0]
+
+
+def test_missing_file(capsys, tmp_path):
+    code, out, err = run(["solve", str(tmp_path / "nope.toml")], capsys)
+    assert code == 2 and "no such file" in err and len(err.strip().splitlines()) == 1
+
+
+def test_injection_is_refused_never_run(tmp_path, capsys):
+    marker = tmp_path / "pwned"
+    eq = f"__import__('os').system('touch {marker}')"
+    path = tmp_path / "evil.toml"
+    path.write_text(f'kind = "equations"\nequations = ["{eq}"]\n[variables]\nx = [0, 1]\n')
+    code, out, err = run(["solve", str(path)], capsys)
+    assert code == 2 and "equations[0]" in err
+    assert not marker.exists()
+
+
+@pytest.mark.parametrize("flags", [["--epsilon", "abc"], ["--epsilon", "0"], ["--max-boxes", "-3"],
+                                   ["--timeout", "soon"], ["--frobnicate"]])
+def test_bad_flags_exit_2(flags, capsys):
+    code, out, err = run(["solve", str(MODELS / "equations" / "circle-parabola.toml")] + flags, capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+
+
+def test_console_script_subprocess():
+    """The installed entry point: exit status and JSON on stdout only."""
+    proc = subprocess.run([sys.executable, "-m", "cuik", "solve",
+                           str(MODELS / "equations" / "circle-parabola.toml"), "--json"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0
+    assert len(json.loads(proc.stdout)["solutions"]) == 2

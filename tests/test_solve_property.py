@@ -1,0 +1,52 @@
+"""Never lose a solution: random systems with a planted root, solved with and without bisection."""
+
+import numpy as np
+import sympy as sp
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from cuik.solve import solve
+from cuik.store import ConstraintStore
+
+
+@st.composite
+def planted_systems(draw):
+    """A square system of n equations with a known root p.
+
+    f_i(x) = Σ_j A_ij (x_j - p_j) + Σ_j B_ij (x_j - p_j)^2 + c_i (sin x_{i+1} - sin p_{i+1}),
+    which vanishes at p by construction; p is drawn inside the box.
+    """
+    n = draw(st.integers(2, 4))
+    vals = st.floats(-2, 2, allow_nan=False).map(lambda v: round(v, 3))
+    p = [draw(vals) for _ in range(n)]
+    A = [[draw(st.integers(-3, 3)) for _ in range(n)] for _ in range(n)]
+    B = [[draw(st.integers(-2, 2)) for _ in range(n)] for _ in range(n)]
+    c = [draw(st.integers(-2, 2)) for _ in range(n)]
+    return n, p, A, B, c
+
+
+def _store(n, p, A, B, c):
+    store = ConstraintStore()
+    xs = [store.add_variable(f"x{j}", -3, 3) for j in range(n)]
+    P = [sp.Rational(str(v)) for v in p]
+    for i in range(n):
+        k = (i + 1) % n
+        f = sum(A[i][j] * (xs[j] - P[j]) + B[i][j] * (xs[j] - P[j]) ** 2 for j in range(n))
+        f += c[i] * (sp.sin(xs[k]) - sp.sin(P[k]))
+        if f == 0:
+            f = xs[i] - P[i]
+        store.add_equation(f)
+    return store
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(planted_systems())
+def test_planted_root_is_never_lost(system):
+    n, p, A, B, c = system
+    store = _store(n, p, A, B, c)
+    point = np.array(p)
+    pruned = solve(store, bisect=False)
+    assert len(pruned.solutions) == 1 and pruned.solutions[0].contains(point)
+    result = solve(store, epsilon=1e-6, max_boxes=3000)
+    boxes = [(cl.lo, cl.hi) for cl in result.solutions] + list(result.unfinished)
+    assert any(np.all(lo <= point) and np.all(point <= hi) for lo, hi in boxes)
