@@ -72,18 +72,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("model", help="the model file (TOML)")
     p.add_argument("--json", action="store_true", help="as one JSON document")
 
-    try:
-        from slam import cli as slam_cli  # the SLAM front end owns its flags
-    except ImportError:  # TODO(dev): remove once slam/cli.py has landed
-        slam_cli = None
-    if slam_cli is not None:
-        p = sub.add_parser("slam", help="run a slam scenario online, without bisection")
-        p.add_argument("model", metavar="SCENARIO", help="the scenario file (TOML)")
-        _solving_flags(p)
-        slam_cli.configure_slam_parser(p)
+    from slam import cli as slam_cli  # the SLAM front end owns its flags
+    p = sub.add_parser("slam", help="run a slam scenario online, without bisection")
+    p.add_argument("model", metavar="SCENARIO", help="the scenario file (TOML)")
+    _solving_flags(p)
+    slam_cli.configure_slam_parser(p)
 
-        p = sub.add_parser("simulate", help="write a slam scenario with ground truth")
-        slam_cli.configure_simulate_parser(p)
+    p = sub.add_parser("simulate", help="write a slam scenario with ground truth")
+    slam_cli.configure_simulate_parser(p)
     return parser
 
 
