@@ -23,8 +23,7 @@ of the elements before it, ``A = E_0 ⋯ E_{k-1}``, and after it,
       Rz(v):   v ∈ arg(-a) - arg(b) - θ_A + 2πℤ     (when 0 ∉ a and 0 ∉ b).
 
 The prefix products ``A`` of all elements come from one cumulative sum; the
-suffix products ``B`` are the inverses of the prefixes of the reversed, inverted
-chain. The contractor costs O(n) numpy work per pass for a loop of n elements.
+suffix products ``B`` from one backward scan. The contractor costs O(n) numpy work per pass for a loop of n elements.
 
 Two arithmetics are offered:
 
@@ -239,19 +238,34 @@ def _prefixes_reduced(kind, vlo, vhi):
     return tlo, thi, xlo, xhi, ylo, yhi
 
 
-def _transforms_reduced(kind, vlo, vhi):
-    """Prefix products ``P_k`` and suffix products ``S_k = E_k ⋯ E_{n-1}``.
+def _suffixes_reduced(kind, vlo, vhi):
+    """Suffix products ``S_k = E_k ⋯ E_{n-1}``, k = 0..n, by the sequential scan
+    ``S_k = E_k · S_{k+1}``: ``Tx(v)·S`` and ``Ty(v)·S`` add ``v`` to a translation
+    component, ``Rz(v)·S = (v + θ_S, R(v) t_S)`` rotates it by ``v`` alone (tight)."""
+    n, B = vlo.shape
+    tlo, thi = np.zeros((n + 1, B)), np.zeros((n + 1, B))
+    xlo, xhi = np.zeros((n + 1, B)), np.zeros((n + 1, B))
+    ylo, yhi = np.zeros((n + 1, B)), np.zeros((n + 1, B))
+    for k in range(n - 1, -1, -1):
+        a, b = vlo[k], vhi[k]
+        if kind[k] == 2:
+            tlo[k], thi[k] = iv.add(a, b, tlo[k + 1], thi[k + 1])
+            xlo[k], xhi[k], ylo[k], yhi[k] = rotate(a, b, xlo[k + 1], xhi[k + 1], ylo[k + 1], yhi[k + 1])
+        else:
+            tlo[k], thi[k] = tlo[k + 1], thi[k + 1]
+            if kind[k] == 0:
+                xlo[k], xhi[k] = iv.add(a, b, xlo[k + 1], xhi[k + 1])
+                ylo[k], yhi[k] = ylo[k + 1], yhi[k + 1]
+            else:
+                xlo[k], xhi[k] = xlo[k + 1], xhi[k + 1]
+                ylo[k], yhi[k] = iv.add(a, b, ylo[k + 1], yhi[k + 1])
+    return tlo, thi, xlo, xhi, ylo, yhi
 
-    ``S_k`` is the inverse of the prefix ``Q_{n-k}`` of the reversed chain of
-    inverses ``E_{n-1}^{-1} ⋯ E_0^{-1}``: ``(θ, t)^{-1} = (-θ, -R(-θ) t)``.
-    """
-    P = _prefixes_reduced(kind, vlo, vhi)
-    qt = _prefixes_reduced(kind[::-1], -vhi[::-1], -vlo[::-1])
-    qtlo, qthi, qxlo, qxhi, qylo, qyhi = (a[::-1] for a in qt)  # index k ↔ Q_{n-k}
-    stlo, sthi = -qthi, -qtlo
-    rx_lo, rx_hi, ry_lo, ry_hi = rotate(stlo, sthi, qxlo, qxhi, qylo, qyhi)
-    S = (stlo, sthi, -rx_hi, -rx_lo, -ry_hi, -ry_lo)
-    return P, S
+
+def _transforms_reduced(kind, vlo, vhi):
+    """Prefix products ``P_k`` (one cumulative sum) and suffix products ``S_k``
+    (a sequential scan) in ``(θ, x, y)`` form."""
+    return _prefixes_reduced(kind, vlo, vhi), _suffixes_reduced(kind, vlo, vhi)
 
 
 def _transforms_plain(kind, vlo, vhi):

@@ -76,7 +76,7 @@ def run_slam(args) -> int:
     scenario = read_scenario(args.model)
     t0 = time.perf_counter()
     session = SlamSession(name=scenario.name, reduction=not args.no_reduction,
-                          landmarks=not args.no_landmarks)
+                          landmarks=not args.no_landmarks, odometry_noise=scenario.odometry_noise)
     todo = scenario.steps[: args.steps or len(scenario.steps)]
     status = EXIT_OK
     timeout = getattr(args, "timeout", None)

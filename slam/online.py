@@ -70,6 +70,8 @@ class SlamSession:
         ``None`` landmarks at all with ``landmarks=False``.
     landmarks : bool
         False: odometry only.
+    odometry_noise : triple
+        The scenario's default odometry half-widths.
     reparent : bool
         Hang a new pose from the shallowest frame it is linked to (Prim's
         step of the breadth-first tree), so cycles stay short when the robot
@@ -88,6 +90,7 @@ class SlamSession:
     use: Callable[[int, str], bool] | None = None
     landmarks: bool = True
     reparent: bool = True
+    odometry_noise: tuple = (0.25, 0.25, 0.0872664626)
     store: ConstraintStore = field(default_factory=ConstraintStore)
     graph: KinematicGraph = field(default_factory=lambda: KinematicGraph(pose_frame(1)))
     prop: Propagator = field(default_factory=Propagator)
@@ -154,7 +157,7 @@ class SlamSession:
             if step.odometry is None:
                 raise ValueError(f"step {k} has no odometry")
             rec, _ = self._add_link(pose_frame(k - 1), pose, f"odo{k}", step.odometry,
-                                    step.odometry_noise or noise, k, None)
+                                    step.odometry_noise or noise or self.odometry_noise, k, None)
             self.links.append(rec)
         known, new = [], []
         for o in step.observations if self.landmarks else ():
@@ -225,7 +228,7 @@ class SlamSession:
     @classmethod
     def run(cls, scenario: Scenario, steps: int | None = None, **options) -> "SlamSession":
         """Run the first ``steps`` steps (default all) of ``scenario``."""
-        s = cls(name=scenario.name, **options)
+        s = cls(name=scenario.name, odometry_noise=scenario.odometry_noise, **options)
         for st in scenario.steps[: steps or len(scenario.steps)]:
             s.add_step(st, noise=scenario.odometry_noise)
         return s

@@ -1,0 +1,108 @@
+"""The planar loop contractor: the two laws of a contractor, and the tight rotation."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from cuik.kinematics import Elementary as E, inverse
+from cuik.planar import PlanarLoop, arg_box, intersect_mod_2pi, mcos_nsin
+
+
+def compose(a, b):
+    t, x, y = a
+    u, p, q = b
+    return (t + u, x + math.cos(t) * p - math.sin(t) * q, y + math.sin(t) * p + math.cos(t) * q)
+
+
+def invert(a):
+    t, x, y = a
+    return (-t, -(math.cos(t) * x + math.sin(t) * y), -(-math.sin(t) * x + math.cos(t) * y))
+
+
+def random_loop(rng, m):
+    """A loop of m links (x, y, θ), some run backwards, whose values close it exactly."""
+    links = [(rng.uniform(-3, 3), rng.uniform(-5, 5), rng.uniform(-5, 5)) for _ in range(m - 1)]
+    dirs = rng.integers(0, 2, size=m).astype(bool)
+    p = (0.0, 0.0, 0.0)
+    for lk, d in zip(links, dirs[:-1]):
+        p = compose(p, lk if d else invert(lk))
+    links.append(invert(p) if dirs[-1] else p)
+    chain, truth = [], {}
+    for i, ((t, x, y), d) in enumerate(zip(links, dirs)):
+        truth.update({f"x{i}": x, f"y{i}": y, f"t{i}": t})
+        lk = (E("Tx", f"x{i}"), E("Ty", f"y{i}"), E("Rz", f"t{i}"))
+        chain.extend(lk if d else inverse(lk))
+    names = list(truth)
+    return chain, {n: i for i, n in enumerate(names)}, np.array([truth[n] for n in names])
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 10 ** 6), m=st.integers(2, 7), scale=st.floats(1e-4, 1.0),
+       reduction=st.booleans())
+def test_never_removes_a_point_of_the_loop_and_never_enlarges(seed, m, scale, reduction):
+    rng = np.random.default_rng(seed)
+    chain, index, truth = random_loop(rng, m)
+    w = rng.uniform(0, scale, size=len(truth))
+    off = rng.uniform(-1, 1, size=len(truth)) * w
+    lo, hi = (truth + off - w)[None], (truth + off + w)[None]
+    nlo, nhi = PlanarLoop(chain, index, reduction=reduction).contract(lo, hi)
+    assert np.all(nlo[0] <= truth) and np.all(truth <= nhi[0])
+    assert np.all(nlo >= lo) and np.all(nhi <= hi)
+
+
+def test_contracts_a_loose_variable_to_the_others():
+    # Tx(a) Rz(t) Tx(b) Rz(-t) ... : a + b = 0 when the rotation is exact
+    chain = [E("Tx", "a"), E("Tx", "b", -1)]
+    lo, hi = PlanarLoop(chain, {"a": 0, "b": 1}).contract(np.array([[0.0, 1.5]]), np.array([[2.0, 3.0]]))
+    assert lo[0, 0] == pytest.approx(1.5) and hi[0, 1] == pytest.approx(2.0)
+
+
+def test_rotation_rule_modulo_two_pi():
+    chain = [E("Rz", "a"), E("Rz", "b")]
+    lo, hi = PlanarLoop(chain, {"a": 0, "b": 1}).contract(np.array([[3.0, 3.0]]), np.array([[3.5, 3.4]]))
+    # a + b = 2π: a ∈ [2π - 3.4, 2π - 3] ∩ [3, 3.5]
+    assert lo[0, 0] == pytest.approx(3.0) and hi[0, 0] == pytest.approx(2 * math.pi - 3.0, abs=1e-12)
+
+
+def test_an_inconsistent_loop_empties_the_box():
+    chain = [E("Tx", "a"), E("Tx", "b", -1)]
+    lo, hi = PlanarLoop(chain, {"a": 0, "b": 1}).contract(np.array([[0.0, 2.0]]), np.array([[1.0, 3.0]]))
+    assert np.any(lo > hi)
+
+
+def test_inactive_loop_is_the_identity():
+    loop = PlanarLoop([E("Tx", "a"), E("Tx", "b", -1)], {"a": 0, "b": 1})
+    loop.active = False
+    lo, hi = loop.contract(np.array([[0.0, 2.0]]), np.array([[1.0, 3.0]]))
+    assert lo.tolist() == [[0.0, 2.0]] and hi.tolist() == [[1.0, 3.0]]
+
+
+@settings(max_examples=200, deadline=None)
+@given(m=st.floats(-10, 10), dm=st.floats(0, 3), n=st.floats(-10, 10), dn=st.floats(0, 3),
+       t=st.floats(-20, 20), dt=st.floats(0, 7))
+def test_mcos_nsin_encloses_and_is_tight(m, dm, n, dn, t, dt):
+    lo, hi = mcos_nsin(np.array(m), np.array(m + dm), np.array(n), np.array(n + dn),
+                       np.array(t), np.array(t + dt))
+    rng = np.random.default_rng(0)
+    mm = np.concatenate([[m, m + dm], rng.uniform(m, m + dm, 40)])
+    nn = np.concatenate([[n, n + dn], rng.uniform(n, n + dn, 40)])
+    tt = np.concatenate([[t, t + dt], rng.uniform(t, t + dt, 200)])
+    grid = mm[:, None, None] * np.cos(tt)[None, None, :] + nn[None, :, None] * np.sin(tt)[None, None, :]
+    assert lo <= grid.min() and grid.max() <= hi
+    # tight: never wider than the plain [m]cos[θ] + [n]sin[θ], at the corners the exact range
+    if dm == 0 and dn == 0:
+        dense = np.linspace(t, t + dt, 20001)
+        f = m * np.cos(dense) + n * np.sin(dense)
+        slack = math.hypot(m, n) * (dt / 20000) ** 2 + 1e-9
+        assert f.min() - slack <= lo and hi <= f.max() + slack
+
+
+def test_intersect_mod_2pi_and_arg_box():
+    lo, hi = intersect_mod_2pi(np.array(6.0), np.array(6.5), np.array(-0.5), np.array(0.1))
+    assert lo == pytest.approx(6.0) and hi == pytest.approx(2 * math.pi + 0.1)
+    lo, hi = intersect_mod_2pi(np.array(1.0), np.array(2.0), np.array(3.0), np.array(4.0))
+    assert lo > hi
+    a, b, known = arg_box(np.array(-2.0), np.array(-1.0), np.array(-0.5), np.array(0.5))
+    assert known and a <= math.atan2(0.5, -1.0) <= b and (b - a) < 1.0
