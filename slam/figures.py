@@ -1,0 +1,59 @@
+"""The paper's Figs. 3-6 on the lobby preset: ``python -m slam.figures OUTDIR``.
+
+Prints, for each configuration, the largest pose error and the error at pose 8
+(the error of a pose being the larger of its x and y box widths), and draws the
+pictures next to which ``docs/slam.md`` sets the paper's figures.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from .enclosure import report
+from .online import SlamSession
+from .plot import draw
+from .simulate import lobby
+
+
+def _err(poses):
+    return [max(hi[0] - lo[0], hi[1] - lo[1]) for _, (lo, hi) in poses]
+
+
+def configurations():
+    """name -> session options, as in the paper's section IV."""
+    return {
+        "odometry, plain": dict(landmarks=False, reduction=False),
+        "odometry, reduced": dict(landmarks=False),
+        "landmarks, open path": dict(use=lambda k, lm: not (k == 8 and lm == "door2")),
+        "closed loop alone": dict(use=lambda k, lm: lm == "door2"),
+        "landmarks and closed loop": dict(),
+    }
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    out = Path(argv[0]) if argv else Path("docs/img")
+    seed = int(argv[1]) if len(argv) > 1 else 1
+    out.mkdir(parents=True, exist_ok=True)
+    sc = lobby(seed)
+    reports = {}
+    for name, opts in configurations().items():
+        reports[name] = report(SlamSession.run(sc, **opts))
+        e = _err(reports[name][0])
+        worst = max(range(len(e)), key=e.__getitem__)
+        print(f"{name:28s} largest {e[worst]:7.3f} m at pose {worst + 1}; pose 8 {e[7]:7.3f} m")
+    pics = {
+        "slam-fig3-odometry.png": (["odometry, plain", "odometry, reduced"], "Fig. 3: odometry only"),
+        "slam-fig4-closed-loop.png": (["odometry, reduced", "closed loop alone"], "Fig. 4: closing the loop"),
+        "slam-fig5-open-path.png": (["odometry, reduced", "landmarks, open path"], "Fig. 5: landmarks, open path"),
+        "slam-fig6-both.png": (["landmarks, open path", "landmarks and closed loop"],
+                               "Fig. 6: landmarks and the closed loop"),
+    }
+    for file, (names, title) in pics.items():
+        draw([reports[n] for n in names], out / file, truth=sc.truth, title=title, labels=names)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
