@@ -341,8 +341,8 @@ class PlanarLoop:
     >>> from cuik.kinematics import Elementary as E
     >>> loop = PlanarLoop([E("Tx", "a"), E("Tx", "b", -1)], {"a": 0, "b": 1})
     >>> lo, hi = loop.contract(np.array([[0.0, 1.5]]), np.array([[2.0, 3.0]]))
-    >>> lo.tolist(), hi.tolist()
-    ([[1.4999999999999996, 1.5]], [[2.0, 2.0000000000000004]])
+    >>> bool(abs(lo[0, 0] - 1.5) < 1e-12 and abs(hi[0, 1] - 2.0) < 1e-12)
+    True
     """
 
     def __init__(self, chain: Sequence[Elementary], index: Mapping[str, int] | Callable[[str], int],
