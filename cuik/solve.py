@@ -36,6 +36,13 @@ NEWTON_STEPS = 8
 SPLIT = 0.4551
 
 
+#: contractor calls per propagation run, per contractor (then bisection takes over)
+PROPAGATION_BUDGET = 3
+#: CID slices per variable when the caller does not say (0 turns shaving off) ...
+DEFAULT_SHAVE = 3
+#: ... for systems with at most this many unknowns (shaving costs n·slices propagations)
+SHAVE_MAX_VARIABLES = 12
+
 #: the interval Newton operators, by name
 NEWTON = {"gauss-seidel": HansenSengupta, "krawczyk": Krawczyk}
 
@@ -149,7 +156,7 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
           max_boxes: int | None = None, timeout: float | None = None,
           batch: int = BATCH, progress: Callable[[dict], None] | None = None,
           initial: tuple[np.ndarray, np.ndarray] | None = None,
-          shave_slices: int = 0, newton_method: str = "gauss-seidel",
+          shave_slices: int | None = None, newton_method: str = "gauss-seidel",
           grouped: bool = False) -> SolveResult:
     """Branch-and-prune on the store.
 
@@ -170,6 +177,13 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
         Called about once a second with the statistics so far.
     initial : pair of arrays, optional
         A start box other than the store's domains.
+    shave_slices : int, optional
+        CID shaving with this many slices per variable after each propagation
+        (0: off; default :data:`DEFAULT_SHAVE` for small systems).
+    newton_method : {"gauss-seidel", "krawczyk"}
+        The interval Newton operator used on square systems.
+    grouped : bool
+        One HC4 contractor over all equations instead of one per equation.
 
     Returns
     -------
@@ -179,6 +193,10 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
     names = store.names
     n = len(names)
     prop = Propagator.from_store(store, grouped=grouped)
+    # a slowly converging fixpoint costs more than a bisection: cap each run
+    prop.max_steps = PROPAGATION_BUDGET * max(len(prop.contractors), 1)
+    if shave_slices is None:
+        shave_slices = DEFAULT_SHAVE if n <= SHAVE_MAX_VARIABLES else 0
     newton = None
     if store.is_square():
         newton = NEWTON[newton_method]([e.expr for e in store.primary_equations()], store.symbols)
