@@ -354,10 +354,11 @@ def _contract(prop: Propagator, newton: Krawczyk | None, lo, hi, epsilon, slices
         lo[idx], hi[idx] = nlo, nhi
         certified[idx] |= cert
         w_after = nhi - nlo
-        # keep iterating only where Krawczyk contracted a lot (it converges
-        # quadratically on a certified box) and the box is still above epsilon
-        gain = np.all(w_after <= 0.5 * w_before + 1e-300, axis=1) | cert
-        active = gain & ~np.all(w_after <= epsilon, axis=1)
+        # keep iterating where Newton still contracts a lot: on a certified box
+        # it converges quadratically, down to the rounding level (tight boxes
+        # whose midpoints close the loops to machine precision)
+        gain = np.any(w_after < 0.5 * w_before, axis=1)
+        active = gain & (cert | ~np.all(w_after <= epsilon, axis=1))
         if not active.any():
             break
         if step == 0:
