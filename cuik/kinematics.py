@@ -18,6 +18,7 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Iterable, Sequence, Union
 
+import mpmath
 import numpy as np
 import sympy as sp
 
@@ -140,15 +141,51 @@ def chain_transform(chain: Sequence[Elementary], values: dict[str, float] | None
     return m
 
 
+#: decimal digits of the constant folding: its rounding (1e-40) is far below the
+#: one-ulp enclosure every constant gets in the tape, so folding loses no solution
+FOLD_DPS = 40
+
+
+def _elementary_exact(e: Elementary) -> np.ndarray:
+    """The 4×4 matrix of a constant elementary transform, in mpmath at :data:`FOLD_DPS` digits."""
+    with mpmath.workdps(FOLD_DPS):
+        p = mpmath.mpf(e.sign) * mpmath.mpf(float(e.value))
+        m = np.array([[mpmath.mpf(int(i == j)) for j in range(4)] for i in range(4)], dtype=object)
+        if e.kind[0] == "T":
+            m["xyz".index(e.kind[1]), 3] = p
+            return m
+        c, s = mpmath.cos(p), mpmath.sin(p)
+    i, j = _PLANE[e.kind[1]]
+    m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
+    return m
+
+
+def _matmul_exact(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    with mpmath.workdps(FOLD_DPS):
+        return a @ b
+
+
+def _num(v) -> sp.Expr:
+    """A folded constant as a sympy number: 0 and ±1 exact, others a 40-digit Float."""
+    if v == 0:
+        return sp.Integer(0)
+    if v == 1 or v == -1:
+        return sp.Integer(int(v))
+    return sp.Float(v, FOLD_DPS)
+
+
 def _snap(m: np.ndarray) -> np.ndarray:
     out = m.copy()
-    for target in (0.0, 1.0, -1.0):
-        out[np.abs(out - target) < SNAP] = target
+    for idx in np.ndindex(out.shape):
+        for target in (0, 1, -1):
+            if abs(out[idx] - target) < SNAP:
+                out[idx] = mpmath.mpf(target)
     return out
 
 
 def _folded(chain: Sequence[Elementary]) -> list:
-    """The chain with every run of constant transforms multiplied into one float matrix."""
+    """The chain with every run of constant transforms multiplied into one matrix
+    (mpmath entries at :data:`FOLD_DPS` digits)."""
     out: list = []
     run = None
     for e in chain:
@@ -158,20 +195,15 @@ def _folded(chain: Sequence[Elementary]) -> list:
                 run = None
             out.append(e)
         else:
-            run = elementary_numeric(e) if run is None else run @ elementary_numeric(e)
+            m = _elementary_exact(e)
+            run = m if run is None else _matmul_exact(run, m)
     if run is not None:
         out.append(_snap(run))
     return out
 
 
 def _constant_matrix(c: np.ndarray) -> sp.Matrix:
-    def entry(v: float):
-        if v == 0.0:
-            return sp.Integer(0)
-        if v in (1.0, -1.0):
-            return sp.Integer(int(v))
-        return sp.Float(v)
-    return sp.Matrix(4, 4, [entry(float(v)) for v in c.ravel()])
+    return sp.Matrix(4, 4, [_num(v) for v in c.ravel()])
 
 
 _PLANE = {"x": (1, 2), "y": (2, 0), "z": (0, 1)}
@@ -184,17 +216,18 @@ def _rotate_constant(axis: str, phi, v):
     with ``r = |(v_i, v_j)|``, ``γ = atan2(v_j, v_i)``; ``w_k = v_k``.
     """
     i, j = _PLANE[axis]
-    w = [sp.Float(x) if x not in (0.0, 1.0, -1.0) else sp.Integer(int(x)) for x in v]
-    vi, vj = float(v[i]), float(v[j])
-    if vi == 0.0 and vj == 0.0:
+    w = [_num(x) for x in v]
+    vi, vj = v[i], v[j]
+    if vi == 0 and vj == 0:
         return w
-    if vj == 0.0:
-        w[i], w[j] = sp.Float(vi) * sp.cos(phi), sp.Float(vi) * sp.sin(phi)
-    elif vi == 0.0:
-        w[i], w[j] = -sp.Float(vj) * sp.sin(phi), sp.Float(vj) * sp.cos(phi)
+    if vj == 0:
+        w[i], w[j] = _num(vi) * sp.cos(phi), _num(vi) * sp.sin(phi)
+    elif vi == 0:
+        w[i], w[j] = -_num(vj) * sp.sin(phi), _num(vj) * sp.cos(phi)
     else:
-        r, g = math.hypot(vi, vj), math.atan2(vj, vi)
-        w[i], w[j] = sp.Float(r) * sp.cos(phi + sp.Float(g)), sp.Float(r) * sp.sin(phi + sp.Float(g))
+        with mpmath.workdps(FOLD_DPS):
+            r, g = mpmath.hypot(vi, vj), mpmath.atan2(vj, vi)
+        w[i], w[j] = _num(r) * sp.cos(phi + _num(g)), _num(r) * sp.sin(phi + _num(g))
     return w
 
 
@@ -204,7 +237,8 @@ def _axis_of(c: np.ndarray) -> tuple[str, float] | None:
     for k, name in enumerate("xyz"):
         if r[k, k] == 1.0:
             i, j = _PLANE[name]
-            return name, math.atan2(r[j, i], r[i, i])
+            with mpmath.workdps(FOLD_DPS):
+                return name, mpmath.atan2(r[j, i], r[i, i])
     return None
 
 
@@ -237,8 +271,7 @@ def chain_matrix(chain: Sequence[Elementary], symbols: dict[str, sp.Symbol]) -> 
 
     def add_translation(v):
         axis, phi = pending
-        w = _rotate_constant(axis, phi, v) if axis is not None else \
-            [sp.Float(x) if x not in (0.0, 1.0, -1.0) else sp.Integer(int(x)) for x in v]
+        w = _rotate_constant(axis, phi, v) if axis is not None else [_num(x) for x in v]
         return t + rot * sp.Matrix(w)
 
     for item in _folded(chain):
@@ -270,7 +303,7 @@ def chain_matrix(chain: Sequence[Elementary], symbols: dict[str, sp.Symbol]) -> 
             if not np.array_equal(c[:3, :3], np.eye(3)):
                 about = _axis_of(c)
                 if about is not None and pending[0] in (None, about[0]):
-                    pending[0], pending[1] = about[0], pending[1] + sp.Float(about[1])
+                    pending[0], pending[1] = about[0], pending[1] + _num(about[1])
                 else:
                     rot = flush() * _constant_matrix(c)[:3, :3]
     rot = flush()
@@ -294,29 +327,33 @@ def planar_closure(chain: Sequence[Elementary], symbols: dict[str, sp.Symbol]):
     phi = sp.Integer(0)
     x = sp.Integer(0)
     y = sp.Integer(0)
-    u = v = 0.0  # pending constant translation, in the current frame
+    zero = mpmath.mpf(0)
+    u = v = zero  # pending constant translation, in the current frame (exact sums)
 
     def flush(x, y):
-        if u == 0.0 and v == 0.0:
+        if u == 0 and v == 0:
             return x, y
-        if v == 0.0:
-            return x + sp.Float(u) * sp.cos(phi), y + sp.Float(u) * sp.sin(phi)
-        if u == 0.0:
-            return x - sp.Float(v) * sp.sin(phi), y + sp.Float(v) * sp.cos(phi)
-        r, g = math.hypot(u, v), math.atan2(v, u)
-        return x + sp.Float(r) * sp.cos(phi + sp.Float(g)), y + sp.Float(r) * sp.sin(phi + sp.Float(g))
+        if v == 0:
+            return x + _num(u) * sp.cos(phi), y + _num(u) * sp.sin(phi)
+        if u == 0:
+            return x - _num(v) * sp.sin(phi), y + _num(v) * sp.cos(phi)
+        with mpmath.workdps(FOLD_DPS):
+            r, g = mpmath.hypot(u, v), mpmath.atan2(v, u)
+        return x + _num(r) * sp.cos(phi + _num(g)), y + _num(r) * sp.sin(phi + _num(g))
 
     for e in chain:
         if e.kind not in PLANAR_KINDS:
             raise ValueError(f"{e.kind} is not planar")
         if not e.is_variable and e.kind != "Rz":
-            if e.kind == "Tx":
-                u += e.sign * float(e.value)
-            else:
-                v += e.sign * float(e.value)
+            with mpmath.workdps(FOLD_DPS):
+                step = mpmath.mpf(e.sign) * mpmath.mpf(float(e.value))
+                if e.kind == "Tx":
+                    u += step
+                else:
+                    v += step
             continue
         x, y = flush(x, y)
-        u = v = 0.0
+        u = v = zero
         p = e.parameter(symbols)
         if e.kind == "Rz":
             phi = phi + p

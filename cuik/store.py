@@ -42,6 +42,7 @@ class Variable:
     lo: float
     hi: float
     symbol: sp.Symbol
+    periodic: bool = False
 
 
 @dataclass
@@ -78,19 +79,37 @@ class ConstraintStore:
     name: str = ""
 
     # -- variables -------------------------------------------------------------
-    def add_variable(self, name: str, lo: float, hi: float) -> sp.Symbol:
-        """Add the unknown ``name`` with domain ``[lo, hi]``; return its sympy symbol."""
-        if name in self._index():
+    def add_variable(self, name: str, lo: float, hi: float, *, periodic: bool = False) -> sp.Symbol:
+        """Add the unknown ``name`` with domain ``[lo, hi]``; return its sympy symbol.
+
+        ``periodic`` marks an angle whose domain is a whole turn (``hi - lo = 2π``):
+        its two ends are the same configuration, so solution boxes touching
+        opposite ends are one cluster.
+        """
+        index = self._index()
+        if name in index:
             raise ValueError(f"variable {name!r} declared twice")
         lo, hi = float(lo), float(hi)
         if math.isnan(lo) or math.isnan(hi) or lo > hi:
             raise ValueError(f"variable {name!r}: empty range [{lo}, {hi}]")
         symbol = sp.Symbol(name, real=True)
-        self.variables.append(Variable(name, lo, hi, symbol))
+        index[name] = len(self.variables)
+        self.variables.append(Variable(name, lo, hi, symbol, periodic))
         return symbol
 
+    def remove_last_variables(self, count: int) -> None:
+        """Remove the ``count`` variables added last (an online front end undoing a step)."""
+        for _ in range(count):
+            v = self.variables.pop()
+            self._index().pop(v.name, None)
+
     def _index(self) -> dict[str, int]:
-        return {v.name: i for i, v in enumerate(self.variables)}
+        # cached, and rebuilt if the list was changed from outside
+        cache = self.__dict__.get("_index_cache")
+        if cache is None or len(cache) != len(self.variables):
+            cache = {v.name: i for i, v in enumerate(self.variables)}
+            self.__dict__["_index_cache"] = cache
+        return cache
 
     def index(self, name: str) -> int:
         """Position of variable ``name`` in every box."""
