@@ -248,10 +248,10 @@ def div(alo, ahi, blo, bhi):
 def sqr(lo, hi):
     """``[x]² = [min x², max x²]`` (0 when ``0 ∈ [x]``), rounded outward."""
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    # distance of [x] to 0, and the largest magnitude (both exact)
-    d = _maximum(lo, 0.0) - _minimum(hi, 0.0)
-    m = _maximum(-lo, hi)
     with _quiet():
+        # distance of [x] to 0, and the largest magnitude (both exact)
+        d = _maximum(lo, 0.0) - _minimum(hi, 0.0)
+        m = _maximum(-lo, hi)
         return _maximum(_nextafter(d * d, -INF), 0.0), _nextafter(m * m, INF)
 
 
@@ -308,7 +308,8 @@ def log(lo, hi):
 def abs_(lo, hi):
     """``|[x]|`` (exact)."""
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    return _maximum(lo, 0.0) - _minimum(hi, 0.0), _maximum(-lo, hi)
+    with _quiet():  # (an empty [x] may overflow)
+        return _maximum(lo, 0.0) - _minimum(hi, 0.0), _maximum(-lo, hi)
 
 
 def _may_hold(ulo, uhi, shift):
