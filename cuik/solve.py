@@ -69,8 +69,11 @@ class Cluster:
     certified: bool
     members: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list, repr=False)
 
-    def contains(self, point) -> bool:
-        point = np.asarray(point, dtype=float)
+    def contains(self, point, periodic: tuple[int, ...] = ()) -> bool:
+        """True when ``point`` lies in the hull (the ``periodic`` components modulo 2π)."""
+        point = np.asarray(point, dtype=float).copy()
+        for j in periodic:  # bring the angle to the turn that starts at lo
+            point[j] = self.lo[j] + np.mod(point[j] - self.lo[j], 2 * np.pi)
         return bool(np.all(self.lo <= point) and np.all(point <= self.hi))
 
     def to_json(self) -> dict:
@@ -126,8 +129,12 @@ def _bisection_scores(lo, hi, jac):
     return scores
 
 
-def _clusters(boxes_lo, boxes_hi, certified):
-    """Group boxes that touch or overlap (union-find on pairwise intersection)."""
+def _clusters(boxes_lo, boxes_hi, periodic=()):
+    """Group boxes that touch or overlap (union-find on pairwise intersection).
+
+    ``periodic`` lists ``(j, lo, hi)`` for angles whose domain ``[lo, hi]`` is one
+    whole turn: there a box touching ``lo`` also touches a box touching ``hi``.
+    """
     S = len(boxes_lo)
     parent = list(range(S))
 
@@ -141,15 +148,38 @@ def _clusters(boxes_lo, boxes_hi, certified):
         L = np.array(boxes_lo)
         H = np.array(boxes_hi)
         for i in range(S):
-            touch = np.all((L[i] <= H[i + 1:]) & (L[i + 1:] <= H[i]), axis=1)
-            for j in np.nonzero(touch)[0] + i + 1:
-                ra, rb = find(i), find(int(j))
+            meet = (L[i] <= H[i + 1:]) & (L[i + 1:] <= H[i])
+            for j, dlo, dhi in periodic:
+                wrap = ((L[i, j] <= dlo) & (H[i + 1:, j] >= dhi)) | ((L[i + 1:, j] <= dlo) & (H[i, j] >= dhi))
+                meet[:, j] |= wrap
+            for k in np.nonzero(np.all(meet, axis=1))[0] + i + 1:
+                ra, rb = find(i), find(int(k))
                 if ra != rb:
                     parent[rb] = ra
     groups: dict[int, list[int]] = {}
     for i in range(S):
         groups.setdefault(find(i), []).append(i)
     return list(groups.values())
+
+
+def _periodic_hull(intervals, dlo, dhi):
+    """The shortest arc ``[a, b]`` (``b`` may pass ``dhi``) holding every interval,
+    on the circle ``[dlo, dhi)`` of period ``dhi - dlo``: the complement of the
+    largest gap between the merged intervals."""
+    period = dhi - dlo
+    segs = []
+    for a, b in sorted(intervals):
+        if segs and a <= segs[-1][1]:
+            segs[-1][1] = max(segs[-1][1], b)
+        else:
+            segs.append([a, b])
+    best, arc = segs[0][0] + period - segs[-1][1], (segs[0][0], segs[-1][1])  # the wrap gap
+    for (a0, b0), (a1, b1) in zip(segs, segs[1:]):
+        if a1 - b0 > best:
+            best, arc = a1 - b0, (a1, float(I.up(b0 + I.TWO_PI[1] * period / (2 * np.pi))))
+    if best <= 0:
+        return dlo, dhi
+    return arc
 
 
 def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
@@ -278,7 +308,9 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
     if stopped:
         for blo, bhi in zip(stack_lo, stack_hi):
             unfinished.extend(zip(blo, bhi))
-    clusters = _make_clusters(sol_lo, sol_hi, sol_cert, newton)
+    periodic = [(j, v.lo, v.hi) for j, v in enumerate(store.variables)
+                if v.periodic and abs((v.hi - v.lo) - 2 * np.pi) <= 1e-12 * (1 + abs(v.hi))]
+    clusters = _make_clusters(sol_lo, sol_hi, sol_cert, newton, periodic)
     stats["solution_boxes"] = len(sol_lo)
     stats["certified_boxes"] = int(np.sum(sol_cert)) if sol_cert else 0
     stats["seconds"] = round(time.perf_counter() - t0, 6)
@@ -386,12 +418,15 @@ def _certify_hull(newton: Krawczyk, lo, hi):
     return lo, hi, False
 
 
-def _make_clusters(sol_lo, sol_hi, sol_cert, newton):
-    groups = _clusters(sol_lo, sol_hi, sol_cert)
+def _make_clusters(sol_lo, sol_hi, sol_cert, newton, periodic=()):
+    groups = _clusters(sol_lo, sol_hi, periodic)
     clusters = []
     for g in groups:
         glo = np.min([sol_lo[i] for i in g], axis=0)
         ghi = np.max([sol_hi[i] for i in g], axis=0)
+        for j, dlo, dhi in periodic:
+            if len(g) > 1:
+                glo[j], ghi[j] = _periodic_hull([(sol_lo[i][j], sol_hi[i][j]) for i in g], dlo, dhi)
         certified = False
         if newton is not None:
             if len(g) == 1 and sol_cert[g[0]]:

@@ -128,7 +128,7 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
                 theta: Any = number(joint["angle"], file=path, field=f"{where}.angle")
             else:
                 lo, hi = interval(joint.get("range", list(FULL_CIRCLE)), file=path, field=f"{where}.range")
-                store.add_variable(jname, lo, hi)
+                store.add_variable(jname, lo, hi, periodic=True)
                 mech.joints.append(Joint(jname, "angle", lo, hi))
                 theta = jname
             chain = link(("Tx", pa[0]), ("Ty", pa[1]), ("Rz", theta), ("Tx", -pb[0]), ("Ty", -pb[1]))

@@ -162,7 +162,7 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
             raise ModelError(f"joint name {jname!r} used twice", file=f, field=field)
         if lo > hi:
             raise ModelError(f"empty range [{lo}, {hi}]", file=f, field=field)
-        store.add_variable(jname, lo, hi)
+        store.add_variable(jname, lo, hi, periodic=(kind == "angle"))
         mech.joints.append(Joint(jname, kind, lo, hi))
         return jname
 
