@@ -21,6 +21,7 @@ import networkx as nx
 import numpy as np
 
 from cuik.errors import ModelError
+from cuik.interval import PI
 from cuik.kinematics import KinematicGraph, add_loops, link
 from cuik.models import Model, check_fields, interval, number, solve_options, vector
 from cuik.store import ConstraintStore
@@ -32,7 +33,9 @@ JOINT_FIELDS = {
     "revolute": {"name", "type", "bodies", "points", "angle", "range"},
     "prismatic": {"name", "type", "bodies", "points", "axis", "angle", "range", "offset"},
 }
-FULL_CIRCLE = (-math.pi, math.pi)
+#: the default range of an unknown angle: [-π, π] rounded outward, so that a
+#: configuration at exactly ±π (outside [-3.141592653589793, 3.141592653589793]) is kept
+FULL_CIRCLE = (-PI[1], PI[1])
 
 
 def load(path: Path, data: dict[str, Any]) -> Model:

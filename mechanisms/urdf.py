@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from cuik.errors import ModelError
+from cuik.interval import PI
 from cuik.kinematics import Elementary, KinematicGraph, add_loops, link
 from cuik.models import Model, check_fields, interval, number, solve_options, vector
 from cuik.store import ConstraintStore
@@ -35,7 +36,9 @@ from .mechanism import Joint, Mechanism
 TOP_FIELDS = {"kind", "name", "urdf", "fixed", "closures", "solve", "description"}
 POSE_FIELDS = {"type", "link", "base", "xyz", "rpy"}
 JOINT_FIELDS = {"type", "name", "joint", "parent", "child", "xyz", "rpy", "axis", "range"}
-FULL_CIRCLE = (-math.pi, math.pi)
+#: the default range of an unknown angle: [-π, π] rounded outward, so that a
+#: configuration at exactly ±π (outside [-3.141592653589793, 3.141592653589793]) is kept
+FULL_CIRCLE = (-PI[1], PI[1])
 AXIS_TOL = 1e-12
 
 
