@@ -188,7 +188,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except CuikInputError as exc:
         print(f"cuik: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # outside a solve (a solve reports its unfinished boxes itself)
         print("cuik: interrupted", file=sys.stderr)
         return EXIT_LIMIT
     except BrokenPipeError:

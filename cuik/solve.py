@@ -263,7 +263,16 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
         hi = np.concatenate(parts_hi).copy()
         stats["boxes_processed"] += got
 
-        lo, hi, certified, jac = _contract(prop, newton, lo, hi, epsilon, shave_slices)
+        try:
+            lo, hi, certified, jac = _contract(prop, newton, lo, hi, epsilon, shave_slices)
+        except KeyboardInterrupt:
+            # Ctrl-C: the batch in hand goes back, unprocessed; what is done is kept
+            stack_lo.append(np.concatenate(parts_lo))
+            stack_hi.append(np.concatenate(parts_hi))
+            stats["boxes_processed"] -= got
+            stats["interrupted"] = True
+            stopped = True
+            break
         alive = ~np.any(lo > hi, axis=1) & ~np.any(np.isnan(lo) | np.isnan(hi), axis=1)
         stats["empty_boxes"] += int((~alive).sum())
         lo, hi, certified = lo[alive], hi[alive], certified[alive]
@@ -302,7 +311,7 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
         now = time.perf_counter()
         if progress is not None and now - last_report >= 1.0:
             last_report = now
-            progress({**stats, "pending": pending, "seconds": now - t0})
+            progress({**stats, "pending": pending, "solution_boxes": len(sol_lo), "seconds": now - t0})
 
     unfinished = []
     if stopped:
@@ -444,7 +453,7 @@ def progress_printer(stream=sys.stderr):
 
     def report(s):
         stream.write(f"\r  {s['boxes_processed']} boxes, {s['pending']} pending, "
-                     f"{s['solution_boxes'] if 'solution_boxes' in s else 0} solutions, {s['seconds']:.1f} s ")
+                     f"{s['solution_boxes']} solution boxes, {s['seconds']:.1f} s ")
         stream.flush()
 
     return report

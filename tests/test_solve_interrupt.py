@@ -1,0 +1,31 @@
+"""Ctrl-C during a solve keeps what is done and reports the rest as unfinished."""
+
+import math
+
+import numpy as np
+
+import cuik.solve as S
+from cuik.models import load_model
+
+from conftest import MODELS
+
+
+def test_interrupt_keeps_every_root(monkeypatch):
+    model = load_model(MODELS / "equations" / "circle-parabola.toml")
+    real = S._contract
+    calls = {"n": 0}
+
+    def interrupted(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(S, "_contract", interrupted)
+    result = S.solve(model.store, shave_slices=0)
+    assert result.status is S.Status.LIMIT and result.stats["interrupted"]
+    x2 = (1 + math.sqrt(13)) / 2
+    boxes = [(c.lo, c.hi) for c in result.solutions] + result.unfinished
+    for s in (-1, 1):
+        p = np.array([s * math.sqrt(x2), x2 - 1])
+        assert any(np.all(lo <= p) and np.all(p <= hi) for lo, hi in boxes)
