@@ -22,8 +22,16 @@ from mpmath import iv, mp, mpf
 
 from cuik import interval as I
 
-mp.prec = 2300
-iv.prec = 2300
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _precision():
+    """2300 bits for this module (restored after: other modules share mpmath's context)."""
+    saved = mp.prec, iv.prec
+    mp.prec = iv.prec = 2300
+    yield
+    mp.prec, iv.prec = saved
+
 MAX = float(np.finfo(float).max)
 INF = math.inf
 
