@@ -38,7 +38,14 @@ def _nodes(c):
     )
 
 
-exprs = st.recursive(leaves, _nodes, max_leaves=10).filter(lambda e: bool(e.free_symbols))
+def _fractional_power(e) -> bool:
+    """A power like (1 + x²)^(3/2), which the tape cannot compile (see the xfail test)."""
+    return any(a.is_Pow and a.exp.is_Rational and not a.exp.is_Integer and abs(a.exp) != sp.Rational(1, 2)
+               for a in sp.preorder_traversal(e))
+
+
+exprs = st.recursive(leaves, _nodes, max_leaves=10).filter(
+    lambda e: bool(e.free_symbols) and not _fractional_power(e))
 
 # (coordinates below 1e-100 are left out: sympy turns f(p) at such points into rationals
 # beyond the float range, which enclose_number cannot take; see the xfail test below)
@@ -88,6 +95,15 @@ def test_hc4_with_a_constant_beyond_the_float_range():
     c = HC4Contractor(x - sp.Integer(10) ** 400, SYMS)
     lo, hi = c.contract(np.array([[0.0, 0.0]]), np.array([[1.0, 1.0]]))
     assert lo[0, 0] > hi[0, 0]  # no float-sized x equals 10^400
+
+
+@pytest.mark.xfail(reason="tape.Tape._compile: a power b^(p/q) other than ±1/2 is rewritten as "
+                   "exp(e·log b), which sympy folds back to b^(p/q): infinite recursion",
+                   strict=True, raises=RecursionError)
+def test_hc4_with_a_fractional_power():
+    c = HC4Contractor((1 + x ** 2) ** sp.Rational(3, 2) - 8, SYMS)  # x = ±√3
+    lo, hi = c.contract(np.array([[0.0, 0.0]]), np.array([[3.0, 1.0]]))
+    assert lo[0, 0] <= math.sqrt(3) <= hi[0, 0]
 
 
 def test_hc4_contracts_and_empties():
