@@ -312,6 +312,30 @@ def _transforms_plain(kind, vlo, vhi):
 
 # -- the contractor -------------------------------------------------------------------
 
+#: at most this many starts per cycle (spread evenly over a longer cycle), so
+#: that a pass stays O(n) numpy calls on arrays of at most n × MAX_STARTS
+MAX_STARTS = 16
+
+
+def _starts(kind: np.ndarray, which: str, limit: int = MAX_STARTS) -> np.ndarray:
+    """The starts of the cycle whose rules are combined: ``"all"`` elements,
+    ``"rotations"`` (0 and right after every ``Rz``: the frames of the cycle) or
+    ``"first"`` (0 only); at most ``limit`` of them, spread evenly."""
+    n = len(kind)
+    if which == "first" or n == 0:
+        return np.zeros(1, dtype=int)
+    if which == "all":
+        out = np.arange(n)
+    elif which == "rotations":
+        after = [j for j in range(1, n) if kind[j - 1] == 2]
+        out = np.array([0] + after, dtype=int)
+    else:
+        raise ValueError(f"starts is 'all', 'rotations' or 'first', not {which!r}")
+    if len(out) > limit:
+        out = out[np.unique(np.linspace(0, len(out) - 1, limit).round().astype(int))]
+    return out
+
+
 class PlanarLoop:
     """Contractor of the planar loop ``E_0 · E_1 · … · E_{n-1} = I``.
 
@@ -329,6 +353,9 @@ class PlanarLoop:
     max_passes : int
         Passes of the update rules inside one call (until no variable shrank by
         :data:`LOCAL_RATIO`).
+    starts : str
+        The starts of the cycle whose rules are intersected (see :meth:`targets`):
+        ``"rotations"`` (default: the frames of the cycle), ``"all"`` or ``"first"``.
 
     Notes
     -----
@@ -346,7 +373,8 @@ class PlanarLoop:
     """
 
     def __init__(self, chain: Sequence[Elementary], index: Mapping[str, int] | Callable[[str], int],
-                 *, reduction: bool = True, name: str = "", max_passes: int = 4):
+                 *, reduction: bool = True, name: str = "", max_passes: int = 4,
+                 starts: str = "rotations"):
         get = index if callable(index) else index.__getitem__
         for e in chain:
             if e.kind not in _CODE:
@@ -361,6 +389,7 @@ class PlanarLoop:
         self.col = np.array([get(e.value) if e.is_variable else -1 for e in chain], dtype=int)
         self.const = np.array([0.0 if e.is_variable else float(e.value) for e in chain])
         self.variables = np.unique(self.col[self.is_var])
+        self.starts = _starts(self.kind, starts)
         self.calls = 0
 
     def __len__(self) -> int:
@@ -378,12 +407,57 @@ class PlanarLoop:
         return np.where(self.is_var[:, None], vlo, c), np.where(self.is_var[:, None], vhi, c)
 
     def targets(self, lo, hi):
-        """One pass of the update rules: the enclosure of every element's signed
-        parameter implied by the others, shape ``(n, B)`` each, and the boxes
-        proved empty (``(B,)``)."""
+        """One pass of the update rules from every start of the cycle: the
+        enclosure of every element's signed parameter implied by the others,
+        shape ``(n, B)`` each, and the boxes proved empty (``(B,)``).
+
+        The loop ``E_0 ⋯ E_{n-1} = I`` also reads ``E_s ⋯ E_{n-1} E_0 ⋯ E_{s-1} = I``
+        for every start ``s`` (the paper: "for a cycle with N links we can define N
+        equations"); each start groups the products ``A`` and ``B`` differently,
+        so its rules overestimate differently, and the rule of every element is
+        the intersection over the starts. All starts are evaluated at once: on
+        the chain written twice, ``E_0 ⋯ E_{n-1} E_0 ⋯ E_{n-1}``, the start ``s`` is
+        a column whose elements outside ``[s, s + n)`` are the identity, so one
+        cumulative sum gives all prefixes and one backward scan all suffixes
+        (O(n) numpy calls on arrays of n × starts).
+        """
         vlo, vhi = self._values(lo, hi)
+        n, B = vlo.shape
+        starts = self.starts
+        S = len(starts)
+        m = n + int(starts.max())              # rows needed: up to s + n - 1
+        p = np.arange(m)
+        e = p % n
+        active = (p[:, None] >= starts[None, :]) & (p[:, None] < starts[None, :] + n)   # (m, S)
+        act = np.repeat(active, B, axis=1)                                               # (m, S·B)
+        Vlo = np.where(act, np.tile(vlo[e], (1, S)), 0.0)
+        Vhi = np.where(act, np.tile(vhi[e], (1, S)), 0.0)
+        kind = self.kind[e]
+        rtl, rth, rbad, whole = self._rules(kind, Vlo, Vhi)
+        # element k of start s sits at row k (k >= s) or k + n (k < s)
+        k = np.arange(n)
+        rows = k[:, None] + n * (k[:, None] < starts[None, :])                          # (n, S)
+        cols = np.arange(S)[None, :]
+        tl = rtl.reshape(m, S, B)[rows, cols]                                            # (n, S, B)
+        th = rth.reshape(m, S, B)[rows, cols]
+        bad = rbad.reshape(m, S, B)[rows, cols].any(axis=(0, 1))
+        # the whole loop (the prefix of n elements of every start) holds the identity
+        wrow = (starts + n)
+        w = [a.reshape(m + 1, S, B)[wrow, np.arange(S)] for a in whole]                  # (S, B)
+        wtl, wth = intersect_mod_2pi(np.zeros_like(w[0]), np.zeros_like(w[0]), w[0], w[1])
+        bad |= np.any(wtl > wth, axis=0)
+        bad |= np.any(~((w[2] <= 0) & (w[3] >= 0) & (w[4] <= 0) & (w[5] >= 0)), axis=0)
+        tlo, thi = tl.max(axis=1), th.min(axis=1)
+        kr = (self.kind == 2)[:, None]
+        bad |= np.any(kr & (tlo > thi), axis=0)
+        return tlo, thi, bad
+
+    def _rules(self, kind, vlo, vhi):
+        """The update rules of every element of the chain ``kind`` (length m) for
+        the columns of ``vlo, vhi`` (m, C): targets ``(m, C)``, the rows proved
+        inconsistent ``(m, C)``, and the whole product ``(θ, x, y)`` rows (m+1, C)."""
         if self.reduction:
-            P, S = _transforms_reduced(self.kind, vlo, vhi)
+            P, S = _transforms_reduced(kind, vlo, vhi)
             A = tuple(a[:-1] for a in P)      # before element k
             Bt = tuple(s[1:] for s in S)      # after element k
             atl, ath, axl, axh, ayl, ayh = A
@@ -391,9 +465,9 @@ class PlanarLoop:
             # rotation that brings a into the frame of element k: -θ_A, or θ_B
             psil, psih = intersect_mod_2pi(-ath, -atl, btl, bth)
             ra = rotate(psil, psih, axl, axh, ayl, ayh)
-            whole = tuple(p[-1] for p in P)
+            whole = P
         else:
-            P, S = _transforms_plain(self.kind, vlo, vhi)
+            P, S = _transforms_plain(kind, vlo, vhi)
             A = tuple(a[:-1] for a in P)
             Bt = tuple(s[1:] for s in S)
             atl, ath = A[0], A[1]
@@ -405,7 +479,7 @@ class PlanarLoop:
             ax, ay = (axl, axh), (ayl, ayh)
             ra = (iv.add(*iv.mul(*r00, *ax), *iv.mul(*r10, *ay))
                   + iv.add(*iv.mul(*r01, *ax), *iv.mul(*r11, *ay)))
-            whole = (P[0][-1], P[1][-1], P[10][-1], P[11][-1], P[12][-1], P[13][-1])
+            whole = (P[0], P[1], P[10], P[11], P[12], P[13])
         # u = -R(ψ) a - b: the translation of element k
         uxl, uxh = iv.sub(*iv.neg(ra[0], ra[1]), bxl, bxh)
         uyl, uyh = iv.sub(*iv.neg(ra[2], ra[3]), byl, byh)
@@ -419,19 +493,12 @@ class PlanarLoop:
         known = gk & hk
         al, ah = np.where(known, al, -np.inf), np.where(known, ah, np.inf)
         rtl, rth = intersect_mod_2pi(rtl, rth, al, ah)
-        kx, ky, kr = (self.kind == 0)[:, None], (self.kind == 1)[:, None], (self.kind == 2)[:, None]
+        kx, ky, kr = (kind == 0)[:, None], (kind == 1)[:, None], (kind == 2)[:, None]
         tlo = np.where(kx, uxl, np.where(ky, uyl, rtl))
         thi = np.where(kx, uxh, np.where(ky, uyh, rth))
-        # consistency: the other translation component of u holds 0; a translation
-        # element needs θ_A + θ_B ∋ 0 (mod 2π); the whole loop holds the identity
-        bad = np.zeros(lo.shape[0], dtype=bool)
-        bad |= np.any(kx & ~((uyl <= 0) & (uyh >= 0)), axis=0)
-        bad |= np.any(ky & ~((uxl <= 0) & (uxh >= 0)), axis=0)
-        wtl, wth = intersect_mod_2pi(np.zeros_like(whole[0]), np.zeros_like(whole[0]), whole[0], whole[1])
-        bad |= wtl > wth
-        bad |= ~((whole[2] <= 0) & (whole[3] >= 0) & (whole[4] <= 0) & (whole[5] >= 0))
-        bad |= np.any(kr & (rtl > rth), axis=0)
-        return tlo, thi, bad
+        # consistency: the other translation component of u holds 0
+        bad = (kx & ~((uyl <= 0) & (uyh >= 0))) | (ky & ~((uxl <= 0) & (uxh >= 0)))
+        return tlo, thi, bad, whole
 
     def contract(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Narrow the boxes ``(B, n)`` by the update rules, to a local fixpoint."""

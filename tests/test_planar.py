@@ -40,16 +40,49 @@ def random_loop(rng, m):
 
 @settings(max_examples=150, deadline=None)
 @given(seed=st.integers(0, 10 ** 6), m=st.integers(2, 7), scale=st.floats(1e-4, 1.0),
-       reduction=st.booleans())
-def test_never_removes_a_point_of_the_loop_and_never_enlarges(seed, m, scale, reduction):
+       reduction=st.booleans(), starts=st.sampled_from(["rotations", "all", "first"]))
+def test_never_removes_a_point_of_the_loop_and_never_enlarges(seed, m, scale, reduction, starts):
     rng = np.random.default_rng(seed)
     chain, index, truth = random_loop(rng, m)
     w = rng.uniform(0, scale, size=len(truth))
     off = rng.uniform(-1, 1, size=len(truth)) * w
     lo, hi = (truth + off - w)[None], (truth + off + w)[None]
-    nlo, nhi = PlanarLoop(chain, index, reduction=reduction).contract(lo, hi)
+    nlo, nhi = PlanarLoop(chain, index, reduction=reduction, starts=starts).contract(lo, hi)
     assert np.all(nlo[0] <= truth) and np.all(truth <= nhi[0])
     assert np.all(nlo >= lo) and np.all(nhi <= hi)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10 ** 6), m=st.integers(3, 7))
+def test_every_start_is_never_wider_than_the_first_and_keeps_the_truth(seed, m):
+    """One pass from every frame of the cycle (intersected) against one pass from
+    the first: the targets are subsets, and the truth stays in them."""
+    rng = np.random.default_rng(seed)
+    chain, index, truth = random_loop(rng, m)
+    w = rng.uniform(0.01, 0.3, size=len(truth))
+    lo, hi = (truth - w)[None], (truth + w)[None]
+    first = PlanarLoop(chain, index, starts="first")
+    every = PlanarLoop(chain, index)
+    flo, fhi, _ = first.targets(lo, hi)
+    elo, ehi, bad = every.targets(lo, hi)
+    assert not bad.any()
+    assert np.all(elo >= flo - 1e-12) and np.all(ehi <= fhi + 1e-12)
+    vals = every._values(truth[None], truth[None])[0][:, 0]
+    assert np.all(elo[:, 0] <= vals + 1e-9) and np.all(vals <= ehi[:, 0] + 1e-9)
+
+
+def test_every_start_tightens_a_long_loop():
+    # a loop of six links, the last one loose in x and y: the starts inside the
+    # cycle group the rotations differently and narrow it further than the first
+    rng = np.random.default_rng(1)
+    chain, index, truth = random_loop(rng, 6)
+    w = np.full(len(truth), 0.05)
+    w[-3:-1] = 1.0
+    lo, hi = (truth - w)[None], (truth + w)[None]
+    a = PlanarLoop(chain, index, starts="first").contract(lo, hi)
+    b = PlanarLoop(chain, index).contract(lo, hi)
+    assert np.sum(b[1] - b[0]) < np.sum(a[1] - a[0])
+    assert np.all(b[0][0] <= truth) and np.all(truth <= b[1][0])
 
 
 def test_contracts_a_loose_variable_to_the_others():
