@@ -19,7 +19,8 @@ import numpy as np
 
 from cuik import interval as iv
 from cuik.kinematics import Elementary, inverse
-from cuik.planar import _prefixes_reduced, _transforms_plain, intersect_mod_2pi, rotate, shift_2pi
+from cuik.planar import (_cumsum_out, _prefixes_reduced, _transforms_plain, _transforms_reduced,
+                         intersect_mod_2pi, rotate, shift_2pi)
 
 from .online import LinkRecord, SlamSession, landmark_frame, pose_frame
 
@@ -45,10 +46,48 @@ def path_product(session: SlamSession, steps: list[tuple[LinkRecord, bool]]) -> 
     vlo, vhi = np.where(sign > 0, a, -b), np.where(sign > 0, b, -a)
     if session.reduction:
         tl, th, xl, xh, yl, yh = (p[-1, 0] for p in _prefixes_reduced(kind, vlo, vhi))
+        mx, my = mean_value_translation(kind, vlo, vhi)
+        xl, xh = max(xl, mx[0]), min(xh, mx[1])
+        yl, yh = max(yl, my[0]), min(yh, my[1])
     else:
         pre, _ = _transforms_plain_prefix(kind, vlo, vhi)
         tl, th, xl, xh, yl, yh = pre
     return np.array([xl, yl, tl]), np.array([xh, yh, th])
+
+
+def mean_value_translation(kind, vlo, vhi):
+    """The mean value form of the translation of ``E_0 ⋯ E_{m-1}``: enclosures of x and y.
+
+    ``t(v) ∈ t(c) + Σ_i ∂t/∂v_i([v]) · ([v_i] - c_i)`` with ``c`` the midpoints. For
+    ``Tx(v_i)`` (``Ty``) the derivative is the direction ``R(Φ_i)·e_x`` (``e_y``),
+    ``Φ_i`` the angle before ``E_i``; for ``Rz(v_i)`` it is ``J·R(Φ_{i+1})·s_{i+1}``,
+    the vector from frame ``i`` to the end turned by 90°, where ``s_{i+1}`` is the
+    translation of ``E_{i+1} ⋯ E_{m-1}`` (the nested suffix). The product of
+    intervals counts every angle once per later term, the mean value form once in
+    all: it is much tighter on a long chain of small errors. Rounded outward.
+    """
+    c = 0.5 * (vlo + vhi)
+    dlo, dhi = iv.sub(vlo, vhi, c, c)
+    P = _prefixes_reduced(kind, c, c)
+    fx, fy = (P[2][-1], P[3][-1]), (P[4][-1], P[5][-1])
+    (tl, th, *_), (_, _, sxl, sxh, syl, syh) = _transforms_reduced(kind, vlo, vhi)
+    is_x, is_y, is_r = (kind == 0)[:, None], (kind == 1)[:, None], (kind == 2)[:, None]
+    cl, ch = iv.cos(tl[:-1], th[:-1])
+    sl, sh = iv.sin(tl[:-1], th[:-1])
+    # R(Φ_{i+1}) s_{i+1}, turned by 90°: (-y, x)
+    rxl, rxh, ryl, ryh = rotate(tl[1:], th[1:], sxl[1:], sxh[1:], syl[1:], syh[1:])
+    nsl, nsh = iv.neg(sl, sh)
+    nryl, nryh = iv.neg(ryl, ryh)
+    gxl = np.where(is_x, cl, np.where(is_y, nsl, nryl))
+    gxh = np.where(is_x, ch, np.where(is_y, nsh, nryh))
+    gyl = np.where(is_x, sl, np.where(is_y, cl, rxl))
+    gyh = np.where(is_x, sh, np.where(is_y, ch, rxh))
+    out = []
+    for gl, gh, f in ((gxl, gxh, fx), (gyl, gyh, fy)):
+        tlo, thi = iv.mul(gl, gh, dlo, dhi)
+        slo, shi = _cumsum_out(tlo, thi)
+        out.append(iv.add(f[0], f[1], slo[-1], shi[-1]))
+    return (float(out[0][0][0]), float(out[0][1][0])), (float(out[1][0][0]), float(out[1][1][0]))
 
 
 def _transforms_plain_prefix(kind, vlo, vhi):
