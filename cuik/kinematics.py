@@ -645,6 +645,90 @@ class KinematicGraph:
     def cycle_variables(self, cycle: Cycle) -> set[str]:
         return {el.value for el in cycle.chain(self) if el.is_variable}
 
+    # -- online editing ------------------------------------------------------------
+    def remove_last_link(self) -> Edge:
+        """Undo the last :meth:`add_link`: remove its edge, the cycle it closed (if
+        any) and the frames it brought in (if it hung a new frame in the tree, or
+        named a frame no other link names). Returns the removed edge.
+
+        An online user (SLAM) withdraws an observation this way when its cycle
+        proves the box empty. Raises ``ValueError`` when there is no link, or when
+        the last link has become the tree edge of a frame that other links reach
+        (after :meth:`reparent`): removing it would leave that frame hanging.
+
+        Examples
+        --------
+        >>> g = KinematicGraph("a")
+        >>> _ = g.add_link("a", "b", ()); cycles = g.add_link("b", "a", ())
+        >>> len(g.cycles), g.remove_last_link().name, len(g.cycles), len(g.edges)
+        (1, 'b->a', 0, 1)
+        """
+        if not self.edges:
+            raise ValueError("the graph has no link to remove")
+        eid = len(self.edges) - 1
+        edge = self.edges[eid]
+        hung = [f for f in (edge.source, edge.target)
+                if self.parent.get(f) is not None and self.parent[f][1] == eid]
+        for f in hung:
+            if any(f in (e.source, e.target) for e in self.edges[:eid]):
+                raise ValueError(f"link {edge.name!r} is the tree edge of {f!r}, which other links reach")
+        self.edges.pop()
+        if self.cycles and self.cycles[-1].closing_edge == eid:
+            self.cycles.pop()
+        for f in hung:
+            del self.parent[f]
+            del self.depth[f]
+        for f in (edge.source, edge.target):
+            if f != self.root and f in self.frames and f not in self.depth \
+                    and not any(f in (e.source, e.target) for e in self.edges):
+                self.frames.remove(f)
+        return edge
+
+    def reparent(self, frame: str, parent: str, edge_id: int) -> None:
+        """Hang ``frame`` in the expansion tree from ``parent`` through the link
+        ``edge_id`` (which must join them), and update the depths below it.
+
+        This is Prim's step of an online breadth-first tree: a new pose linked
+        to a shallower frame than the one it was hung from moves up, so the
+        cycles closed later stay short. The cycles already closed keep their
+        steps (they are still cycles of the graph). Raises ``ValueError`` for the
+        root, an unknown frame, a link that does not join the two frames, or a
+        parent below ``frame`` (the tree would get a loop).
+
+        Examples
+        --------
+        >>> g = KinematicGraph("a")
+        >>> _ = g.add_link("a", "b", ()); _ = g.add_link("b", "c", ()); _ = g.add_link("a", "c", ())
+        >>> g.depth["c"], g.reparent("c", "a", 2), g.depth["c"], g.path_from_root("c")
+        (2, None, 1, [(2, True)])
+        """
+        if frame == self.root:
+            raise ValueError("the root has no parent")
+        if frame not in self.depth or parent not in self.depth:
+            raise ValueError(f"{frame!r} and {parent!r} must both be in the tree")
+        if not 0 <= edge_id < len(self.edges):
+            raise ValueError(f"no link {edge_id}")
+        e = self.edges[edge_id]
+        if {e.source, e.target} != {frame, parent}:
+            raise ValueError(f"link {e.name!r} does not join {frame!r} and {parent!r}")
+        up = parent
+        while up is not None:
+            if up == frame:
+                raise ValueError(f"{parent!r} hangs below {frame!r}")
+            up = self.parent[up][0] if self.parent[up] is not None else None
+        self.parent[frame] = (parent, edge_id)
+        shift = self.depth[parent] + 1 - self.depth[frame]
+        if shift:
+            children: dict[str, list[str]] = {}
+            for f, p in self.parent.items():
+                if p is not None:
+                    children.setdefault(p[0], []).append(f)
+            todo = [frame]
+            while todo:
+                f = todo.pop()
+                self.depth[f] += shift
+                todo.extend(children.get(f, ()))
+
 
 def add_loops(store: ConstraintStore, graph: KinematicGraph,
               cycles: Sequence[Cycle] | None = None) -> list[int]:

@@ -21,12 +21,11 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
-import sympy as sp
 
 from cuik.kinematics import KinematicGraph, link
 from cuik.planar import PlanarLoop
 from cuik.propagate import Propagator
-from cuik.store import ConstraintStore, Variable
+from cuik.store import ConstraintStore
 
 from .scenario import Scenario, Step
 
@@ -121,19 +120,16 @@ class SlamSession:
             if self.n == self._lo.shape[1]:
                 self._lo = np.concatenate([self._lo, np.zeros_like(self._lo)], axis=1)
                 self._hi = np.concatenate([self._hi, np.zeros_like(self._hi)], axis=1)
-            name = f"{prefix}.{comp}"
             lo, hi = float(v) - float(e), float(v) + float(e)
             lo, hi = float(np.nextafter(lo, -np.inf)), float(np.nextafter(hi, np.inf))
-            # appended directly: ConstraintStore.add_variable rebuilds its name index (O(n))
-            self.store.variables.append(Variable(name, lo, hi, sp.Symbol(name, real=True)))
+            self.store.add_variable(f"{prefix}.{comp}", lo, hi)
             self._lo[0, self.n], self._hi[0, self.n] = lo, hi
             cols.append(self.n)
             self.n += 1
         return tuple(cols)
 
     def _drop_vars(self, count: int = 3) -> None:
-        for _ in range(count):
-            self.store.variables.pop()
+        self.store.remove_last_variables(count)
         self.n -= count
 
     def _add_link(self, source: str, target: str, prefix: str, value, noise, step: int,
@@ -173,14 +169,12 @@ class SlamSession:
                 accepted.append(rec)
             else:
                 self.rejected.append({"step": k, "landmark": o.landmark, "reason": REASON})
-                self.graph.edges.pop()      # undo add_link: the edge and the cycle it closed
-                self.graph.cycles.pop()
+                self.graph.remove_last_link()   # the edge and the cycle it closed
                 self._drop_vars()
         if self.reparent and accepted:
             best = min(accepted, key=lambda r: self.graph.depth[r.target])
             if self.graph.depth[best.target] + 1 < self.graph.depth[pose]:
-                self.graph.parent[pose] = (best.target, best.edge)
-                self.graph.depth[pose] = self.graph.depth[best.target] + 1
+                self.graph.reparent(pose, best.target, best.edge)
         for o in new:
             rec, _ = self._add_link(pose, landmark_frame(o.landmark), f"obs{k}.{o.landmark}",
                                     o.pose, o.noise, k, o.landmark)
@@ -191,10 +185,10 @@ class SlamSession:
         """Add the loops of the new cycles and propagate from them; False (and the
         box as it was) when they prove the box empty."""
         lo0, hi0 = self._lo.copy(), self._hi.copy()
-        col = {v.name: i for i, v in enumerate(self.store.variables[-3:], start=self.n - 3)}
+        col = self.store.index
         agenda, loops = [], []
         for cycle in closed:
-            loop = PlanarLoop(cycle.chain(self.graph), lambda name: col.get(name) or self._col(name),
+            loop = PlanarLoop(cycle.chain(self.graph), col,
                               reduction=self.reduction, name=self.graph.edges[cycle.closing_edge].name)
             loops.append(loop)
             agenda.append(self.prop.add(loop))
@@ -209,20 +203,6 @@ class SlamSession:
         self._lo[:, : self.n], self._hi[:, : self.n] = lo, hi
         self.cycles += len(closed)
         return True
-
-    def _col(self, name: str) -> int:
-        """Store column of a link variable (links hold three consecutive columns)."""
-        prefix, comp = name.rsplit(".", 1)
-        rec = self._by_prefix[prefix]
-        return rec[{"x": 0, "y": 1, "t": 2}[comp]]
-
-    @property
-    def _by_prefix(self) -> dict[str, tuple[int, int, int]]:
-        cache = getattr(self, "_prefix_cache", None)
-        if cache is None or len(cache) != len(self.links):
-            cache = {self.store.variables[r.cols[0]].name.rsplit(".", 1)[0]: r.cols for r in self.links}
-            self._prefix_cache = cache
-        return cache
 
     # -- whole runs ---------------------------------------------------------------------
     @classmethod
