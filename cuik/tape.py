@@ -45,7 +45,11 @@ def enclose_number(value: sp.Expr) -> tuple[float, float]:
         return v, v
     if value.is_Rational:
         frac = Fraction(int(value.p), int(value.q))
-        v = float(frac)
+        try:
+            v = float(frac)
+        except OverflowError:  # beyond the float range
+            big = float(np.finfo(float).max)
+            return (big, I.INF) if frac > 0 else (-I.INF, -big)
         if Fraction(v) == frac:
             return v, v
         return (float(I.down(v)), v) if Fraction(v) > frac else (v, float(I.up(v)))
@@ -185,8 +189,15 @@ class Tape:
                 return self._new("sqrt", (b,))
             if ex == sp.Rational(-1, 2):
                 return self._new("div", (self._const(sp.Integer(1)), self._new("sqrt", (b,))))
-            # general power: b^e = exp(e log b), b > 0
-            return self._emit(sp.exp(ex * sp.log(base)))
+            # general power b^e = exp(e · log b), defined for b > 0 (emitted as
+            # instructions: sympy would fold exp(e log b) straight back into b^e)
+            logb = self._new("log", (b,))
+            lo, hi = enclose_number(ex) if ex.is_Number else (None, None)
+            if lo is not None and lo == hi:
+                prod = self._new("scale", (logb,), lo)
+            else:
+                prod = self._new("mul", (logb, self._emit(ex)))
+            return self._new("exp", (prod,))
         name = {sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.exp: "exp",
                 sp.log: "log", sp.Abs: "abs"}.get(e.func)
         if name is not None and len(e.args) == 1:

@@ -88,18 +88,12 @@ def test_hc4_keeps_a_known_solution(data, e, p):
     assert np.all(nlo >= lo) and np.all(nhi <= hi)
 
 
-@pytest.mark.xfail(reason="tape.enclose_number: float() of a rational beyond the float range "
-                   "raises OverflowError (should enclose it as [MAX, inf])", strict=True,
-                   raises=OverflowError)
 def test_hc4_with_a_constant_beyond_the_float_range():
     c = HC4Contractor(x - sp.Integer(10) ** 400, SYMS)
     lo, hi = c.contract(np.array([[0.0, 0.0]]), np.array([[1.0, 1.0]]))
     assert lo[0, 0] > hi[0, 0]  # no float-sized x equals 10^400
 
 
-@pytest.mark.xfail(reason="tape.Tape._compile: a power b^(p/q) other than ±1/2 is rewritten as "
-                   "exp(e·log b), which sympy folds back to b^(p/q): infinite recursion",
-                   strict=True, raises=RecursionError)
 def test_hc4_with_a_fractional_power():
     c = HC4Contractor((1 + x ** 2) ** sp.Rational(3, 2) - 8, SYMS)  # x = ±√3
     lo, hi = c.contract(np.array([[0.0, 0.0]]), np.array([[3.0, 1.0]]))
