@@ -37,6 +37,47 @@ def configure_slam_parser(parser: argparse.ArgumentParser) -> None:
                         help="plain interval arithmetic, without the paper's overestimation reductions")
     parser.add_argument("--steps", type=_positive_int, metavar="K", help="the first K steps only")
     parser.add_argument("--plot", metavar="FILE", help="draw the boxes (.png or .svg)")
+    parser.add_argument("--drop", action="append", default=[], type=_drop, metavar="STEP:LANDMARK",
+                        help="leave out the observation of LANDMARK at step STEP (repeatable)")
+    parser.add_argument("--only", action="append", metavar="LANDMARK",
+                        help="keep the observations of this landmark only (repeatable)")
+    parser.add_argument("--no-closure", action="store_true",
+                        help="leave out the re-observations of a landmark last seen more than "
+                             "--closure-gap steps earlier (they close loops of the path)")
+    parser.add_argument("--closure-gap", type=_positive_int, metavar="K", default=None,
+                        help="steps between two observations of a landmark that still make a local "
+                             "cycle (default 2; with --no-closure)")
+
+
+def _drop(text: str) -> tuple[int, str]:
+    from .select import parse_drop
+    try:
+        return parse_drop(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def session_from_args(args, scenario):
+    """The :class:`~slam.online.SlamSession` that the flags of ``cuik slam`` ask for
+    (before any step): arithmetic, landmarks and the observations left out."""
+    from .online import SlamSession
+    from .select import DEFAULT_CLOSURE_GAP, observation_filter
+    gap = getattr(args, "closure_gap", None)
+    if gap is not None and not getattr(args, "no_closure", False):
+        raise CuikInputError("--closure-gap goes with --no-closure", field="--closure-gap")
+    use = observation_filter(scenario, drop=getattr(args, "drop", None) or (),
+                             only=getattr(args, "only", None),
+                             no_closure=getattr(args, "no_closure", False),
+                             closure_gap=DEFAULT_CLOSURE_GAP if gap is None else gap)
+    return SlamSession(name=scenario.name, reduction=not args.no_reduction,
+                       landmarks=not args.no_landmarks, odometry_noise=scenario.odometry_noise, use=use)
+
+
+def slam_parser() -> argparse.ArgumentParser:
+    """A parser of the SLAM flags alone (for :mod:`slam.figures` and tests)."""
+    p = argparse.ArgumentParser(prog="cuik slam", add_help=False)
+    configure_slam_parser(p)
+    return p
 
 
 def configure_simulate_parser(parser: argparse.ArgumentParser) -> None:
@@ -69,14 +110,12 @@ def _row(name, box, truth):
 def run_slam(args) -> int:
     """Run a scenario step by step and print (or ``--json``) every enclosure."""
     from .enclosure import report
-    from .online import SlamSession
     from .scenario import read_scenario
     if args.plot and Path(args.plot).suffix.lower() not in (".png", ".svg"):
         raise CuikInputError(f"a plot is a .png or .svg file, got {args.plot!r}", field="--plot")
     scenario = read_scenario(args.model)
     t0 = time.perf_counter()
-    session = SlamSession(name=scenario.name, reduction=not args.no_reduction,
-                          landmarks=not args.no_landmarks, odometry_noise=scenario.odometry_noise)
+    session = session_from_args(args, scenario)
     todo = scenario.steps[: args.steps or len(scenario.steps)]
     status = EXIT_OK
     timeout = getattr(args, "timeout", None)

@@ -10,8 +10,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from .cli import session_from_args, slam_parser
 from .enclosure import report
-from .online import SlamSession
 from .plot import draw
 from .simulate import lobby
 
@@ -21,14 +21,22 @@ def _err(poses):
 
 
 def configurations():
-    """name -> session options, as in the paper's section IV."""
+    """name -> the ``cuik slam`` flags of that configuration (the paper's section IV)."""
     return {
-        "odometry, plain": dict(landmarks=False, reduction=False),
-        "odometry, reduced": dict(landmarks=False),
-        "landmarks, open path": dict(use=lambda k, lm: not (k == 8 and lm == "door2")),
-        "closed loop alone": dict(use=lambda k, lm: lm == "door2"),
-        "landmarks and closed loop": dict(),
+        "odometry, plain": ["--no-landmarks", "--no-reduction"],
+        "odometry, reduced": ["--no-landmarks"],
+        "landmarks, open path": ["--no-closure"],
+        "closed loop alone": ["--only", "door2"],
+        "landmarks and closed loop": [],
     }
+
+
+def run(scenario, flags):
+    """The session of ``cuik slam SCENARIO FLAGS`` (the command's own code path)."""
+    session = session_from_args(slam_parser().parse_args(flags), scenario)
+    for st in scenario.steps:
+        session.add_step(st, noise=scenario.odometry_noise)
+    return session
 
 
 def main(argv=None) -> int:
@@ -38,11 +46,12 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     sc = lobby(seed)
     reports = {}
-    for name, opts in configurations().items():
-        reports[name] = report(SlamSession.run(sc, **opts))
+    for name, flags in configurations().items():
+        reports[name] = report(run(sc, flags))
         e = _err(reports[name][0])
         worst = max(range(len(e)), key=e.__getitem__)
-        print(f"{name:28s} largest {e[worst]:7.3f} m at pose {worst + 1}; pose 8 {e[7]:7.3f} m")
+        print(f"{name:28s} largest {e[worst]:7.3f} m at pose {worst + 1}; pose 8 {e[7]:7.3f} m"
+              f"   (cuik slam {' '.join(flags) or '(no flags)'})")
     pics = {
         "slam-fig3-odometry.png": (["odometry, plain", "odometry, reduced"], "Fig. 3: odometry only"),
         "slam-fig4-closed-loop.png": (["odometry, reduced", "closed loop alone"], "Fig. 4: closing the loop"),

@@ -42,3 +42,48 @@ def test_slam_table_says_truth_inside(tmp_path, capsys):
     assert main(["slam", str(out)]) == 0
     text = capsys.readouterr().out
     assert text.count(" yes") == 8 + 8 and " NO" not in text
+
+
+def _doc(capsys, argv):
+    assert main(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_slam_variant_flags(tmp_path, capsys):
+    out = tmp_path / "l.toml"
+    main(["simulate", "lobby", "--out", str(out)])
+    capsys.readouterr()
+    full = _doc(capsys, ["slam", str(out), "--json"])
+    open_path = _doc(capsys, ["slam", str(out), "--json", "--no-closure"])
+    dropped = _doc(capsys, ["slam", str(out), "--json", "--drop", "8:door2"])
+    assert open_path["poses"] == dropped["poses"] and open_path["stats"]["cycles"] == full["stats"]["cycles"] - 1
+    w = lambda d, k: d["poses"][k]["x"][1] - d["poses"][k]["x"][0]
+    assert w(open_path, 7) > 5 * w(full, 7)
+    alone = _doc(capsys, ["slam", str(out), "--json", "--only", "door2"])
+    assert [lm["name"] for lm in alone["landmarks"]] == ["door2"] and alone["stats"]["cycles"] == 1
+    # two drops, and a gap wide enough to keep the closure
+    two = _doc(capsys, ["slam", str(out), "--json", "--drop", "8:door2", "--drop", "8:door1"])
+    assert two["stats"]["cycles"] == full["stats"]["cycles"] - 2
+    kept = _doc(capsys, ["slam", str(out), "--json", "--no-closure", "--closure-gap", "7"])
+    assert kept["poses"] == full["poses"]
+
+
+def test_slam_variant_flags_bad_input(tmp_path, capsys):
+    out = tmp_path / "l.toml"
+    main(["simulate", "lobby", "--out", str(out)])
+    capsys.readouterr()
+    for argv in (["--drop", "8door2"], ["--drop", "x:door2"], ["--drop", "0:door2"],
+                 ["--drop", "3:door2"], ["--only", "atlantis"], ["--closure-gap", "3"],
+                 ["--no-closure", "--closure-gap", "0"]):
+        assert main(["slam", str(out), *argv]) == 2, argv
+        err = capsys.readouterr().err.strip()
+        assert err and "Traceback" not in err, argv
+
+
+def test_figures_use_the_command_flags():
+    from slam.figures import configurations, run
+    from slam.select import left_out
+    sc = lobby(1)
+    assert left_out(sc, no_closure=True) == {(8, "door2")}
+    s = run(sc, configurations()["closed loop alone"])
+    assert s.cycles == 1 and {r.landmark for r in s.links} == {None, "door2"}

@@ -1,0 +1,94 @@
+"""Which observations a run uses: the paper's variants from the command line.
+
+The paper's Figs. 4 to 6 run the same lobby with some observations left out:
+the open path (Fig. 5) without the re-detection of door2 from pose 8, the closed
+loop alone (Fig. 4) with door2 only. ``cuik slam`` selects them with
+
+* ``--drop STEP:LANDMARK`` (repeatable): leave out the observation of LANDMARK
+  made at step STEP;
+* ``--only LANDMARK`` (repeatable): keep the observations of these landmarks only;
+* ``--no-closure``: leave out every observation of a landmark whose previous
+  kept observation is more than ``--closure-gap K`` steps earlier (default 2).
+  A landmark seen again from poses at most K steps apart closes a short, local
+  cycle and is kept; one seen again after a longer gap closes a loop of the
+  robot's path, and is left out (and so are its later observations, which are
+  measured against the last kept one).
+
+The three compose: ``--only`` first, then ``--drop``, then ``--no-closure`` on
+what is left.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Iterable, Sequence
+
+from cuik.errors import CuikInputError
+
+from .scenario import Scenario
+
+DEFAULT_CLOSURE_GAP = 2
+
+
+def parse_drop(text: str) -> tuple[int, str]:
+    """``"8:door2"`` -> ``(8, "door2")``; ``ValueError`` on anything else."""
+    step, sep, landmark = text.partition(":")
+    if not sep or not landmark.strip():
+        raise ValueError(f"expected STEP:LANDMARK, got {text!r}")
+    try:
+        k = int(step)
+    except ValueError:
+        raise ValueError(f"expected STEP:LANDMARK with an integer step, got {text!r}") from None
+    if k <= 0:
+        raise ValueError(f"steps are numbered from 1, got {text!r}")
+    return k, landmark.strip()
+
+
+def left_out(scenario: Scenario, *, drop: Iterable[tuple[int, str]] = (),
+             only: Sequence[str] | None = None, no_closure: bool = False,
+             closure_gap: int = DEFAULT_CLOSURE_GAP) -> set[tuple[int, str]]:
+    """The ``(step, landmark)`` observations of ``scenario`` that a run leaves out.
+
+    Raises :class:`~cuik.errors.CuikInputError` for a ``drop`` that names no
+    observation of the scenario, or an ``only`` landmark it never observes.
+
+    Examples
+    --------
+    >>> from slam.simulate import lobby
+    >>> sorted(left_out(lobby(1), no_closure=True))
+    [(8, 'door2')]
+    >>> len(left_out(lobby(1), only=["door2"]))
+    14
+    """
+    made = [(k, o.landmark) for k, st in enumerate(scenario.steps, start=1) for o in st.observations]
+    names = {lm for _, lm in made}
+    out: set[tuple[int, str]] = set()
+    if only is not None:
+        for lm in only:
+            if lm not in names:
+                raise CuikInputError(f"no landmark {lm!r} is observed in the scenario", field="--only")
+        out |= {(k, lm) for k, lm in made if lm not in set(only)}
+    for k, lm in drop:
+        if (k, lm) not in made:
+            raise CuikInputError(f"step {k} has no observation of {lm!r}", field="--drop")
+        out.add((k, lm))
+    if no_closure:
+        if closure_gap < 1:
+            raise CuikInputError(f"the closure gap is a positive number of steps, got {closure_gap}",
+                                 field="--closure-gap")
+        last: dict[str, int] = {}
+        for k, lm in made:
+            if (k, lm) in out:
+                continue
+            if lm in last and k - last[lm] > closure_gap:
+                out.add((k, lm))
+            else:
+                last[lm] = k
+    return out
+
+
+def observation_filter(scenario: Scenario, **options) -> Callable[[int, str], bool] | None:
+    """``use(step, landmark)`` for :class:`~slam.online.SlamSession` (None: keep all)."""
+    gone = left_out(scenario, **options)
+    if not gone:
+        return None
+    return lambda k, lm: (k, lm) not in gone
