@@ -1,9 +1,11 @@
 """The solver on systems whose solutions are known in closed form or published."""
 
+import functools
 import math
 
 import numpy as np
 import pytest
+import sympy as sp
 
 from cuik.models import load_model
 from cuik.solve import Status, solve
@@ -52,6 +54,7 @@ def test_trig_grid_closed_form():
     assert all(c.certified for c in result.solutions)
 
 
+@functools.lru_cache(maxsize=None)
 def _three_rpr_roots():
     """The 3-RPR direct kinematics solved independently of the solver.
 
@@ -115,11 +118,13 @@ def test_cyclohexane_sixteen_published():
         assert abs(y**2 * (1 + z**2) + z * (z - 24 * y) + 13) < 1e-6
 
 
-@pytest.mark.slow
 def test_kin1_sixteen_published():
-    model, result = _solve("kin1.toml", shave_slices=3)
+    model, result = _solve("kin1.toml")
     assert len(result.solutions) == 16
     assert all(c.certified for c in result.solutions)
+    f = sp.lambdify(model.store.symbols, [e.expr for e in model.store.equations], "math")
+    for c in result.solutions:
+        assert max(abs(v) for v in f(*(0.5 * (c.lo + c.hi)))) < 1e-9
 
 
 def test_circle_curve_is_one_cluster_on_the_curve():
