@@ -22,8 +22,11 @@ of the elements before it, ``A = E_0 ⋯ E_{k-1}``, and after it,
 
       Rz(v):   v ∈ arg(-a) - arg(b) - θ_A + 2πℤ     (when 0 ∉ a and 0 ∉ b).
 
-The prefix products ``A`` of all elements come from one cumulative sum; the
-suffix products ``B`` from one backward scan. The contractor costs O(n) numpy work per pass for a loop of n elements.
+The rules of every start of the cycle (``E_s ⋯ E_{n-1} E_0 ⋯ E_{s-1} = I``, the
+paper's N equations of a cycle) are intersected. The prefix products ``A`` of
+all elements and all starts come from one cumulative sum; the suffix products
+``B`` from one backward scan (see :meth:`PlanarLoop.targets`): O(n) numpy calls
+per pass for a loop of n elements, on arrays of n × starts.
 
 Two arithmetics are offered:
 
