@@ -53,7 +53,7 @@ class HC4Contractor:
         empty = np.zeros(B, dtype=bool) if tape.forward_empty is None else tape.forward_empty.copy()
         for root in tape.outputs:
             rl, rh = I.intersect(L[root], H[root], 0.0, 0.0)
-            empty |= np.broadcast_to(rl > rh, (B,))
+            np.logical_or(empty, rl > rh, out=empty)
             if root < tape.nvars:  # the equation is a bare variable: x = 0
                 L[root], H[root] = np.maximum(L[root], rl), np.minimum(H[root], rh)
             else:

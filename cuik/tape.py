@@ -257,10 +257,10 @@ class Tape:
                 nxl, nxh, nyl, nyh = _BACKWARD2[op](zl, zh, L[x], H[x], L[y], H[y])
                 if x not in self._const_slots:
                     L[x], H[x] = nxl, nxh
-                    empty |= np.broadcast_to(nxl > nxh, (B,))
+                    np.logical_or(empty, nxl > nxh, out=empty)
                 if y not in self._const_slots:
                     L[y], H[y] = I.intersect(L[y], H[y], nyl, nyh) if x == y else (nyl, nyh)
-                    empty |= np.broadcast_to(L[y] > H[y], (B,))
+                    np.logical_or(empty, L[y] > H[y], out=empty)
                 continue
             (x,) = a
             if op == "scale":
@@ -270,7 +270,7 @@ class Tape:
             else:
                 r = _BACKWARD1[op](zl, zh, L[x], H[x])
             L[x], H[x] = r
-            empty |= np.broadcast_to(r[0] > r[1], (B,))
+            np.logical_or(empty, r[0] > r[1], out=empty)
         return empty
 
 
