@@ -25,7 +25,8 @@ class _Parser(argparse.ArgumentParser):
         raise CuikInputError(f"{self.prog}: {message}")
 
 
-def _positive_float(text):
+def positive_float(text):
+    """argparse type: a finite number > 0."""
     try:
         v = float(text)
     except ValueError:
@@ -35,7 +36,8 @@ def _positive_float(text):
     return v
 
 
-def _positive_int(text):
+def positive_int(text):
+    """argparse type: an integer > 0."""
     try:
         v = int(text)
     except ValueError:
@@ -47,10 +49,10 @@ def _positive_int(text):
 
 def _solving_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="one JSON document on stdout, nothing else there")
-    p.add_argument("--epsilon", type=_positive_float, help="a box narrower than this in every variable is a solution")
+    p.add_argument("--epsilon", type=positive_float, help="a box narrower than this in every variable is a solution")
     p.add_argument("--no-bisect", action="store_true", help="contract only: the answer is the pruned initial box")
-    p.add_argument("--max-boxes", type=_positive_int, help="stop after processing this many boxes")
-    p.add_argument("--timeout", type=_positive_float, help="stop after this many seconds")
+    p.add_argument("--max-boxes", type=positive_int, help="stop after processing this many boxes")
+    p.add_argument("--timeout", type=positive_float, help="stop after this many seconds")
     p.add_argument("--shave", type=int, metavar="K", help="CID shaving with K slices per variable (0: off)")
 
 

@@ -86,6 +86,24 @@ def _sum_last(lo, hi):
     return slo, shi
 
 
+def _preconditioned(C, fl, fh, jl, jh):
+    """``C·F(m)`` (B, n) and ``C·J(X)`` (B, n, n) for float matrices ``C``, rigorously."""
+    cf = _sum_last(*_point_times_interval(C, fl[:, None, :], fh[:, None, :]))
+    plo, phi = _point_times_interval(C[:, :, :, None], jl[:, None, :, :], jh[:, None, :, :])
+    cj = _sum_last(np.moveaxis(plo, 2, 3), np.moveaxis(phi, 2, 3))  # sum over the middle index
+    return cf, cj
+
+
+def _write_back(lo, hi, idx, nlo, nhi):
+    """Copies of the boxes with rows ``idx`` replaced; empty rows get ``[+inf, -inf]``."""
+    empty = np.any(~(nlo <= nhi), axis=1)
+    nlo[empty] = np.inf
+    nhi[empty] = -np.inf
+    lo, hi = lo.copy(), hi.copy()
+    lo[idx], hi[idx] = nlo, nhi
+    return lo, hi, empty
+
+
 class Krawczyk:
     """The interval Krawczyk operator on a square system ``F(x) = 0``.
 
@@ -134,6 +152,31 @@ class Krawczyk:
             fl[:, k], fh[:, k] = L[o], H[o]
         return fl, fh
 
+    def _prepare(self, lo, hi):
+        """What every Newton operator needs: for the boxes where ``J(X)`` and
+        ``F(m)`` are finite and ``mid J(X)`` is well conditioned, their indices,
+        ``C = mid(J(X))⁻¹``, ``m = mid X``, ``F(m)`` and ``J(X)``; None if no box
+        qualifies. ``J(X)`` of every box is kept in ``_last_jacobian``."""
+        jl, jh = self.jacobian(lo, hi)
+        self._last_jacobian = (jl, jh)
+        m = I.midpoint(lo, hi)
+        fl, fh = self.values(m, m)
+        finite = (np.isfinite(jl).all(axis=(1, 2)) & np.isfinite(jh).all(axis=(1, 2))
+                  & np.isfinite(fl).all(axis=1) & np.isfinite(fh).all(axis=1)
+                  & np.isfinite(lo).all(axis=1) & np.isfinite(hi).all(axis=1))
+        idx = np.nonzero(finite)[0]
+        if len(idx) == 0:
+            return None
+        Jm = 0.5 * (jl[idx] + jh[idx])
+        with np.errstate(all="ignore"):
+            conds = np.linalg.cond(Jm)
+        ok = np.isfinite(conds) & (conds < 1e14)
+        idx = idx[ok]
+        if len(idx) == 0:
+            return None
+        C = np.linalg.inv(Jm[ok])
+        return idx, C, m[idx], fl[idx], fh[idx], jl[idx], jh[idx]
+
     def contract(self, lo, hi):
         """One Krawczyk step on a batch of boxes.
 
@@ -147,33 +190,13 @@ class Krawczyk:
             ``J(X)`` on the input boxes, for the bisection heuristic.
         """
         B, n = lo.shape
-        jl, jh = self.jacobian(lo, hi)
-        m = I.midpoint(lo, hi)
-        fl, fh = self.values(m, m)
+        p = self._prepare(lo, hi)
         certified = np.zeros(B, dtype=bool)
-        finite = (np.isfinite(jl).all(axis=(1, 2)) & np.isfinite(jh).all(axis=(1, 2))
-                  & np.isfinite(fl).all(axis=1) & np.isfinite(fh).all(axis=1)
-                  & np.isfinite(lo).all(axis=1) & np.isfinite(hi).all(axis=1))
-        if not finite.any():
-            return lo, hi, certified, (jl, jh)
-        idx = np.nonzero(finite)[0]
-        Jm = 0.5 * (jl[idx] + jh[idx])
-        C = np.zeros_like(Jm)
-        with np.errstate(all="ignore"):
-            conds = np.linalg.cond(Jm)
-        det_ok = np.isfinite(conds) & (conds < 1e14)
-        if det_ok.any():
-            C[det_ok] = np.linalg.inv(Jm[det_ok])
-        idx = idx[det_ok]
-        C = C[det_ok]
-        if len(idx) == 0:
-            return lo, hi, certified, (jl, jh)
-        X_lo, X_hi, mm = lo[idx], hi[idx], m[idx]
-        # C·F(m)
-        cflo, cfhi = _sum_last(*_point_times_interval(C, fl[idx][:, None, :], fh[idx][:, None, :]))
-        # C·J(X): (B, n, n), sum over the middle index
-        plo, phi = _point_times_interval(C[:, :, :, None], jl[idx][:, None, :, :], jh[idx][:, None, :, :])
-        cjlo, cjhi = _sum_last(np.moveaxis(plo, 2, 3), np.moveaxis(phi, 2, 3))
+        if p is None:
+            return lo, hi, certified, self._last_jacobian
+        idx, C, m, fl, fh, jl, jh = p
+        X_lo, X_hi, mm = lo[idx], hi[idx], m
+        (cflo, cfhi), (cjlo, cjhi) = _preconditioned(C, fl, fh, jl, jh)
         eye = np.eye(n)[None]
         rlo, rhi = I.sub(eye, eye, cjlo, cjhi)          # I - C·J(X)
         dlo, dhi = I.sub(X_lo, X_hi, mm, mm)            # X - m
@@ -186,13 +209,8 @@ class Krawczyk:
         nlo, nhi = I.intersect(X_lo, X_hi, klo, khi)
         nlo = np.where(ok[:, None], nlo, X_lo)
         nhi = np.where(ok[:, None], nhi, X_hi)
-        empty = np.any(nlo > nhi, axis=1)
-        nlo[empty] = np.inf
-        nhi[empty] = -np.inf
-        lo = lo.copy()
-        hi = hi.copy()
-        lo[idx], hi[idx] = nlo, nhi
-        return lo, hi, certified, (jl, jh)
+        lo, hi, _ = _write_back(lo, hi, idx, nlo, nhi)
+        return lo, hi, certified, self._last_jacobian
 
 
 class HansenSengupta(Krawczyk):
@@ -210,30 +228,16 @@ class HansenSengupta(Krawczyk):
     """
 
     def contract(self, lo, hi):
+        """One Hansen-Sengupta sweep; returns as :meth:`Krawczyk.contract`."""
         B, n = lo.shape
-        jl, jh = self.jacobian(lo, hi)
-        m = I.midpoint(lo, hi)
-        fl, fh = self.values(m, m)
+        p = self._prepare(lo, hi)
         certified = np.zeros(B, dtype=bool)
-        finite = (np.isfinite(jl).all(axis=(1, 2)) & np.isfinite(jh).all(axis=(1, 2))
-                  & np.isfinite(fl).all(axis=1) & np.isfinite(fh).all(axis=1)
-                  & np.isfinite(lo).all(axis=1) & np.isfinite(hi).all(axis=1))
-        if not finite.any():
-            return lo, hi, certified, (jl, jh)
-        idx = np.nonzero(finite)[0]
-        Jm = 0.5 * (jl[idx] + jh[idx])
-        with np.errstate(all="ignore"):
-            conds = np.linalg.cond(Jm)
-        ok = np.isfinite(conds) & (conds < 1e14)
-        idx = idx[ok]
-        if len(idx) == 0:
-            return lo, hi, certified, (jl, jh)
-        C = np.linalg.inv(Jm[ok])
-        X_lo, X_hi, mm = lo[idx], hi[idx], m[idx]
-        cflo, cfhi = _sum_last(*_point_times_interval(C, fl[idx][:, None, :], fh[idx][:, None, :]))
+        if p is None:
+            return lo, hi, certified, self._last_jacobian
+        idx, C, m, fl, fh, jl, jh = p
+        X_lo, X_hi, mm = lo[idx], hi[idx], m
+        (cflo, cfhi), (alo, ahi) = _preconditioned(C, fl, fh, jl, jh)   # A = C·J(X)
         blo, bhi = -cfhi, -cflo                                   # b = -C·F(m)
-        plo, phi = _point_times_interval(C[:, :, :, None], jl[idx][:, None, :, :], jh[idx][:, None, :, :])
-        alo, ahi = _sum_last(np.moveaxis(plo, 2, 3), np.moveaxis(phi, 2, 3))   # A = C·J(X)
         ylo, yhi = I.sub(X_lo, X_hi, mm, mm)                     # y = X - m
         inside = np.ones(len(idx), dtype=bool)
         for i in range(n):
@@ -250,11 +254,6 @@ class HansenSengupta(Krawczyk):
             ylo[:, i], yhi[:, i] = nlo, nhi
         nlo, nhi = I.add(ylo, yhi, mm, mm)
         nlo, nhi = I.intersect(X_lo, X_hi, nlo, nhi)
-        empty = np.any(~(nlo <= nhi), axis=1)
-        nlo[empty] = np.inf
-        nhi[empty] = -np.inf
+        lo, hi, empty = _write_back(lo, hi, idx, nlo, nhi)
         certified[idx] = inside & ~empty
-        lo = lo.copy()
-        hi = hi.copy()
-        lo[idx], hi[idx] = nlo, nhi
-        return lo, hi, certified, (jl, jh)
+        return lo, hi, certified, self._last_jacobian

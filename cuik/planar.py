@@ -496,7 +496,7 @@ class PlanarLoop:
         known = gk & hk
         al, ah = np.where(known, al, -np.inf), np.where(known, ah, np.inf)
         rtl, rth = intersect_mod_2pi(rtl, rth, al, ah)
-        kx, ky, kr = (kind == 0)[:, None], (kind == 1)[:, None], (kind == 2)[:, None]
+        kx, ky = (kind == 0)[:, None], (kind == 1)[:, None]
         tlo = np.where(kx, uxl, np.where(ky, uyl, rtl))
         thi = np.where(kx, uxh, np.where(ky, uyh, rth))
         # consistency: the other translation component of u holds 0

@@ -23,10 +23,10 @@ import numpy as np
 from cuik.errors import ModelError
 from cuik.interval import PI
 from cuik.kinematics import KinematicGraph, add_loops, link
-from cuik.models import Model, check_fields, interval, number, solve_options, vector
+from cuik.models import Model, check_fields, interval, number, vector
 from cuik.store import ConstraintStore
 
-from .mechanism import Joint, Mechanism
+from .mechanism import Joint, Mechanism, to_model
 
 TOP_FIELDS = {"kind", "name", "ground", "bodies", "joints", "solve", "description"}
 JOINT_FIELDS = {
@@ -47,20 +47,7 @@ def load(path: Path, data: dict[str, Any]) -> Model:
         On an unknown field or body, a malformed joint, an empty range, a body
         no loop constrains or a body not connected to the ground.
     """
-    mech = build(path, data)
-
-    def draw(result, file):
-        from .plot import plot
-
-        plot(mech, result, file)
-
-    return Model(
-        name=mech.name, kind="linkage", path=Path(path), store=mech.store,
-        solve_options=solve_options(data, file=Path(path)),
-        describe=mech.describe,
-        plot=draw,
-        extra={"mechanism": mech},
-    )
+    return to_model(build(path, data), "linkage", path, data)
 
 
 def _text(value: Any, *, file: Path, field: str) -> str:

@@ -128,3 +128,20 @@ def wrap(angle: float) -> float:
     """``angle`` modulo 2π, in ``(-π, π]``."""
     a = math.remainder(float(angle), 2 * math.pi)
     return math.pi if a == -math.pi else a
+
+
+def to_model(mech: Mechanism, kind: str, path, data: dict):
+    """The :class:`cuik.models.Model` of a mechanism read from ``path``: its store,
+    the file's ``[solve]`` options, solutions described by joint name, and plots."""
+    from pathlib import Path
+
+    from cuik.models import Model, solve_options
+
+    def draw(result, file):
+        from .plot import plot
+
+        plot(mech, result, file)
+
+    return Model(name=mech.name, kind=kind, path=Path(path), store=mech.store,
+                 solve_options=solve_options(data, file=Path(path)),
+                 describe=mech.describe, plot=draw, extra={"mechanism": mech})

@@ -28,10 +28,10 @@ import numpy as np
 from cuik.errors import ModelError
 from cuik.interval import PI
 from cuik.kinematics import Elementary, KinematicGraph, add_loops, link
-from cuik.models import Model, check_fields, interval, number, solve_options, vector
+from cuik.models import Model, check_fields, interval, number, vector
 from cuik.store import ConstraintStore
 
-from .mechanism import Joint, Mechanism
+from .mechanism import Joint, Mechanism, to_model
 
 TOP_FIELDS = {"kind", "name", "urdf", "fixed", "closures", "solve", "description"}
 POSE_FIELDS = {"type", "link", "base", "xyz", "rpy"}
@@ -44,20 +44,7 @@ AXIS_TOL = 1e-12
 
 def load(path: Path, data: dict[str, Any]) -> Model:
     """Compile an ``urdf`` model into a :class:`~cuik.models.Model`."""
-    mech = build(path, data)
-
-    def draw(result, file):
-        from .plot import plot
-
-        plot(mech, result, file)
-
-    return Model(
-        name=mech.name, kind="urdf", path=Path(path), store=mech.store,
-        solve_options=solve_options(data, file=Path(path)),
-        describe=mech.describe,
-        plot=draw,
-        extra={"mechanism": mech},
-    )
+    return to_model(build(path, data), "urdf", path, data)
 
 
 # -- elementary chains ---------------------------------------------------------------

@@ -10,24 +10,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
 
+from cuik.cli import positive_int as _positive_int
 from cuik.errors import CuikInputError
 
 EXIT_OK, EXIT_LIMIT = 0, 3
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if v <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return v
 
 
 def configure_slam_parser(parser: argparse.ArgumentParser) -> None:

@@ -71,7 +71,7 @@ def mean_value_translation(kind, vlo, vhi):
     P = _prefixes_reduced(kind, c, c)
     fx, fy = (P[2][-1], P[3][-1]), (P[4][-1], P[5][-1])
     (tl, th, *_), (_, _, sxl, sxh, syl, syh) = _transforms_reduced(kind, vlo, vhi)
-    is_x, is_y, is_r = (kind == 0)[:, None], (kind == 1)[:, None], (kind == 2)[:, None]
+    is_x, is_y = (kind == 0)[:, None], (kind == 1)[:, None]
     cl, ch = iv.cos(tl[:-1], th[:-1])
     sl, sh = iv.sin(tl[:-1], th[:-1])
     # R(Φ_{i+1}) s_{i+1}, turned by 90°: (-y, x)

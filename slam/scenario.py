@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from cuik.errors import ModelError
-from cuik.models import check_fields, number, read_toml, vector
+from cuik.models import check_fields, read_toml, vector
 
 Triple = tuple[float, float, float]
 

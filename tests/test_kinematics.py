@@ -6,7 +6,7 @@ import numpy as np
 import sympy as sp
 
 from cuik.kinematics import (Elementary, KinematicGraph, add_loops, chain_matrix, chain_transform,
-                             inverse, is_planar, link, loop_equations, planar_closure, split_loop)
+                             is_planar, link, loop_equations, planar_closure, split_loop)
 from cuik.store import ConstraintStore
 
 KINDS = ["Tx", "Ty", "Tz", "Rx", "Ry", "Rz"]

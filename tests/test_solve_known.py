@@ -4,7 +4,6 @@ import functools
 import math
 
 import numpy as np
-import pytest
 import sympy as sp
 
 from cuik.models import load_model

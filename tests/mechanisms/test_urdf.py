@@ -3,7 +3,6 @@
 import tomllib
 
 import numpy as np
-import pytest
 
 import mech_reference as ref
 from mech_helpers import MODELS, check_modes, midpoint, solved

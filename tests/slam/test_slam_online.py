@@ -2,7 +2,6 @@
 are rejected, reductions and measurements never widen a box."""
 
 import copy
-import math
 
 import numpy as np
 import pytest
