@@ -121,9 +121,9 @@ def _run_solve(store, opts, args):
 
 
 def cmd_solve(args) -> int:
-    from .models import load_model
+    from .models import SOLVABLE, load_model
     from .report import solve_table
-    model = load_model(args.model)
+    model = load_model(args.model, kinds=SOLVABLE)
     if args.plot and model.plot is None:
         raise CuikInputError(f"--plot: a model of kind {model.kind!r} cannot be drawn", file=args.model)
     if args.plot and not args.plot.lower().endswith((".png", ".svg")):
@@ -142,9 +142,9 @@ def cmd_solve(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .models import load_model
+    from .models import SOLVABLE, load_model
     from .report import compare_table
-    model = load_model(args.model)
+    model = load_model(args.model, kinds=SOLVABLE)
     opts = _solve_args(args, model)
     runs = []
     for bisect in (False, True):

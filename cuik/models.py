@@ -22,7 +22,11 @@ LOADERS = {
     "equations": "cuik.equations_model:load",
     "linkage": "mechanisms.linkage:load",
     "urdf": "mechanisms.urdf:load",
+    "slam": "slam.model:load",
 }
+
+#: the kinds that ``cuik solve`` and ``cuik compare`` take (a slam scenario runs online)
+SOLVABLE = ("equations", "linkage", "urdf")
 
 
 @dataclass
@@ -70,7 +74,8 @@ def load_model(path: str | Path, kinds: tuple[str, ...] | None = None) -> Model:
     if kind is None:
         raise ModelError("missing field 'kind'", file=str(path), field="kind")
     if kind not in allowed:
-        raise ModelError(f"kind {kind!r} is not one of {', '.join(allowed)}", file=str(path), field="kind")
+        hint = "; a slam scenario runs with `cuik slam`" if kind == "slam" else ""
+        raise ModelError(f"kind {kind!r} is not one of {', '.join(allowed)}{hint}", file=str(path), field="kind")
     module, func = LOADERS[kind].split(":")
     return getattr(importlib.import_module(module), func)(path, data)
 

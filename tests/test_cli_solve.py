@@ -146,3 +146,18 @@ def test_console_script_subprocess():
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0
     assert len(json.loads(proc.stdout)["solutions"]) == 2
+
+
+def test_equations_of_a_slam_scenario(capsys):
+    """Every cycle of the lobby's graph is a planar loop: 3 primary equations and 1 more."""
+    code, out, _ = run(["equations", str(MODELS / "slam" / "lobby.toml"), "--json"], capsys)
+    doc = json.loads(out)
+    assert code == 0
+    primary = [e for e in doc["equations"] if e["primary"]]
+    assert len(primary) == 3 * (len(doc["equations"]) - len(primary))
+    assert all(u["name"].split(".")[-1] in ("x", "y", "t") for u in doc["unknowns"])
+
+
+def test_solve_refuses_a_slam_scenario(capsys):
+    code, out, err = run(["solve", str(MODELS / "slam" / "lobby.toml")], capsys)
+    assert code == 2 and "cuik slam" in err
