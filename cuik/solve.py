@@ -129,6 +129,42 @@ def _bisection_scores(lo, hi, jac):
     return scores
 
 
+def _pop_batch(stack_lo, stack_hi, take):
+    """Take up to ``take`` of the newest boxes off the stack (depth-first order)."""
+    parts_lo, parts_hi, got = [], [], 0
+    while stack_lo and got < take:
+        blo, bhi = stack_lo.pop(), stack_hi.pop()
+        need = take - got
+        if len(blo) > need:
+            stack_lo.append(blo[:-need])
+            stack_hi.append(bhi[:-need])
+            blo, bhi = blo[-need:], bhi[-need:]
+        parts_lo.append(blo)
+        parts_hi.append(bhi)
+        got += len(blo)
+    return np.concatenate(parts_lo), np.concatenate(parts_hi)
+
+
+def _bisect(lo, hi, jac, epsilon):
+    """Split every box in two along its best variable (:func:`_bisection_scores`),
+    at :data:`SPLIT` of its width; both halves share the cut, so no point is lost.
+    Returns the ``2B`` children (right halves first)."""
+    scores = _bisection_scores(lo, hi, jac)
+    # a variable at resolution is never split while another is wider than epsilon
+    scores = np.where((hi - lo) > epsilon, scores, -np.inf)
+    var = np.argmax(scores, axis=1)
+    rows = np.arange(len(lo))
+    a, b = lo[rows, var], hi[rows, var]
+    with np.errstate(invalid="ignore", over="ignore"):
+        cut = a + SPLIT * (b - a)
+    cut = np.clip(np.where(np.isfinite(cut), cut, I.midpoint(a, b)), a, b)
+    left_hi = hi.copy()
+    left_hi[rows, var] = cut
+    right_lo = lo.copy()
+    right_lo[rows, var] = cut
+    return np.concatenate([right_lo, lo]), np.concatenate([hi, left_hi])
+
+
 def _clusters(boxes_lo, boxes_hi, periodic=()):
     """Group boxes that touch or overlap (union-find on pairwise intersection).
 
@@ -247,28 +283,18 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
             break
         # take the newest boxes (depth-first keeps the stack small)
         take = batch if max_boxes is None else max(1, min(batch, max_boxes - stats["boxes_processed"]))
-        parts_lo, parts_hi, got = [], [], 0
-        while stack_lo and got < take:
-            blo, bhi = stack_lo.pop(), stack_hi.pop()
-            need = take - got
-            if len(blo) > need:
-                stack_lo.append(blo[:-need])
-                stack_hi.append(bhi[:-need])
-                blo, bhi = blo[-need:], bhi[-need:]
-            parts_lo.append(blo)
-            parts_hi.append(bhi)
-            got += len(blo)
+        batch_lo, batch_hi = _pop_batch(stack_lo, stack_hi, take)
+        got = len(batch_lo)
         pending -= got
-        lo = np.concatenate(parts_lo).copy()
-        hi = np.concatenate(parts_hi).copy()
+        lo, hi = batch_lo.copy(), batch_hi.copy()
         stats["boxes_processed"] += got
 
         try:
             lo, hi, certified, jac = _contract(prop, newton, lo, hi, epsilon, shave_slices)
         except KeyboardInterrupt:
             # Ctrl-C: the batch in hand goes back, unprocessed; what is done is kept
-            stack_lo.append(np.concatenate(parts_lo))
-            stack_hi.append(np.concatenate(parts_hi))
+            stack_lo.append(batch_lo)
+            stack_hi.append(batch_hi)
             stats["boxes_processed"] -= got
             stats["interrupted"] = True
             stopped = True
@@ -290,22 +316,10 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
         rest = ~done
         if rest.any():
             rlo, rhi = lo[rest], hi[rest]
-            scores = _bisection_scores(rlo, rhi, None if jac is None else (jac[0][rest], jac[1][rest]))
-            # a variable at resolution is never split while another is wider than epsilon
-            scores = np.where((rhi - rlo) > epsilon, scores, -np.inf)
-            var = np.argmax(scores, axis=1)
-            rows = np.arange(len(rlo))
-            a, b = rlo[rows, var], rhi[rows, var]
-            with np.errstate(invalid="ignore", over="ignore"):
-                cut = a + SPLIT * (b - a)
-            cut = np.where(np.isfinite(cut), cut, I.midpoint(a, b))
-            cut = np.clip(cut, a, b)
-            left_hi = rhi.copy()
-            left_hi[rows, var] = cut
-            right_lo = rlo.copy()
-            right_lo[rows, var] = cut
-            stack_lo.append(np.concatenate([right_lo, rlo]))
-            stack_hi.append(np.concatenate([rhi, left_hi]))
+            children_lo, children_hi = _bisect(rlo, rhi, None if jac is None else (jac[0][rest], jac[1][rest]),
+                                               epsilon)
+            stack_lo.append(children_lo)
+            stack_hi.append(children_hi)
             pending += 2 * len(rlo)
             stats["bisections"] += len(rlo)
         now = time.perf_counter()
