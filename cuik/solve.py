@@ -43,6 +43,13 @@ DEFAULT_SHAVE = 3
 #: ... for systems with at most this many unknowns (shaving costs n·slices propagations)
 SHAVE_MAX_VARIABLES = 12
 
+#: the final polish of uncertified solution boxes shaves with this many times the slices
+POLISH_SLICES_FACTOR = 2
+#: ... in rounds of propagation and shaving, at most this many ...
+POLISH_ROUNDS = 4
+#: ... on the members of the clusters of at most this many boxes
+POLISH_CLUSTER = 3
+
 #: the interval Newton operators, by name
 NEWTON = {"gauss-seidel": HansenSengupta, "krawczyk": Krawczyk}
 
@@ -333,6 +340,11 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
             unfinished.extend(zip(blo, bhi))
     periodic = [(j, v.lo, v.hi) for j, v in enumerate(store.variables)
                 if v.periodic and abs((v.hi - v.lo) - 2 * np.pi) <= 1e-12 * (1 + abs(v.hi))]
+    if sol_lo and bisect:
+        small = {i for g in _clusters(sol_lo, sol_hi, periodic) if len(g) <= POLISH_CLUSTER for i in g}
+        sol_lo, sol_hi, sol_cert, dropped = _polish(prop, sol_lo, sol_hi, sol_cert,
+                                                    max(shave_slices, 1) * POLISH_SLICES_FACTOR, small)
+        stats["empty_boxes"] += dropped
     clusters = _make_clusters(sol_lo, sol_hi, sol_cert, newton, periodic)
     stats["solution_boxes"] = len(sol_lo)
     stats["certified_boxes"] = int(np.sum(sol_cert)) if sol_cert else 0
@@ -420,6 +432,49 @@ def _contract(prop: Propagator, newton: Krawczyk | None, lo, hi, epsilon, slices
             # re-run the propagator on boxes Krawczyk narrowed
             lo, hi = prop.run(lo, hi)
     return lo, hi, certified, jac
+
+
+def _polish(prop: Propagator, sol_lo, sol_hi, sol_cert, slices, candidates):
+    """Try harder to discard the uncertified solution boxes, once, at the end.
+
+    Boxes narrower than epsilon that no proof certifies may hold no solution at
+    all (interval overestimation kept them). Propagation without a budget and
+    finer shaving, repeated, often prove them empty: such boxes are dropped, the
+    others narrowed. Contraction keeps every solution, so nothing is lost, and
+    the boxes of a curve keep touching (each keeps the points where the curve
+    crosses into its neighbour).
+
+    ``candidates`` are the indices of the boxes to try (the members of small
+    clusters: the long clusters covering a curve are left as they are).
+    Returns the new solution lists and how many boxes were proved empty.
+    """
+    todo = [i for i, c in enumerate(sol_cert) if not c and i in candidates]
+    if not todo:
+        return sol_lo, sol_hi, sol_cert, 0
+    lo = np.array([sol_lo[i] for i in todo])
+    hi = np.array([sol_hi[i] for i in todo])
+    budget = prop.max_steps
+    prop.max_steps = 4 * budget if budget else None
+    try:
+        for _ in range(POLISH_ROUNDS):
+            before = hi - lo
+            lo, hi = prop.run(lo, hi)
+            alive = ~np.any(lo > hi, axis=1)
+            if alive.any():
+                lo[alive], hi[alive] = shave(prop, lo[alive], hi[alive], slices)
+            with np.errstate(invalid="ignore"):
+                still = np.nan_to_num((hi - lo) - 0.9 * before, nan=0.0) >= 0
+            if np.all(still):
+                break  # no box moved by more than 10 %: done
+    finally:
+        prop.max_steps = budget
+    alive = ~np.any(~(lo <= hi), axis=1)
+    tried = set(todo)
+    keep = [i for i in range(len(sol_lo)) if i not in tried]   # every box not tried stays
+    new_lo = [sol_lo[i] for i in keep] + [lo[k] for k in range(len(todo)) if alive[k]]
+    new_hi = [sol_hi[i] for i in keep] + [hi[k] for k in range(len(todo)) if alive[k]]
+    new_cert = [sol_cert[i] for i in keep] + [False] * int(alive.sum())
+    return new_lo, new_hi, new_cert, int((~alive).sum())
 
 
 def _certify_hull(newton: Krawczyk, lo, hi):

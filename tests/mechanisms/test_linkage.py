@@ -77,3 +77,13 @@ def test_four_bar_curve_covers_the_configurations():
     # and every box is near the curve: its midpoint nearly closes the loop
     worst = max(mech.loop_residual((a + b) / 2) for a, b in boxes)
     assert worst < 0.5
+    # a Grashof crank-rocker's configuration curve has two closed branches (one per
+    # assembly mode, each a loop on the torus of angles): two clusters, modulo 2π
+    assert len(result.solutions) == 2
+    for t2 in (-2.0, 0.5, 2.5):
+        q_up, q_down = ref.four_bar(t2, 1.5, 3.5, 3.0, 4.0)
+        holders = [k for k, c in enumerate(result.solutions)
+                   for p in ([t2, *q_up], [t2, *q_down])
+                   if any(np.all((lo_ <= np.array(p) + 1e-9) & (np.array(p) - 1e-9 <= hi_))
+                          for lo_, hi_ in c.members)]
+        assert sorted(holders) == [0, 1]  # the two modes of one crank angle: one in each branch
