@@ -25,6 +25,8 @@ def configure_slam_parser(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-landmarks", action="store_true", help="odometry only")
     parser.add_argument("--no-reduction", action="store_true",
                         help="plain interval arithmetic, without the paper's overestimation reductions")
+    parser.add_argument("--tight", action="store_true",
+                        help="narrow the final boxes by CID on the frames' poses (slow: small maps only)")
     parser.add_argument("--steps", type=_positive_int, metavar="K", help="the first K steps only")
     parser.add_argument("--plot", metavar="FILE", help="draw the boxes (.png or .svg)")
     parser.add_argument("--drop", action="append", default=[], type=_drop, metavar="STEP:LANDMARK",
@@ -114,7 +116,7 @@ def run_slam(args) -> int:
             status = EXIT_LIMIT
             break
         session.add_step(st, noise=scenario.odometry_noise)
-    poses, lms = report(session)
+    poses, lms = report(session, tight=getattr(args, "tight", False))
     seconds = time.perf_counter() - t0
     truth = scenario.truth
     if args.json:

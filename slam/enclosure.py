@@ -198,9 +198,16 @@ def enclosures(session: SlamSession, *, sweeps: int = 2, tree: bool = True) -> d
     return {f: _centre_angle(*b) for f, b in boxes.items()}
 
 
-def report(session: SlamSession, **options) -> tuple[list[tuple[str, Box]], list[tuple[str, Box]]]:
-    """``(poses, landmarks)``: lists of ``(name, box)`` in the scenario's names."""
+def report(session: SlamSession, *, tight: bool = False,
+           **options) -> tuple[list[tuple[str, Box]], list[tuple[str, Box]]]:
+    """``(poses, landmarks)``: lists of ``(name, box)`` in the scenario's names.
+
+    ``tight`` narrows the boxes further by CID on the frames' poses
+    (:func:`slam.tight.tight_enclosures`; seconds on the lobby, for small maps)."""
     boxes = enclosures(session, **options)
+    if tight:
+        from .tight import tight_enclosures
+        boxes = tight_enclosures(session, boxes)
     poses = [(str(k), boxes[pose_frame(k)]) for k in range(1, session.steps + 1) if pose_frame(k) in boxes]
     lms = []
     seen = []

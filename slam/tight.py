@@ -1,0 +1,96 @@
+"""Tighter final enclosures: frames' poses as unknowns, shaved by CID (``cuik slam --tight``).
+
+A scratch network, apart from the session's own box: the link variables (with
+their contracted ranges), plus three variables ``(X, Y, Θ)`` for every frame
+reached from pose 1, starting from the enclosures of
+:func:`slam.enclosure.enclosures`. Every link ``s → t`` adds the planar loop
+
+    Tx(X_s) Ty(Y_s) Rz(Θ_s) · L · Rz(-Θ_t) Ty(-Y_t) Tx(-X_t) = I
+
+(pose 1 is the identity), beside the session's cycle loops, so that a frame's
+box is the intersection over every path and the links are contracted by the
+frames in return. Propagation alone leaves the boxes as they are (they are
+already a fixpoint of the sweeps); what helps is constructive interval
+disjunction on the pose variables: cut one variable into ``slices`` slices,
+propagate every slice (one batch), keep the hull of what remains. Every true
+configuration lies in one slice and survives its propagation, so the hull holds
+it: a contraction, not a bisection (nothing is branched on).
+
+Cost: ``3·frames·slices`` propagations of the whole network; seconds on the
+lobby, too slow for a long drive (an option for small maps).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cuik.kinematics import Elementary
+from cuik.planar import PlanarLoop
+from cuik.propagate import Propagator
+
+from .online import SlamSession, pose_frame
+
+#: slices per pose variable, and CID rounds over all of them
+SLICES = 4
+ROUNDS = 1
+#: the scratch propagator's stopping ratio (tighter than the session's)
+RATIO = 0.01
+
+
+def _pose_chain(frame: str, col: dict, inverse: bool = False):
+    ch = [Elementary("Tx", col[frame][0]), Elementary("Ty", col[frame][1]), Elementary("Rz", col[frame][2])]
+    return [e.inverse() for e in reversed(ch)] if inverse else ch
+
+
+def tight_enclosures(session: SlamSession, boxes: dict, *, slices: int = SLICES,
+                     rounds: int = ROUNDS) -> dict:
+    """The boxes ``{frame: (lo, hi)}`` of :func:`~slam.enclosure.enclosures`, narrowed
+    by CID on the pose network (see the module docstring). The session is not changed."""
+    root = pose_frame(1)
+    n = session.n
+    frames = [f for f in boxes if f != root]
+    col = {f: (n + 3 * i, n + 3 * i + 1, n + 3 * i + 2) for i, f in enumerate(frames)}
+    col[root] = None
+    lo = np.concatenate([session.lo[0], np.concatenate([boxes[f][0] for f in frames] or [np.zeros(0)])])[None]
+    hi = np.concatenate([session.hi[0], np.concatenate([boxes[f][1] for f in frames] or [np.zeros(0)])])[None]
+    loops = [c for c in session.prop.contractors if getattr(c, "active", True)]
+    for rec in session.links:
+        if rec.source not in col or rec.target not in col:
+            continue
+        L = [Elementary("Tx", str(rec.cols[0])), Elementary("Ty", str(rec.cols[1])),
+             Elementary("Rz", str(rec.cols[2]))]
+        chain = (([] if rec.source == root else _pose_chain(rec.source, _names(col)))
+                 + L + ([] if rec.target == root else _pose_chain(rec.target, _names(col), True)))
+        loops.append(PlanarLoop(chain, int, name=f"pose link {rec.source}->{rec.target}"))
+    prop = Propagator(loops, ratio=RATIO)
+    lo, hi = prop.run(lo.copy(), hi.copy())
+    if np.any(lo > hi):      # cannot happen on a consistent session; keep the boxes
+        return boxes
+    pose_cols = np.arange(n, lo.shape[1])
+    frac = np.arange(slices + 1) / slices
+    for _ in range(rounds):
+        nlo, nhi = lo.copy(), hi.copy()
+        for j in pose_cols.tolist():
+            w = hi[0, j] - lo[0, j]
+            if not (np.isfinite(w) and w > 0):
+                continue
+            cuts = lo[0, j] + frac * w
+            cuts[0], cuts[-1] = lo[0, j], hi[0, j]
+            slo, shi = np.repeat(lo, slices, 0), np.repeat(hi, slices, 0)
+            slo[:, j], shi[:, j] = cuts[:-1], cuts[1:]
+            flo, fhi = prop.run(slo, shi, agenda=prop.readers.get(j, []))
+            alive = ~np.any(flo > fhi, axis=1)
+            if not alive.any():   # cannot happen either: the truth is in some slice
+                return boxes
+            nlo[0] = np.maximum(nlo[0], flo[alive].min(axis=0))
+            nhi[0] = np.minimum(nhi[0], fhi[alive].max(axis=0))
+        lo, hi = prop.run(nlo, nhi)
+    out = dict(boxes)
+    for f in frames:
+        c = list(col[f])
+        out[f] = (np.maximum(boxes[f][0], lo[0, c]), np.minimum(boxes[f][1], hi[0, c]))
+    return out
+
+
+def _names(col: dict) -> dict:
+    return {f: tuple(str(c) for c in cs) for f, cs in col.items() if cs is not None}
