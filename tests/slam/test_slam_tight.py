@@ -33,3 +33,9 @@ def test_tight_narrows_pose_5_of_the_lobby():
     tight = tight_enclosures(s, base)
     w = lambda b: max(b[1][0] - b[0][0], b[1][1] - b[0][1])
     assert w(tight["5"]) < w(base["5"]) - 0.04
+
+
+def test_tight_flag_is_parsed():
+    from slam.cli import slam_parser
+    assert slam_parser().parse_args(["--tight"]).tight
+    assert not slam_parser().parse_args([]).tight
