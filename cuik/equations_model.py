@@ -49,5 +49,10 @@ def load(path: Path, data: dict) -> Model:
             if expr == 0:
                 continue  # an identity such as "1 = 1"
         store.add_equation(expr, name=where, source=str(text))
+    def draw(result, file):
+        from .plot import plot_boxes
+
+        plot_boxes(store, result, file, title=name)
+
     return Model(name=name, kind="equations", path=path, store=store,
-                 solve_options=solve_options(data, file=path))
+                 solve_options=solve_options(data, file=path), plot=draw)
