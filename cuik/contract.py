@@ -69,6 +69,23 @@ class HC4Contractor:
         return lo, hi
 
 
+class Contradiction:
+    """The contractor of an equation without unknowns that is false (``1 = 0``):
+    it proves every box empty."""
+
+    def __init__(self, name: str = ""):
+        self.name = name
+        self.variables = np.array([0], dtype=int)
+
+    def __repr__(self) -> str:
+        return f"Contradiction({self.name})"
+
+    def contract(self, lo, hi):
+        lo[:, 0] = np.inf
+        hi[:, 0] = -np.inf
+        return lo, hi
+
+
 def _point_times_interval(C, xlo, xhi):
     """Element-wise ``c · [x]`` for float arrays ``c`` (exact), rounded outward."""
     with np.errstate(invalid="ignore"):

@@ -15,7 +15,10 @@ from typing import Iterable
 
 import numpy as np
 
-from .contract import HC4Contractor
+import sympy as sp
+
+from .contract import Contradiction, HC4Contractor
+from .tape import enclose_number
 from .store import ConstraintStore, Contractor
 
 #: a variable "shrank" when its width fell by more than this fraction
@@ -63,6 +66,11 @@ class Propagator:
             contractors = [HC4Contractor([e.expr for e in equations], symbols, "all equations")]
         else:
             contractors = [HC4Contractor(e.expr, symbols, e.name) for e in equations]
+        for e in store.equations:  # no unknowns: true (dropped) or a contradiction
+            if not e.expr.free_symbols and store.variables:
+                lo, hi = enclose_number(sp.N(e.expr, 30)) if e.expr.is_number else (-1.0, 1.0)
+                if not lo <= 0.0 <= hi:
+                    contractors.append(Contradiction(e.name))
         contractors += list(store.contractors)
         return cls(contractors, **kwargs)
 

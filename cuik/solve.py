@@ -152,13 +152,14 @@ def _pop_batch(stack_lo, stack_hi, take):
     return np.concatenate(parts_lo), np.concatenate(parts_hi)
 
 
-def _bisect(lo, hi, jac, epsilon):
+def _bisect(lo, hi, jac, epsilon, free=()):
     """Split every box in two along its best variable (:func:`_bisection_scores`),
     at :data:`SPLIT` of its width; both halves share the cut, so no point is lost.
     Returns the ``2B`` children (right halves first)."""
     scores = _bisection_scores(lo, hi, jac)
     # a variable at resolution is never split while another is wider than epsilon
     scores = np.where((hi - lo) > epsilon, scores, -np.inf)
+    scores[:, list(free)] = -np.inf
     var = np.argmax(scores, axis=1)
     rows = np.arange(len(lo))
     a, b = lo[rows, var], hi[rows, var]
@@ -273,6 +274,11 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
     newton = None
     if store.is_square():
         newton = NEWTON[newton_method]([e.expr for e in store.primary_equations()], store.symbols)
+    read = set()
+    for c in prop.contractors:
+        read.update(np.asarray(c.variables).tolist())
+    constrained = np.array(sorted(read), dtype=int)
+    free = [j for j in range(n) if j not in read]
     lo0, hi0 = initial if initial is not None else store.initial_box()
     stack_lo = [np.asarray(lo0, dtype=float)[None]]
     stack_hi = [np.asarray(hi0, dtype=float)[None]]
@@ -314,7 +320,9 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
         if not len(lo):
             continue
         w = hi - lo
-        small = np.all(w <= epsilon, axis=1)
+        # an unknown that no constraint reads is free: its whole range is solution,
+        # so it is never bisected and never held to epsilon
+        small = np.all(w[:, constrained] <= epsilon, axis=1)
         done = small | (not bisect)
         if done.any():
             sol_lo.extend(lo[done])
@@ -324,7 +332,7 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
         if rest.any():
             rlo, rhi = lo[rest], hi[rest]
             children_lo, children_hi = _bisect(rlo, rhi, None if jac is None else (jac[0][rest], jac[1][rest]),
-                                               epsilon)
+                                               epsilon, free)
             stack_lo.append(children_lo)
             stack_hi.append(children_hi)
             pending += 2 * len(rlo)
