@@ -145,8 +145,9 @@ class ConstraintStore:
             If ``expr`` uses a symbol that is not a store variable.
         """
         expr = sp.sympify(expr)
-        known = set(self.symbols)
-        unknown = [s for s in expr.free_symbols if s not in known]
+        index = self._index()
+        unknown = [s for s in expr.free_symbols
+                   if s.name not in index or self.variables[index[s.name]].symbol != s]
         if unknown:
             raise ValueError(f"equation uses unknown symbols {sorted(map(str, unknown))}")
         self.equations.append(Equation(expr, name or f"e{len(self.equations) + 1}", primary, source))
