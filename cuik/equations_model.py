@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
+
+import sympy as sp
 
 from .errors import ExpressionError, ModelError
 from .models import Model, check_fields, interval, solve_options
@@ -45,6 +48,7 @@ def load(path: Path, data: dict) -> Model:
             expr = parse_equation(text, symbols)
         except ExpressionError as exc:
             raise ModelError(exc.message, file=file, field=where) from None
+        _check_finite(expr, text, file=file, field=where)
         if not expr.free_symbols:
             if expr == 0:
                 continue  # an identity such as "1 = 1"
@@ -56,3 +60,18 @@ def load(path: Path, data: dict) -> Model:
 
     return Model(name=name, kind="equations", path=path, store=store,
                  solve_options=solve_options(data, file=path), plot=draw)
+
+
+def _check_finite(expr, text, *, file: str, field: str) -> None:
+    """Reject an equation whose constants are not finite doubles (``1/0``, ``x^1e400``)."""
+    if expr.has(sp.zoo, sp.oo, -sp.oo, sp.nan) or expr.atoms(sp.AccumBounds):
+        raise ModelError(f"the equation {text!r} has an infinite or undefined constant", file=file, field=field)
+    if expr.has(sp.I):
+        raise ModelError(f"the equation {text!r} has a complex constant (such as sqrt(-1))", file=file, field=field)
+    for n in expr.atoms(sp.Number):
+        try:
+            ok = math.isfinite(float(n))
+        except (OverflowError, TypeError):
+            ok = False
+        if not ok:
+            raise ModelError(f"a number in {text!r} is too large", file=file, field=field)

@@ -93,11 +93,29 @@ def check_fields(table: dict, allowed: set[str], *, file: Path, where: str = "")
 def number(value: Any, *, file: Path, field: str) -> float:
     """A finite real number, or a clear error."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ModelError(f"expected a number, got {value!r}", file=str(file), field=field)
-    value = float(value)
+        raise ModelError(f"expected a number, got {short(value)}", file=str(file), field=field)
+    try:
+        value = float(value)
+    except OverflowError:  # an integer beyond the floats
+        raise ModelError("the number is too large", file=str(file), field=field) from None
     if math.isnan(value):
         raise ModelError("NaN is not a value", file=str(file), field=field)
+    if math.isinf(value):
+        raise ModelError("expected a finite number, got inf", file=str(file), field=field)
     return value
+
+
+def name(value: Any, *, file: Path, field: str) -> str:
+    """A non-empty string (a name of a link, body, joint...), or a clear error."""
+    if not isinstance(value, str) or not value.strip():
+        raise ModelError(f"expected a non-empty name, got {short(value)}", file=str(file), field=field)
+    return value
+
+
+def short(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` cut to one short line, for error messages."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def interval(value: Any, *, file: Path, field: str) -> tuple[float, float]:
@@ -117,7 +135,7 @@ def interval(value: Any, *, file: Path, field: str) -> tuple[float, float]:
 def vector(value: Any, size: int, *, file: Path, field: str) -> list[float]:
     """A list of ``size`` finite numbers."""
     if not isinstance(value, list) or len(value) != size:
-        raise ModelError(f"expected {size} numbers, got {value!r}", file=str(file), field=field)
+        raise ModelError(f"expected {size} numbers, got {short(value)}", file=str(file), field=field)
     return [number(v, file=file, field=f"{field}[{i}]") for i, v in enumerate(value)]
 
 

@@ -115,8 +115,14 @@ class _Parser:
     def power(self):
         base = self.atom()
         if self.peek()[1] in ("^", "**"):
-            self.take()
-            return base ** self.unary()
+            tok = self.take()
+            exponent = self.unary()
+            if base.is_Rational and exponent.is_Rational and base not in (0, 1, -1):
+                # sympy computes a power of two numbers exactly: 2^(10^9) would never end
+                bits = max(int(base.p).bit_length(), int(base.q).bit_length())
+                if abs(exponent) * bits > 4096:
+                    self.fail("a power too large to compute", tok)
+            return base ** exponent
         return base
 
     def atom(self):

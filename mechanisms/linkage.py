@@ -23,7 +23,7 @@ import numpy as np
 from cuik.errors import ModelError
 from cuik.interval import PI
 from cuik.kinematics import KinematicGraph, add_loops, link
-from cuik.models import Model, check_fields, interval, number, vector
+from cuik.models import Model, check_fields, interval, number, short, vector
 from cuik.store import ConstraintStore
 
 from .mechanism import Joint, Mechanism, to_model
@@ -85,8 +85,8 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
         if not isinstance(joint, dict):
             raise ModelError("expected a table", file=f, field=where)
         jtype = joint.get("type")
-        if jtype not in JOINT_FIELDS:
-            raise ModelError(f"type must be 'revolute' or 'prismatic', got {jtype!r}", file=f, field=f"{where}.type")
+        if not isinstance(jtype, str) or jtype not in JOINT_FIELDS:
+            raise ModelError(f"type must be 'revolute' or 'prismatic', got {short(jtype)}", file=f, field=f"{where}.type")
         check_fields(joint, JOINT_FIELDS[jtype], file=path, where=where)
         if "name" not in joint:
             raise ModelError("missing field 'name'", file=f, field=f"{where}.name")

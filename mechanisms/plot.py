@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from cuik.errors import CuikInputError
+
 from .mechanism import Mechanism
 
 
@@ -98,5 +100,9 @@ def plot(mech: Mechanism, result, file: str | Path) -> None:
             axes[0, 0].text(0.5, 0.5, "no solution", ha="center", va="center")
         fig.suptitle(f"{mech.name}: {len(sols)} solution{'s' if len(sols) != 1 else ''}")
     fig.tight_layout()
-    fig.savefig(str(file))
-    plt.close(fig)
+    try:
+        fig.savefig(str(file))
+    except OSError as exc:  # a missing directory, no permission: bad input, not a bug
+        raise CuikInputError(f"--plot: cannot write the file: {exc.strerror or exc}", file=str(file)) from None
+    finally:
+        plt.close(fig)

@@ -18,7 +18,9 @@ equation (spatial; planar where every link of it is planar).
 
 from __future__ import annotations
 
+import logging
 import math
+import warnings
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
@@ -28,7 +30,7 @@ import numpy as np
 from cuik.errors import ModelError
 from cuik.interval import PI
 from cuik.kinematics import Elementary, KinematicGraph, add_loops, link
-from cuik.models import Model, check_fields, interval, number, vector
+from cuik.models import Model, check_fields, interval, name as name_field, number, short, vector
 from cuik.store import ConstraintStore
 
 from .mechanism import Joint, Mechanism, to_model
@@ -92,17 +94,41 @@ def _read_urdf(file: Path, model: Path):
     import yourdfpy
 
     f = str(model)
-    if not file.is_file():
-        raise ModelError(f"no such URDF file: {file.name}", file=f, field="urdf")
     try:
-        ET.parse(file)
+        if not file.is_file():
+            raise ModelError(f"no such URDF file: {short(file.name)}", file=f, field="urdf")
+        root = ET.parse(file).getroot()
     except ET.ParseError as exc:
-        raise ModelError(f"URDF is not valid XML: {exc}", file=f, field="urdf")
+        raise ModelError(f"URDF is not valid XML: {exc}", file=f, field="urdf") from None
+    except (OSError, ValueError) as exc:  # a name too long, a NUL byte, unreadable
+        raise ModelError(f"cannot read the URDF file: {short(str(exc), 120)}", file=f, field="urdf") from None
+    if root.tag != "robot":
+        raise ModelError(f"not an URDF: the root element is <{short(root.tag)}>, not <robot>", file=f, field="urdf")
+    for k, el in enumerate(root.findall("link")):
+        if not el.get("name"):
+            raise ModelError(f"<link> number {k + 1} has no name", file=f, field="urdf")
+    for k, el in enumerate(root.findall("joint")):
+        jname = el.get("name")
+        if not jname:
+            raise ModelError(f"<joint> number {k + 1} has no name", file=f, field="urdf")
+        for tag in ("parent", "child"):
+            sub = el.find(tag)
+            if sub is None or not sub.get("link"):
+                raise ModelError(f"joint {jname!r} has no <{tag} link=...>", file=f, field="urdf")
+    # yourdfpy logs its own complaints and numpy warns on NaN attributes: the
+    # error this reader raises (or the checks after it) are the one line to show
+    log = logging.getLogger("yourdfpy")
+    level = log.level
+    log.setLevel(logging.CRITICAL)
     try:
-        return yourdfpy.URDF.load(str(file), load_meshes=False, build_scene_graph=False,
-                                  load_collision_meshes=False, build_collision_scene_graph=False)
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            return yourdfpy.URDF.load(str(file), load_meshes=False, build_scene_graph=False,
+                                      load_collision_meshes=False, build_collision_scene_graph=False)
     except Exception as exc:  # yourdfpy raises many kinds
-        raise ModelError(f"cannot read URDF {file.name}: {exc}", file=f, field="urdf")
+        raise ModelError(f"cannot read URDF {file.name}: {short(str(exc), 120)}", file=f, field="urdf") from None
+    finally:
+        log.setLevel(level)
 
 
 def build(path: Path, data: dict[str, Any]) -> Mechanism:
@@ -127,7 +153,8 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
     closures = data.get("closures", [])
     if not isinstance(closures, list):
         raise ModelError("expected an array of [[closures]] tables", file=f, field="closures")
-    closure_names = {c.get("name") for c in closures if isinstance(c, dict) and c.get("type") == "joint"}
+    closure_names = {c.get("name") for c in closures
+                     if isinstance(c, dict) and c.get("type") == "joint" and isinstance(c.get("name"), str)}
     movable = {j.name for j in joints if j.type in ("revolute", "continuous", "prismatic")}
     for jname, value in fixed.items():
         if jname not in movable and jname not in closure_names:
@@ -164,11 +191,21 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
             raise ModelError(f"joint {j.name!r} mimics another joint; mimic joints are not supported",
                              file=f, field="urdf")
         origin = np.eye(4) if j.origin is None else np.asarray(j.origin, dtype=float)
+        if origin.shape != (4, 4) or not np.isfinite(origin).all():
+            raise ModelError(f"joint {j.name!r}: <origin xyz rpy> must be 3 + 3 finite numbers", file=f, field="urdf")
         xyz, rpy = matrix_rpy(origin)
         chain = origin_chain(xyz, rpy)
         axis = np.array([1.0, 0.0, 0.0]) if j.axis is None else np.asarray(j.axis, dtype=float)
+        if axis.shape != (3,) or not np.isfinite(axis).all():
+            raise ModelError(f"joint {j.name!r}: <axis xyz> must be 3 finite numbers", file=f, field="urdf")
         if j.type != "fixed" and not np.linalg.norm(axis) > 0:
             raise ModelError(f"joint {j.name!r} has a zero axis", file=f, field="urdf")
+        if j.limit is not None:
+            for bound in ("lower", "upper"):
+                v = getattr(j.limit, bound)
+                if v is not None and not math.isfinite(v):
+                    raise ModelError(f"joint {j.name!r}: <limit {bound}> must be finite, got {v}",
+                                     file=f, field="urdf")
         if j.type in ("revolute", "continuous"):
             lo, hi = FULL_CIRCLE
             if j.type == "revolute" and j.limit is not None and j.limit.lower is not None \
@@ -196,12 +233,12 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
         ctype = c.get("type")
         if ctype == "pose":
             check_fields(c, POSE_FIELDS, file=path, where=where)
-            target = c.get("link")
-            if target is None:
+            if "link" not in c:
                 raise ModelError("missing field 'link'", file=f, field=f"{where}.link")
+            target = name_field(c["link"], file=path, field=f"{where}.link")
             if target not in links:
                 raise ModelError(f"the URDF has no link {target!r}", file=f, field=f"{where}.link")
-            base = c.get("base", root)
+            base = name_field(c.get("base", root), file=path, field=f"{where}.base")
             if base not in links:
                 raise ModelError(f"the URDF has no link {base!r}", file=f, field=f"{where}.base")
             if base == target:
@@ -220,13 +257,14 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
             if any(j.name == jname for j in joints):
                 raise ModelError(f"the URDF already has a joint {jname!r}", file=f, field=f"{where}.name")
             for key in ("parent", "child"):
+                name_field(c[key], file=path, field=f"{where}.{key}")
                 if c[key] not in links:
                     raise ModelError(f"the URDF has no link {c[key]!r}", file=f, field=f"{where}.{key}")
             if c["parent"] == c["child"]:
                 raise ModelError("a closure joint needs two different links", file=f, field=f"{where}.child")
             jkind = c.get("joint", "revolute")
             if jkind not in ("revolute", "prismatic", "fixed"):
-                raise ModelError(f"joint must be revolute, prismatic or fixed, got {jkind!r}",
+                raise ModelError(f"joint must be revolute, prismatic or fixed, got {short(jkind)}",
                                  file=f, field=f"{where}.joint")
             xyz = vector(c.get("xyz", [0.0, 0.0, 0.0]), 3, file=path, field=f"{where}.xyz")
             rpy = vector(c.get("rpy", [0.0, 0.0, 0.0]), 3, file=path, field=f"{where}.rpy")

@@ -76,8 +76,19 @@ def configure_simulate_parser(parser: argparse.ArgumentParser) -> None:
     """The arguments of ``cuik simulate``."""
     from .simulate import PRESETS
     parser.add_argument("preset", help=f"one of: {', '.join(PRESETS)}")
-    parser.add_argument("--seed", type=int, default=1, help="seed of the measurement errors (default 1)")
+    parser.add_argument("--seed", type=_seed, default=1, help="seed of the measurement errors (default 1)")
     parser.add_argument("--out", metavar="FILE", help="write the scenario here (default: stdout)")
+
+
+def _seed(text: str) -> int:
+    """argparse type: a seed of the random measurement errors, an integer >= 0."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}")
+    return v
 
 
 def _interval(lo, hi, i):
@@ -149,7 +160,11 @@ def run_slam(args) -> int:
             from .scenario import Truth
             seen = {n for n, _ in lms}
             sub = Truth(truth.poses[: session.steps], {k: v for k, v in truth.landmarks.items() if k in seen})
-        draw([(poses, lms)], args.plot, truth=sub, title=f"{scenario.name}: {session.steps} steps")
+        try:
+            draw([(poses, lms)], args.plot, truth=sub, title=f"{scenario.name}: {session.steps} steps")
+        except OSError as exc:  # a missing directory, no permission
+            raise CuikInputError(f"cannot write the plot: {exc.strerror or exc}", file=args.plot,
+                                 field="--plot") from None
     return status
 
 
