@@ -11,6 +11,7 @@ import argparse
 import json
 import os
 import sys
+from pathlib import Path
 from typing import Sequence
 
 from .errors import CuikInputError
@@ -47,13 +48,27 @@ def positive_int(text):
     return v
 
 
+#: the most CID slices per variable a user may ask for
+MAX_SHAVE = 64
+
+
+def _slices(text):
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if not 0 <= v <= MAX_SHAVE:
+        raise argparse.ArgumentTypeError(f"expected an integer from 0 to {MAX_SHAVE}, got {text!r}")
+    return v
+
+
 def _solving_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="one JSON document on stdout, nothing else there")
     p.add_argument("--epsilon", type=positive_float, help="a box narrower than this in every variable is a solution")
     p.add_argument("--no-bisect", action="store_true", help="contract only: the answer is the pruned initial box")
     p.add_argument("--max-boxes", type=positive_int, help="stop after processing this many boxes")
     p.add_argument("--timeout", type=positive_float, help="stop after this many seconds")
-    p.add_argument("--shave", type=int, metavar="K", help="CID shaving with K slices per variable (0: off)")
+    p.add_argument("--shave", type=_slices, metavar="K", help="CID shaving with K slices per variable (0: off)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -96,8 +111,6 @@ def _solve_args(args, model) -> dict:
     if args.timeout is not None:
         opts["timeout"] = args.timeout
     if getattr(args, "shave", None) is not None:
-        if args.shave < 0:
-            raise CuikInputError("--shave: expected a non-negative integer")
         opts["shave_slices"] = args.shave
     return opts
 
@@ -128,6 +141,8 @@ def cmd_solve(args) -> int:
         raise CuikInputError(f"--plot: a model of kind {model.kind!r} cannot be drawn", file=args.model)
     if args.plot and not args.plot.lower().endswith((".png", ".svg")):
         raise CuikInputError("--plot: the file must end in .png or .svg")
+    if args.plot and not Path(args.plot).resolve().parent.is_dir():  # before the work, not after
+        raise CuikInputError(f"--plot: no such directory for {args.plot}")
     opts = _solve_args(args, model)
     result = _run_solve(model.store, opts, args)
     if args.json:

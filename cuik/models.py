@@ -163,8 +163,8 @@ def solve_options(data: dict, *, file: Path) -> dict[str, Any]:
         out["max_boxes"] = n
     if "shave" in table:
         n = table["shave"]
-        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
-            raise ModelError("expected a non-negative integer (slices per variable; 0 = off)",
+        if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= 64:
+            raise ModelError("expected an integer from 0 to 64 (slices per variable; 0 = off)",
                              file=str(file), field="solve.shave")
         out["shave_slices"] = n
     if "timeout" in table:

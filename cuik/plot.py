@@ -70,8 +70,12 @@ def plot_boxes(store, result, file: str | Path, title: str = "") -> None:
     fig.suptitle(f"{title}: {len(result.solutions)} cluster(s), {n_cert} certified "
                  f"({'with' if result.bisect else 'without'} bisection)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(file)
-    plt.close(fig)
+    try:
+        fig.savefig(file)
+    except OSError as exc:  # no permission, a full disk: bad output path, not a bug
+        raise CuikInputError(f"--plot: cannot write {file}: {exc.strerror or exc}") from None
+    finally:
+        plt.close(fig)
 
 
 def _finite(lo, hi):

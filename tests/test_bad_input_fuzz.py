@@ -408,12 +408,9 @@ def test_flag_fuzz(tmp_path, monkeypatch):
         check(list(argv), None, " ".join(argv))
 
 
-@pytest.mark.xfail(strict=True, reason="cuik/cli.py reads --shave with type=int, no upper bound: "
-                   "a huge K overflows inside the solver (exit 4)")
 def test_shave_huge():
     check(["solve", _model_for("solve"), "--shave", HUGE, "--max-boxes", "20"], None, "--shave huge")
 
 
-@pytest.mark.xfail(strict=True, reason="cuik/plot.py plot_boxes lets savefig's OSError through (exit 4)")
 def test_equations_plot_missing_dir(tmp_path):
     check(["solve", _model_for("solve"), "--plot", str(tmp_path / "no/such/x.png")], None, "plot dir")
