@@ -211,23 +211,27 @@ class Krawczyk:
         certified = np.zeros(B, dtype=bool)
         if p is None:
             return lo, hi, certified, self._last_jacobian
-        idx, C, m, fl, fh, jl, jh = p
-        X_lo, X_hi, mm = lo[idx], hi[idx], m
+        idx = p[0]
+        nlo, nhi, cert = self._step(lo[idx], hi[idx], *p[1:])
+        lo, hi, empty = _write_back(lo, hi, idx, nlo, nhi)
+        certified[idx] = cert & ~empty
+        return lo, hi, certified, self._last_jacobian
+
+    def _step(self, X_lo, X_hi, C, mm, fl, fh, jl, jh):
+        """``X ∩ K(X)`` and ``K(X) ⊂ int X`` on the boxes ``_prepare`` kept."""
+        n = self.n
         (cflo, cfhi), (cjlo, cjhi) = _preconditioned(C, fl, fh, jl, jh)
         eye = np.eye(n)[None]
         rlo, rhi = I.sub(eye, eye, cjlo, cjhi)          # I - C·J(X)
         dlo, dhi = I.sub(X_lo, X_hi, mm, mm)            # X - m
         qlo, qhi = I.mul(rlo, rhi, dlo[:, None, :], dhi[:, None, :])
         slo, shi = _sum_last(qlo, qhi)                  # (I - CJ)(X - m)
-        klo, khi = I.sub(mm, mm, cflo, cfhi)          # m - C·F(m)
+        klo, khi = I.sub(mm, mm, cflo, cfhi)            # m - C·F(m)
         klo, khi = I.add(klo, khi, slo, shi)
         ok = np.isfinite(klo).all(axis=1) & np.isfinite(khi).all(axis=1)
-        certified[idx] = ok & np.all((X_lo < klo) & (khi < X_hi), axis=1)
+        cert = ok & np.all((X_lo < klo) & (khi < X_hi), axis=1)
         nlo, nhi = I.intersect(X_lo, X_hi, klo, khi)
-        nlo = np.where(ok[:, None], nlo, X_lo)
-        nhi = np.where(ok[:, None], nhi, X_hi)
-        lo, hi, _ = _write_back(lo, hi, idx, nlo, nhi)
-        return lo, hi, certified, self._last_jacobian
+        return np.where(ok[:, None], nlo, X_lo), np.where(ok[:, None], nhi, X_hi), cert
 
 
 class HansenSengupta(Krawczyk):
@@ -244,19 +248,13 @@ class HansenSengupta(Krawczyk):
     Usually tighter than :class:`Krawczyk`, at the same cost.
     """
 
-    def contract(self, lo, hi):
-        """One Hansen-Sengupta sweep; returns as :meth:`Krawczyk.contract`."""
-        B, n = lo.shape
-        p = self._prepare(lo, hi)
-        certified = np.zeros(B, dtype=bool)
-        if p is None:
-            return lo, hi, certified, self._last_jacobian
-        idx, C, m, fl, fh, jl, jh = p
-        X_lo, X_hi, mm = lo[idx], hi[idx], m
+    def _step(self, X_lo, X_hi, C, mm, fl, fh, jl, jh):
+        """One Gauss-Seidel sweep over ``y = X - m``; ``contract`` as :meth:`Krawczyk.contract`."""
+        n = self.n
         (cflo, cfhi), (alo, ahi) = _preconditioned(C, fl, fh, jl, jh)   # A = C·J(X)
         blo, bhi = -cfhi, -cflo                                   # b = -C·F(m)
         ylo, yhi = I.sub(X_lo, X_hi, mm, mm)                     # y = X - m
-        inside = np.ones(len(idx), dtype=bool)
+        inside = np.ones(len(X_lo), dtype=bool)
         for i in range(n):
             slo, shi = blo[:, i], bhi[:, i]
             for j in range(n):
@@ -271,6 +269,4 @@ class HansenSengupta(Krawczyk):
             ylo[:, i], yhi[:, i] = nlo, nhi
         nlo, nhi = I.add(ylo, yhi, mm, mm)
         nlo, nhi = I.intersect(X_lo, X_hi, nlo, nhi)
-        lo, hi, empty = _write_back(lo, hi, idx, nlo, nhi)
-        certified[idx] = inside & ~empty
-        return lo, hi, certified, self._last_jacobian
+        return nlo, nhi, inside
