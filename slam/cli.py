@@ -122,11 +122,17 @@ def run_slam(args) -> int:
     todo = scenario.steps[: args.steps or len(scenario.steps)]
     status = EXIT_OK
     timeout = getattr(args, "timeout", None)
-    for st in todo:
-        if timeout is not None and time.perf_counter() - t0 > timeout:
-            status = EXIT_LIMIT
-            break
-        session.add_step(st, noise=scenario.odometry_noise)
+    interrupted = False
+    try:
+        for st in todo:
+            if timeout is not None and time.perf_counter() - t0 > timeout:
+                status = EXIT_LIMIT
+                break
+            session.add_step(st, noise=scenario.odometry_noise)
+    except KeyboardInterrupt:
+        # Ctrl-C: every contraction done so far was sound, so the boxes of the
+        # steps processed are still enclosures; report them rather than lose them
+        status, interrupted = EXIT_LIMIT, True
     poses, lms = report(session, tight=getattr(args, "tight", False))
     seconds = time.perf_counter() - t0
     truth = scenario.truth
@@ -152,7 +158,8 @@ def run_slam(args) -> int:
         for r in session.rejected:
             print(f"rejected: step {r['step']}, landmark {r['landmark']}: {r['reason']}")
         if status == EXIT_LIMIT:
-            print(f"stopped by --timeout after {session.steps} of {len(todo)} steps")
+            why = "interrupted" if interrupted else "stopped by --timeout"
+            print(f"{why} after {session.steps} of {len(todo)} steps")
     if args.plot:
         from .plot import draw
         sub = truth

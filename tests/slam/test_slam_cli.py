@@ -1,6 +1,7 @@
 """The slam and simulate commands."""
 
 import json
+from pathlib import Path
 
 from cuik.__main__ import main
 from slam.scenario import read_scenario
@@ -87,3 +88,24 @@ def test_figures_use_the_command_flags():
     assert left_out(sc, no_closure=True) == {(8, "door2")}
     s = run(sc, configurations()["closed loop alone"])
     assert s.cycles == 1 and {r.landmark for r in s.links} == {None, "door2"}
+
+
+def test_ctrl_c_reports_the_steps_done(monkeypatch, capsys):
+    """An interrupt in the middle of a run keeps the boxes of the steps already done."""
+    from slam.online import SlamSession
+
+    real = SlamSession.add_step
+    calls = {"n": 0}
+
+    def interrupted(self, step, noise=None):
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise KeyboardInterrupt
+        return real(self, step, noise)
+
+    monkeypatch.setattr(SlamSession, "add_step", interrupted)
+    scenario = Path(__file__).resolve().parents[2] / "models" / "slam" / "lobby.toml"
+    code = main(["slam", str(scenario), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert code == 3 and doc["steps"] == 3 and doc["stats"]["complete"] is False
+    assert [p["name"] for p in doc["poses"]] == ["1", "2", "3"]
