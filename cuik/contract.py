@@ -50,7 +50,9 @@ class HC4Contractor:
         B = lo.shape[0]
         tape = self.tape
         L, H = tape.forward(lo, hi)
-        empty = np.zeros(B, dtype=bool) if tape.forward_empty is None else tape.forward_empty.copy()
+        empty = np.zeros(B, dtype=bool)
+        if tape.forward_empty is not None:  # an array, or a scalar for constant subexpressions
+            empty |= tape.forward_empty
         for root in tape.outputs:
             rl, rh = I.intersect(L[root], H[root], 0.0, 0.0)
             np.logical_or(empty, rl > rh, out=empty)

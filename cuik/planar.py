@@ -55,7 +55,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from . import interval as iv
-from .kinematics import Elementary
+from .links import Elementary
 
 EPS = 2.0 ** -52
 TINY = 2.0 ** -1000
