@@ -198,10 +198,6 @@ class Tape:
             else:
                 prod = self._new("mul", (logb, self._emit(ex)))
             return self._new("exp", (prod,))
-        if e.func is sp.re and len(e.args) == 1:  # every unknown is real: re(u) = u ...
-            return self._emit(e.args[0])
-        if e.func is sp.im and len(e.args) == 1:  # ... and im(u) = 0
-            return self._const(sp.Integer(0))
         name = {sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.exp: "exp",
                 sp.log: "log", sp.Abs: "abs"}.get(e.func)
         if name is not None and len(e.args) == 1:

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from cuik.contract import HC4Contractor, Krawczyk
 
-x, y = sp.symbols("x y")
+x, y = sp.symbols("x y", real=True)  # as the store makes them
 SYMS = [x, y]
 
 leaves = st.one_of(

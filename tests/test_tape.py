@@ -15,7 +15,7 @@ from mpmath import mp, mpf
 
 from cuik.tape import Tape, enclose_number
 
-x, y = sp.symbols("x y")
+x, y = sp.symbols("x y", real=True)  # as the store makes them
 SYMS = [x, y]
 
 
