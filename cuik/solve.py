@@ -50,6 +50,10 @@ POLISH_ROUNDS = 4
 #: ... on the members of the clusters of at most this many boxes
 POLISH_CLUSTER = 3
 
+#: a box is "wide" while some variable spans more than this fraction of its initial
+#: range: it is then split along its relatively widest variable, not by smear
+WIDE = 0.25
+
 #: the interval Newton operators, by name
 NEWTON = {"gauss-seidel": HansenSengupta, "krawczyk": Krawczyk}
 
@@ -113,12 +117,15 @@ class SolveResult:
         }
 
 
-def _bisection_scores(lo, hi, jac):
-    """Which variable to split: *smear-sum-relative* where the Jacobian is finite,
-    else the widest variable.
+def _bisection_scores(lo, hi, jac, w0=None):
+    """Which variable to split.
 
+    While some variable is wider than :data:`WIDE` of its initial range ``w0``,
+    the relatively widest one: there the interval Jacobian overestimates so much
+    that it says little. Then *smear-sum-relative* where the Jacobian is finite,
     ``score_j = Σ_i |J_ij| w_j / Σ_k |J_ik| w_k`` with ``|J_ij|`` the magnitude of
-    the interval derivative and ``w`` the widths (Kearfott's smear heuristic).
+    the interval derivative and ``w`` the widths (Kearfott's smear heuristic);
+    else the widest variable.
     """
     w = hi - lo
     scores = np.where(np.isfinite(w), w, 1e300)
@@ -133,6 +140,11 @@ def _bisection_scores(lo, hi, jac):
         # never split a variable already below the resolution when others are not
         s = np.where(w > 0, s, -1.0)
         scores = np.where(good[:, None], s, scores)
+    if w0 is not None:
+        with np.errstate(all="ignore"):
+            relw = w / np.where(np.isfinite(w0) & (w0 > 0), w0, 1.0)
+        wide = np.max(np.where(np.isfinite(relw), relw, 0.0), axis=1) > WIDE
+        scores = np.where(wide[:, None], np.where(np.isfinite(relw), relw, 1e300), scores)
     return scores
 
 
@@ -152,11 +164,11 @@ def _pop_batch(stack_lo, stack_hi, take):
     return np.concatenate(parts_lo), np.concatenate(parts_hi)
 
 
-def _bisect(lo, hi, jac, epsilon, free=()):
+def _bisect(lo, hi, jac, epsilon, free=(), w0=None):
     """Split every box in two along its best variable (:func:`_bisection_scores`),
     at :data:`SPLIT` of its width; both halves share the cut, so no point is lost.
     Returns the ``2B`` children (right halves first)."""
-    scores = _bisection_scores(lo, hi, jac)
+    scores = _bisection_scores(lo, hi, jac, w0)
     # a variable at resolution is never split while another is wider than epsilon
     scores = np.where((hi - lo) > epsilon, scores, -np.inf)
     scores[:, list(free)] = -np.inf
@@ -280,6 +292,7 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
     constrained = np.array(sorted(read), dtype=int)
     free = [j for j in range(n) if j not in read]
     lo0, hi0 = initial if initial is not None else store.initial_box()
+    w0 = np.asarray(hi0, dtype=float) - np.asarray(lo0, dtype=float)
     stack_lo = [np.asarray(lo0, dtype=float)[None]]
     stack_hi = [np.asarray(hi0, dtype=float)[None]]
     pending = 1
@@ -332,7 +345,7 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
         if rest.any():
             rlo, rhi = lo[rest], hi[rest]
             children_lo, children_hi = _bisect(rlo, rhi, None if jac is None else (jac[0][rest], jac[1][rest]),
-                                               epsilon, free)
+                                               epsilon, free, w0)
             stack_lo.append(children_lo)
             stack_hi.append(children_hi)
             pending += 2 * len(rlo)
