@@ -51,8 +51,9 @@ POLISH_ROUNDS = 4
 POLISH_CLUSTER = 3
 
 #: a box is "wide" while some variable spans more than this fraction of its initial
-#: range: it is then split along its relatively widest variable, not by smear
-WIDE = 0.25
+#: range (contraction has learned little about it): it is then split along its
+#: relatively widest variable, not by smear
+WIDE = 0.75
 
 #: the interval Newton operators, by name
 NEWTON = {"gauss-seidel": HansenSengupta, "krawczyk": Krawczyk}
