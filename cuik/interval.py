@@ -55,9 +55,44 @@ _minimum, _maximum, _fmin, _fmax = np.minimum, np.maximum, np.fmin, np.fmax
 _where = np.where
 
 
-def _quiet():
-    """Silence the warnings of inf - inf, 0 · inf and 1/0, which the code handles."""
-    return np.errstate(invalid="ignore", divide="ignore", over="ignore")
+class _Quiet:
+    """Silence the warnings of inf - inf, 0 · inf and 1/0, which the code handles.
+
+    Inside :func:`quiet` (a whole solve) the warnings are already off, and this
+    costs nothing; outside it enters its own ``np.errstate``.
+    """
+
+    __slots__ = ("state",)
+    depth = 0  # how many quiet() regions are open
+
+    def __enter__(self):
+        if _Quiet.depth:
+            self.state = None
+            return
+        self.state = np.errstate(invalid="ignore", divide="ignore", over="ignore")
+        self.state.__enter__()
+
+    def __exit__(self, *exc):
+        if self.state is not None:
+            self.state.__exit__(*exc)
+
+
+_quiet = _Quiet
+
+
+class quiet:
+    """A region (a whole solve) where interval arithmetic runs with numpy's
+    floating-point warnings off, entered once instead of at every operation."""
+
+    def __enter__(self):
+        self.state = np.errstate(invalid="ignore", divide="ignore", over="ignore")
+        self.state.__enter__()
+        _Quiet.depth += 1
+        return self
+
+    def __exit__(self, *exc):
+        _Quiet.depth -= 1
+        self.state.__exit__(*exc)
 
 
 def down(x):

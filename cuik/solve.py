@@ -276,6 +276,13 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
     -------
     SolveResult
     """
+    with I.quiet():  # numpy's warnings off once for the run, not at every operation
+        return _solve(store, epsilon, bisect, max_boxes, timeout, batch, progress, initial,
+                      shave_slices, newton_method, grouped)
+
+
+def _solve(store, epsilon, bisect, max_boxes, timeout, batch, progress, initial,
+           shave_slices, newton_method, grouped) -> SolveResult:
     t0 = time.perf_counter()
     names = store.names
     n = len(names)

@@ -22,6 +22,7 @@ from typing import Callable
 
 import numpy as np
 
+from cuik import interval as iv
 from cuik.kinematics import KinematicGraph, link
 from cuik.planar import PlanarLoop
 from cuik.propagate import Propagator
@@ -145,6 +146,10 @@ class SlamSession:
     # -- steps -----------------------------------------------------------------------
     def add_step(self, step: Step, noise=None) -> None:
         """Process one time slice (see the module docstring)."""
+        with iv.quiet():  # numpy's warnings off once for the step
+            self._add_step(step, noise)
+
+    def _add_step(self, step: Step, noise=None) -> None:
         t0 = time.perf_counter()
         self.steps += 1
         k = self.steps

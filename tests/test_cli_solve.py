@@ -73,7 +73,7 @@ def test_limit_exit_3(capsys):
 
 
 def test_timeout_exit_3(capsys):
-    code, out, _ = run(["solve", str(MODELS / "equations" / "kin1.toml"), "--json", "--timeout", "0.5"], capsys)
+    code, out, _ = run(["solve", str(MODELS / "equations" / "kin1.toml"), "--json", "--timeout", "0.1"], capsys)
     doc = json.loads(out)
     assert code == 3 and doc["unfinished"]
 
