@@ -286,14 +286,15 @@ def _solve(store, epsilon, bisect, max_boxes, timeout, batch, progress, initial,
     t0 = time.perf_counter()
     names = store.names
     n = len(names)
-    prop = Propagator.from_store(store, grouped=grouped)
+    prop = store.compiled(("propagator", grouped), lambda: Propagator.from_store(store, grouped=grouped))
     # a slowly converging fixpoint costs more than a bisection: cap each run
     prop.max_steps = PROPAGATION_BUDGET * max(len(prop.contractors), 1)
     if shave_slices is None:
         shave_slices = DEFAULT_SHAVE if n <= SHAVE_MAX_VARIABLES else 0
     newton = None
     if store.is_square():
-        newton = NEWTON[newton_method]([e.expr for e in store.primary_equations()], store.symbols)
+        newton = store.compiled(("newton", newton_method), lambda: NEWTON[newton_method](
+            [e.expr for e in store.primary_equations()], store.symbols))
     read = set()
     for c in prop.contractors:
         read.update(np.asarray(c.variables).tolist())

@@ -77,6 +77,7 @@ class ConstraintStore:
     equations: list[Equation] = field(default_factory=list)
     contractors: list[Contractor] = field(default_factory=list)
     name: str = ""
+    _compiled: dict = field(default_factory=dict, repr=False, compare=False)
 
     # -- variables -------------------------------------------------------------
     def add_variable(self, name: str, lo: float, hi: float, *, periodic: bool = False) -> sp.Symbol:
@@ -155,6 +156,19 @@ class ConstraintStore:
     def add_contractor(self, contractor: Contractor) -> None:
         """Add a dedicated contractor (for instance a planar loop contractor)."""
         self.contractors.append(contractor)
+
+    def compiled(self, what: str, build):
+        """``build()``, cached until a variable, equation or contractor is added.
+
+        The solver keeps its compiled tapes here, so that solving the same store
+        twice (``cuik compare``) compiles once.
+        """
+        key = (what, len(self.variables), len(self.equations), len(self.contractors))
+        if key not in self._compiled:
+            if len(self._compiled) > 8:  # an online store: keep only recent builds
+                self._compiled.clear()
+            self._compiled[key] = build()
+        return self._compiled[key]
 
     def primary_equations(self) -> list[Equation]:
         return [e for e in self.equations if e.primary]
