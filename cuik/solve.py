@@ -2,14 +2,16 @@
 
 The loop works on batches of boxes (numpy arrays ``(B, n)``): each batch is
 contracted by the propagator (HC4 on every equation and the store's own
-contractors, to a fixpoint) and, for square systems, by interval Krawczyk
-steps; boxes proved empty are dropped, boxes narrower than ``epsilon`` (or
-certified and converged) are solutions, the others are bisected. No step
-removes a true solution: every zero inside the initial box ends in a solution
-box or, when a limit stops the run, in an unfinished box.
+contractors, with a budget), by CID shaving, and, for square systems, by
+interval Newton steps (Hansen-Sengupta by default); boxes proved empty are
+dropped, boxes narrower than ``epsilon`` are solutions, the others are bisected.
+No step removes a true solution: every zero inside the initial box ends in a
+solution box or, when a limit stops the run, in an unfinished box.
 
-Solution boxes that touch or overlap form one cluster; a cluster whose hull the
-Krawczyk test certifies holds exactly one solution.
+At the end, small uncertified clusters are polished (stronger contraction that
+often proves them empty); solution boxes that touch or overlap form one cluster
+(modulo 2π for whole-turn angles); a cluster whose ε-inflated hull passes the
+Newton test holds exactly one solution and is certified.
 """
 
 from __future__ import annotations
