@@ -246,7 +246,7 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
           batch: int = BATCH, progress: Callable[[dict], None] | None = None,
           initial: tuple[np.ndarray, np.ndarray] | None = None,
           shave_slices: int | None = None, newton_method: str = "gauss-seidel",
-          grouped: bool = False) -> SolveResult:
+          grouped: bool | None = None) -> SolveResult:
     """Branch-and-prune on the store.
 
     Parameters
@@ -271,8 +271,11 @@ def solve(store: ConstraintStore, *, epsilon: float = 1e-8, bisect: bool = True,
         (0: off; default :data:`DEFAULT_SHAVE` for small systems).
     newton_method : {"gauss-seidel", "krawczyk"}
         The interval Newton operator used on square systems.
-    grouped : bool
-        One HC4 contractor over all equations instead of one per equation.
+    grouped : bool, optional
+        One HC4 contractor over all equations (their common DAG: shared
+        subexpressions evaluated once) instead of one per equation. Default: for
+        systems of at most :data:`SHAVE_MAX_VARIABLES` unknowns, where every
+        equation shares variables with the others and the agenda saves little.
 
     Returns
     -------
@@ -288,6 +291,8 @@ def _solve(store, epsilon, bisect, max_boxes, timeout, batch, progress, initial,
     t0 = time.perf_counter()
     names = store.names
     n = len(names)
+    if grouped is None:
+        grouped = n <= SHAVE_MAX_VARIABLES
     prop = store.compiled(("propagator", grouped), lambda: Propagator.from_store(store, grouped=grouped))
     # a slowly converging fixpoint costs more than a bisection: cap each run
     prop.max_steps = PROPAGATION_BUDGET * max(len(prop.contractors), 1)
