@@ -12,45 +12,15 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from cuik.contract import HC4Contractor, Krawczyk
+from strategies import expressions
 
 x, y = sp.symbols("x y", real=True)  # as the store makes them
 SYMS = [x, y]
 
-leaves = st.one_of(
-    st.sampled_from([x, y, x, y]),
-    st.integers(-3, 3).map(sp.Integer),
-    st.sampled_from([sp.Rational(1, 3), sp.Rational(4077, 10000)]),
-)
+exprs = expressions(SYMS, [sp.Rational(1, 3), sp.Rational(4077, 10000)]).filter(
+    lambda e: bool(e.free_symbols))
 
-
-def _nodes(c):
-    return st.one_of(
-        st.tuples(c, c).map(lambda t: t[0] + t[1]),
-        st.tuples(c, c).map(lambda t: t[0] - t[1]),
-        st.tuples(c, c).map(lambda t: t[0] * t[1]),
-        st.tuples(c, st.integers(2, 3)).map(lambda t: t[0] ** t[1]),
-        c.map(sp.sin),
-        c.map(sp.cos),
-        c.map(lambda a: -a),
-        st.tuples(c, st.sampled_from([2, 3, sp.Rational(1, 2)])).map(lambda t: t[1] * t[0]),
-        st.tuples(c, c).map(lambda t: t[0] / (2 + t[1] ** 2)),
-        c.map(lambda a: sp.sqrt(1 + a ** 2)),
-    )
-
-
-def _fractional_power(e) -> bool:
-    """A power like (1 + x²)^(3/2), which the tape cannot compile (see the xfail test)."""
-    return any(a.is_Pow and a.exp.is_Rational and not a.exp.is_Integer and abs(a.exp) != sp.Rational(1, 2)
-               for a in sp.preorder_traversal(e))
-
-
-exprs = st.recursive(leaves, _nodes, max_leaves=10).filter(
-    lambda e: bool(e.free_symbols) and not _fractional_power(e))
-
-# (coordinates below 1e-100 are left out: sympy turns f(p) at such points into rationals
-# beyond the float range, which enclose_number cannot take; see the xfail test below)
-coords = st.one_of(st.floats(-3.0, 3.0).filter(lambda v: v == 0 or abs(v) > 1e-100),
-                   st.sampled_from([0.0, 1.0, -1.0, 0.5]))
+coords = st.one_of(st.floats(-3.0, 3.0), st.sampled_from([0.0, 1.0, -1.0, 0.5, 1e-300]))
 
 
 @st.composite

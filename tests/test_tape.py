@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from mpmath import mp, mpf
 
 from cuik.tape import Tape, enclose_number
+from strategies import expressions
 
 x, y = sp.symbols("x y", real=True)  # as the store makes them
 SYMS = [x, y]
@@ -29,39 +30,8 @@ def _precision():
 
 # -- a small grammar of expressions ------------------------------------------------------
 
-leaves = st.one_of(
-    st.sampled_from([x, y, x, y]),
-    st.integers(-3, 3).map(sp.Integer),
-    st.sampled_from([sp.Rational(1, 3), sp.Rational(-7, 10), sp.Rational(4077, 10000), sp.pi]),
-)
-
-
-def _nodes(c):
-    return st.one_of(
-        st.tuples(c, c).map(lambda t: t[0] + t[1]),
-        st.tuples(c, c).map(lambda t: t[0] - t[1]),
-        st.tuples(c, c).map(lambda t: t[0] * t[1]),
-        st.tuples(c, st.integers(2, 4)).map(lambda t: t[0] ** t[1]),
-        c.map(sp.sin),
-        c.map(sp.cos),
-        c.map(lambda a: -a),
-        st.tuples(c, st.sampled_from([2, 3, sp.Rational(1, 2)])).map(lambda t: t[1] * t[0]),
-        st.tuples(c, c).map(lambda t: t[0] / (2 + t[1] ** 2)),      # a division, never by 0
-        c.map(lambda a: sp.sqrt(1 + a ** 2)),
-        c.map(lambda a: sp.exp(sp.sin(a))),
-        c.map(lambda a: sp.Abs(a)),
-        c.map(lambda a: 1 / (3 + sp.cos(a))),
-    )
-
-
-def _fractional_power(e) -> bool:
-    """A power like (1 + x²)^(3/2): Tape cannot compile it yet (infinite recursion in
-    Tape._compile, see test_contract.py's xfail test); left out here."""
-    return any(a.is_Pow and a.exp.is_Rational and not a.exp.is_Integer and abs(a.exp) != sp.Rational(1, 2)
-               for a in sp.preorder_traversal(e))
-
-
-exprs = st.recursive(leaves, _nodes, max_leaves=10).filter(lambda e: not _fractional_power(e))
+exprs = expressions(SYMS, [sp.Rational(1, 3), sp.Rational(-7, 10), sp.Rational(4077, 10000), sp.pi],
+                    powers=(2, 4), rich=True)
 
 
 @st.composite
