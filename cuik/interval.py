@@ -78,6 +78,9 @@ class _Quiet:
 
 
 _quiet = _Quiet
+#: the same context for other modules that run interval-like numpy code (the
+#: planar contractor): free inside :func:`quiet`, its own ``np.errstate`` outside
+silenced = _Quiet
 
 
 class quiet:
@@ -448,13 +451,6 @@ def _rel_div(zlo, zhi, ylo, yhi):
     lo = _minimum(_minimum(q1, q2), _minimum(q3, q4))  # NaN propagates
     hi = _maximum(_maximum(q1, q2), _maximum(q3, q4))
     return _fmax(_nextafter(lo, -INF), -INF), _fmin(_nextafter(hi, INF), INF)
-
-
-def _bwd_mul_one(zlo, zhi, xlo, xhi, ylo, yhi):
-    """``x ← x ∩ {x | ∃ y ∈ [y], x·y ∈ [z]}``: no contraction where 0 ∈ [z] and 0 ∈ [y]."""
-    with _quiet():
-        qlo, qhi = _rel_div(zlo, zhi, ylo, yhi)
-    return _maximum(xlo, qlo), _minimum(xhi, qhi)
 
 
 def bwd_mul(zlo, zhi, xlo, xhi, ylo, yhi):

@@ -167,10 +167,6 @@ class KinematicGraph:
         steps = down_a[::-1] + [(eid, True)] + [(e, not fw) for e, fw in down_b]
         return Cycle(steps=steps, closing_edge=eid, start=x)
 
-    def cycle_variables(self, cycle: Cycle) -> set[str]:
-        return {el.value for el in cycle.chain(self) if el.is_variable}
-
-    # -- online editing ------------------------------------------------------------
     def remove_last_link(self) -> Edge:
         """Undo the last :meth:`add_link`: remove its edge, the cycle it closed (if
         any) and the frames it brought in (if it hung a new frame in the tree, or

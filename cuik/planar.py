@@ -70,8 +70,7 @@ PI_LO, PI_HI = iv.PI
 _CODE = {"Tx": 0, "Ty": 1, "Rz": 2}
 
 
-def _q():
-    return np.errstate(invalid="ignore", over="ignore", divide="ignore")
+_q = iv.silenced  # warnings off (free inside a solve's or a SLAM step's iv.quiet())
 
 
 # -- angle helpers ------------------------------------------------------------------
