@@ -116,8 +116,7 @@ def _solve_args(args, model) -> dict:
 
 
 def _progress(args):
-    if getattr(args, "json", False) and not sys.stderr.isatty():
-        return None
+    """A progress line on stderr, only where stderr is a terminal."""
     if not sys.stderr.isatty():
         return None
     from .solve import progress_printer
