@@ -9,7 +9,6 @@ half-widths ``[ex, ey, eθ]`` stands for the link ``Tx(x') Ty(y') Rz(θ')`` with
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -68,19 +67,17 @@ class Scenario:
 
 
 def _noise(value: Any, *, file: Path, field: str) -> Triple:
+    """Three half-widths: finite numbers (``vector`` checks that) and >= 0."""
     v = vector(value, 3, file=file, field=field)
     for i, e in enumerate(v):
-        if e < 0 or math.isinf(e):
+        if e < 0:
             raise ModelError(f"a bound must be finite and >= 0, got {e}", file=str(file), field=f"{field}[{i}]")
     return tuple(v)
 
 
 def _measure(value: Any, *, file: Path, field: str) -> Triple:
-    v = vector(value, 3, file=file, field=field)
-    for i, e in enumerate(v):
-        if math.isinf(e):
-            raise ModelError("a measurement must be finite", file=str(file), field=f"{field}[{i}]")
-    return tuple(v)
+    """A measurement ``[x, y, theta]`` of three finite numbers."""
+    return tuple(vector(value, 3, file=file, field=field))
 
 
 def parse_scenario(data: dict, file: Path) -> Scenario:
