@@ -19,8 +19,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from cuik.models import load_model  # noqa: E402
-from cuik.solve import solve  # noqa: E402
+from cuik.app.loading import load_model  # noqa: E402
+from cuik.core.solver import solve  # noqa: E402
 
 SYSTEMS = [  # (model file, published count, epsilon)
     ("models/equations/3rpr.toml", 6, 1e-8),

@@ -11,8 +11,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from cuik.models import load_model
-from cuik.solve import solve
+from cuik.app.loading import load_model
+from cuik import solve
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
 

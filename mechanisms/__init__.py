@@ -2,7 +2,7 @@
 
 Each reader turns a model file into a kinematic graph
 (:class:`cuik.kinematics.KinematicGraph`) whose cycles become loop equations in a
-:class:`cuik.store.ConstraintStore`:
+:class:`cuik.core.store.ConstraintStore`:
 
 - :mod:`mechanisms.linkage` reads ``kind = "linkage"``;
 - :mod:`mechanisms.urdf` reads ``kind = "urdf"`` (with yourdfpy);

@@ -20,11 +20,11 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
-from cuik.errors import ModelError
-from cuik.interval import PI
+from cuik.core.errors import ModelError
+from cuik.core.interval import PI
 from cuik.kinematics import KinematicGraph, add_loops, link
-from cuik.models import Model, check_fields, interval, number, short, vector
-from cuik.store import ConstraintStore
+from cuik.app.models import Model, check_fields, interval, number, short, vector
+from cuik.core.store import ConstraintStore
 
 from .mechanism import Joint, Mechanism, to_model
 
@@ -39,7 +39,7 @@ FULL_CIRCLE = (-PI[1], PI[1])
 
 
 def load(path: Path, data: dict[str, Any]) -> Model:
-    """Compile a ``linkage`` model into a :class:`~cuik.models.Model`.
+    """Compile a ``linkage`` model into a :class:`~cuik.app.models.Model`.
 
     Raises
     ------

@@ -15,7 +15,7 @@ from typing import Sequence
 import numpy as np
 
 from cuik.kinematics import KinematicGraph, chain_transform, inverse, is_planar
-from cuik.store import ConstraintStore
+from cuik.core.store import ConstraintStore
 
 
 @dataclass
@@ -131,11 +131,11 @@ def wrap(angle: float) -> float:
 
 
 def to_model(mech: Mechanism, kind: str, path, data: dict):
-    """The :class:`cuik.models.Model` of a mechanism read from ``path``: its store,
+    """The :class:`cuik.app.models.Model` of a mechanism read from ``path``: its store,
     the file's ``[solve]`` options, solutions described by joint name, and plots."""
     from pathlib import Path
 
-    from cuik.models import Model, solve_options
+    from cuik.app.models import Model, solve_options
 
     def draw(result, file):
         from .plot import plot

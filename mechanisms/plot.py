@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cuik.errors import CuikInputError
+from cuik.core.errors import CuikInputError
 
 from .mechanism import Mechanism
 

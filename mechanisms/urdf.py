@@ -27,11 +27,11 @@ from typing import Any
 
 import numpy as np
 
-from cuik.errors import ModelError
-from cuik.interval import PI
+from cuik.core.errors import ModelError
+from cuik.core.interval import PI
 from cuik.kinematics import Elementary, KinematicGraph, add_loops, link
-from cuik.models import Model, check_fields, interval, name as name_field, number, short, vector
-from cuik.store import ConstraintStore
+from cuik.app.models import Model, check_fields, interval, name as name_field, number, short, vector
+from cuik.core.store import ConstraintStore
 
 from .mechanism import Joint, Mechanism, to_model
 
@@ -45,7 +45,7 @@ AXIS_TOL = 1e-12
 
 
 def load(path: Path, data: dict[str, Any]) -> Model:
-    """Compile an ``urdf`` model into a :class:`~cuik.models.Model`."""
+    """Compile an ``urdf`` model into a :class:`~cuik.app.models.Model`."""
     return to_model(build(path, data), "urdf", path, data)
 
 

@@ -1,7 +1,8 @@
 """``cuik slam`` and ``cuik simulate``: the SLAM front end's commands.
 
-The lead's :mod:`cuik.cli` adds the common flags (``--json``, ``--epsilon``,
-``--no-bisect``, ``--max-boxes``, ``--timeout``) and calls these functions.
+:mod:`slam.frontend` registers them with the application layer, which adds the
+common flags (``--json``, ``--epsilon``, ``--no-bisect``, ``--max-boxes``,
+``--timeout``).
 SLAM never bisects, so ``--epsilon``, ``--no-bisect`` and ``--max-boxes`` change
 nothing; ``--timeout`` stops between steps (exit 3, the boxes of the steps done).
 """
@@ -14,10 +15,9 @@ import sys
 import time
 from pathlib import Path
 
-from cuik.cli import positive_int as _positive_int
-from cuik.errors import CuikInputError
-
-EXIT_OK, EXIT_LIMIT = 0, 3
+from cuik.app.arguments import positive_int as _positive_int
+from cuik.app.exit_codes import EXIT_LIMIT, EXIT_OK
+from cuik.core.errors import CuikInputError
 
 
 def configure_slam_parser(parser: argparse.ArgumentParser) -> None:

@@ -17,9 +17,9 @@ import math
 import networkx as nx
 import numpy as np
 
-from cuik import interval as iv
+from cuik.core import interval as iv
 from cuik.kinematics import Elementary, inverse
-from cuik.planar import (_cumsum_out, _prefixes_reduced, _transforms_plain, _transforms_reduced,
+from cuik.kinematics.planar import (_cumsum_out, _prefixes_reduced, _transforms_plain, _transforms_reduced,
                          intersect_mod_2pi, rotate, shift_2pi)
 
 from .online import LinkRecord, SlamSession, landmark_frame, pose_frame

@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cuik.kinematics import add_loops
-from cuik.models import Model
+from cuik.app.models import Model
 
 from .online import SlamSession
 from .scenario import parse_scenario

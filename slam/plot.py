@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cuik.errors import CuikInputError
+from cuik.core.errors import CuikInputError
 
 
 def draw(runs, file: str | Path, *, truth=None, title: str = "", labels=None) -> None:

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from typing import Callable, Iterable, Sequence
 
-from cuik.errors import CuikInputError
+from cuik.core.errors import CuikInputError
 
 from .scenario import Scenario
 
@@ -48,7 +48,7 @@ def left_out(scenario: Scenario, *, drop: Iterable[tuple[int, str]] = (),
              closure_gap: int = DEFAULT_CLOSURE_GAP) -> set[tuple[int, str]]:
     """The ``(step, landmark)`` observations of ``scenario`` that a run leaves out.
 
-    Raises :class:`~cuik.errors.CuikInputError` for a ``drop`` that names no
+    Raises :class:`~cuik.core.errors.CuikInputError` for a ``drop`` that names no
     observation of the scenario, or an ``only`` landmark it never observes.
 
     Examples

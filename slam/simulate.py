@@ -27,7 +27,7 @@ from typing import Callable
 
 import numpy as np
 
-from cuik.errors import CuikInputError
+from cuik.core.errors import CuikInputError
 
 from .scenario import Observation, Scenario, Step, Truth
 

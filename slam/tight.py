@@ -25,8 +25,8 @@ from __future__ import annotations
 import numpy as np
 
 from cuik.kinematics import Elementary
-from cuik.planar import PlanarLoop
-from cuik.propagate import Propagator
+from cuik.kinematics.planar import PlanarLoop
+from cuik.core.propagate import Propagator
 
 from .online import SlamSession, pose_frame
 

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import pytest
 
-from cuik.cli import main
+from cuik.app.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "models"

@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from cuik.cli import main
+from cuik.app.cli import main
 
 from conftest import MODELS, in_some_box
 

@@ -5,9 +5,10 @@ import math
 import numpy as np
 import sympy as sp
 
-from cuik.interval import PI
-from cuik.solve import _periodic_hull, solve
-from cuik.store import ConstraintStore
+from cuik.core.interval import PI
+from cuik import solve
+from cuik.core.clusters import periodic_hull
+from cuik.core.store import ConstraintStore
 
 
 def _sin_store(periodic):
@@ -34,9 +35,9 @@ def test_root_at_the_end_of_a_turn_is_one_cluster():
 
 def test_periodic_hull_is_the_shortest_arc():
     lo, hi = -math.pi, math.pi
-    a, b = _periodic_hull([(-3.1, -3.0), (3.0, 3.1)], lo, hi)
+    a, b = periodic_hull([(-3.1, -3.0), (3.0, 3.1)], lo, hi)
     assert a == 3.0 and abs(b - (-3.0 + 2 * math.pi)) < 1e-12 and b >= -3.0 + 2 * math.pi
-    assert _periodic_hull([(-1.0, 0.0), (0.0, 1.0)], lo, hi) == (-1.0, 1.0)
+    assert periodic_hull([(-1.0, 0.0), (0.0, 1.0)], lo, hi) == (-1.0, 1.0)
 
 
 def test_touching_boxes_are_one_cluster_and_far_ones_are_not():

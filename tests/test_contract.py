@@ -11,7 +11,8 @@ import sympy as sp
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from cuik.contract import HC4Contractor, Krawczyk
+from cuik.core.hc4 import HC4Contractor
+from cuik.core.newton import Krawczyk
 from strategies import expressions
 
 x, y = sp.symbols("x y", real=True)  # as the store makes them

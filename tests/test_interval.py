@@ -18,19 +18,19 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
-from mpmath import iv, mp, mpf
+from mpmath import iv as mpi, mp, mpf
 
-from cuik import interval as I
+from cuik.core import interval as iv
 
 
 
 @pytest.fixture(scope="module", autouse=True)
 def _precision():
     """2300 bits for this module (restored after: other modules share mpmath's context)."""
-    saved = mp.prec, iv.prec
-    mp.prec = iv.prec = 2300
+    saved = mp.prec, mpi.prec
+    mp.prec = mpi.prec = 2300
     yield
-    mp.prec, iv.prec = saved
+    mp.prec, mpi.prec = saved
 
 MAX = float(np.finfo(float).max)
 INF = math.inf
@@ -150,10 +150,10 @@ def keeps(r, p) -> bool:
 # -- forward operations: binary --------------------------------------------------------
 
 BINARY = {
-    "add": (I.add, lambda a, b: a + b, lambda a, b: a + b),
-    "sub": (I.sub, lambda a, b: a - b, lambda a, b: a - b),
-    "mul": (I.mul, lambda a, b: a * b, lambda a, b: a * b),
-    "div": (I.div, lambda a, b: a / b, lambda a, b: a / b),
+    "add": (iv.add, lambda a, b: a + b, lambda a, b: a + b),
+    "sub": (iv.sub, lambda a, b: a - b, lambda a, b: a - b),
+    "mul": (iv.mul, lambda a, b: a * b, lambda a, b: a * b),
+    "div": (iv.div, lambda a, b: a / b, lambda a, b: a / b),
 }
 
 
@@ -180,45 +180,45 @@ def test_binary_contains_mpmath_iv(name, data):
     if name == "div":
         assume(xb[0] > 0 or xb[1] < 0)
     r = f(A(xa[0]), A(xa[1]), A(xb[0]), A(xb[1]))
-    assert holds_iv(r, ivf(iv.mpf(list(xa)), iv.mpf(list(xb)))), (xa, xb, r)
+    assert holds_iv(r, ivf(mpi.mpf(list(xa)), mpi.mpf(list(xb)))), (xa, xb, r)
 
 
 def test_div_zero_cases():
     # [b] touching 0 at an endpoint: a half-line, whatever the sign of the zero
     for zero in (0.0, -0.0):
-        lo, hi = I.div(A(1.0), A(2.0), A(zero), A(4.0))
+        lo, hi = iv.div(A(1.0), A(2.0), A(zero), A(4.0))
         assert lo[0] <= 0.25 and hi[0] == INF and lo[0] > 0.2
-        lo, hi = I.div(A(1.0), A(2.0), A(-4.0), A(zero))
+        lo, hi = iv.div(A(1.0), A(2.0), A(-4.0), A(zero))
         assert lo[0] == -INF and -0.25 <= hi[0] < -0.2
-        lo, hi = I.div(A(-2.0), A(-1.0), A(zero), A(4.0))
+        lo, hi = iv.div(A(-2.0), A(-1.0), A(zero), A(4.0))
         assert lo[0] == -INF and -0.25 <= hi[0] < -0.2
     # [b] straddling 0: the whole line; [b] = [0, 0]: empty
-    lo, hi = I.div(A(1.0), A(2.0), A(-1.0), A(1.0))
+    lo, hi = iv.div(A(1.0), A(2.0), A(-1.0), A(1.0))
     assert lo[0] == -INF and hi[0] == INF
-    lo, hi = I.div(A(1.0), A(2.0), A(0.0), A(0.0))
+    lo, hi = iv.div(A(1.0), A(2.0), A(0.0), A(0.0))
     assert lo[0] > hi[0]
-    lo, hi = I.div(A(-1.0), A(2.0), A(0.0), A(0.0))
+    lo, hi = iv.div(A(-1.0), A(2.0), A(0.0), A(0.0))
     assert lo[0] > hi[0]
     # 0 / [0, 1] = {0}
-    lo, hi = I.div(A(0.0), A(0.0), A(0.0), A(1.0))
+    lo, hi = iv.div(A(0.0), A(0.0), A(0.0), A(1.0))
     assert lo[0] <= 0.0 <= hi[0] and hi[0] - lo[0] < 1e-300
 
 
 def test_mul_zero_times_infinity():
-    lo, hi = I.mul(A(0.0), A(0.0), A(-INF), A(INF))
+    lo, hi = iv.mul(A(0.0), A(0.0), A(-INF), A(INF))
     assert lo[0] <= 0.0 <= hi[0]
-    lo, hi = I.mul(A(0.0), A(1.0), A(1.0), A(INF))
+    lo, hi = iv.mul(A(0.0), A(1.0), A(1.0), A(INF))
     assert lo[0] <= 0.0 and lo[0] > -1e-300 and hi[0] == INF
-    lo, hi = I.mul(A(-1.0), A(0.0), A(1.0), A(INF))
+    lo, hi = iv.mul(A(-1.0), A(0.0), A(1.0), A(INF))
     assert lo[0] == -INF and 0.0 <= hi[0] < 1e-300
 
 
 def test_add_overflow_and_rounding():
-    lo, hi = I.add(A(MAX), A(MAX), A(MAX), A(MAX))
+    lo, hi = iv.add(A(MAX), A(MAX), A(MAX), A(MAX))
     assert lo[0] == MAX and hi[0] == INF
-    lo, hi = I.add(A(0.1), A(0.1), A(0.2), A(0.2))
+    lo, hi = iv.add(A(0.1), A(0.1), A(0.2), A(0.2))
     assert holds((lo, hi), M(0.1) + M(0.2)) and lo[0] < hi[0]
-    lo, hi = I.sub(A(1.0), A(1.0), A(1.0), A(1.0))
+    lo, hi = iv.sub(A(1.0), A(1.0), A(1.0), A(1.0))
     assert lo[0] < 0.0 < hi[0]
 
 
@@ -230,15 +230,15 @@ def _mp_pow(n):
 
 UNARY = {
     # name: (function, exact, domain check on the point, iv function or None, bounded?)
-    "neg": (I.neg, lambda v: -v, None, lambda j: -j, False),
-    "sqr": (I.sqr, lambda v: v * v, None, lambda j: j ** 2, False),
-    "sqrt": (I.sqrt, mpmath.sqrt, lambda v: v >= 0, iv.sqrt, False),
-    "exp": (I.exp, mpmath.exp, None, iv.exp, False),
-    "log": (I.log, mpmath.log, lambda v: v > 0, iv.log, False),
-    "sin": (I.sin, mpmath.sin, None, None, False),
-    "cos": (I.cos, mpmath.cos, None, None, False),
-    "tan": (I.tan, mpmath.tan, None, None, False),
-    "abs_": (I.abs_, abs, None, abs, False),
+    "neg": (iv.neg, lambda v: -v, None, lambda j: -j, False),
+    "sqr": (iv.sqr, lambda v: v * v, None, lambda j: j ** 2, False),
+    "sqrt": (iv.sqrt, mpmath.sqrt, lambda v: v >= 0, mpi.sqrt, False),
+    "exp": (iv.exp, mpmath.exp, None, mpi.exp, False),
+    "log": (iv.log, mpmath.log, lambda v: v > 0, mpi.log, False),
+    "sin": (iv.sin, mpmath.sin, None, None, False),
+    "cos": (iv.cos, mpmath.cos, None, None, False),
+    "tan": (iv.tan, mpmath.tan, None, None, False),
+    "abs_": (iv.abs_, abs, None, abs, False),
 }
 
 
@@ -273,12 +273,12 @@ def test_monotone_unary_contains_mpmath_iv(name, x):
     f, _, domain, ivf, _ = UNARY[name]
     if name == "sqrt":
         assume(x[1] >= 0)
-        j = ivf(iv.mpf([max(x[0], 0.0), x[1]]))
+        j = ivf(mpi.mpf([max(x[0], 0.0), x[1]]))
     elif name == "log":
         assume(x[0] > 0)
-        j = ivf(iv.mpf(list(x)))
+        j = ivf(mpi.mpf(list(x)))
     else:
-        j = ivf(iv.mpf(list(x)))
+        j = ivf(mpi.mpf(list(x)))
     r = f(A(x[0]), A(x[1]))
     assert holds_iv(r, j), (x, r, j)
 
@@ -287,16 +287,16 @@ def test_monotone_unary_contains_mpmath_iv(name, x):
 @SETTINGS
 @given(x=intervals(elements=small))
 def test_sin_cos_contain_mpmath_iv(name, x):
-    ivf = iv.sin if name == "sin" else iv.cos
-    r = getattr(I, name)(A(x[0]), A(x[1]))
-    assert holds_iv(r, ivf(iv.mpf(list(x)))), (x, r)
+    ivf = mpi.sin if name == "sin" else mpi.cos
+    r = getattr(iv, name)(A(x[0]), A(x[1]))
+    assert holds_iv(r, ivf(mpi.mpf(list(x)))), (x, r)
 
 
 @SETTINGS
 @given(data=st.data(), c=st.one_of(finite, st.sampled_from([0.0, -1.0, 3.0, -0.5])))
 def test_scale_contains_exact_value(data, c):
     x, p = data.draw(box_and_point(unbounded=True))
-    r = I.scale(c, A(x[0]), A(x[1]))
+    r = iv.scale(c, A(x[0]), A(x[1]))
     assert holds(r, M(c) * M(p)), (c, x, p, r)
 
 
@@ -306,96 +306,96 @@ def test_pow_int_contains_exact_value(data, n):
     x, p = data.draw(box_and_point(unbounded=True))
     if n < 0:
         assume(p != 0.0)
-    r = I.pow_int(A(x[0]), A(x[1]), n)
+    r = iv.pow_int(A(x[0]), A(x[1]), n)
     assert holds(r, M(p) ** n), (x, p, n, r)
 
 
 @SETTINGS
 @given(x=intervals(), n=st.integers(1, 7))
 def test_pow_int_contains_mpmath_iv(x, n):
-    r = I.pow_int(A(x[0]), A(x[1]), n)
-    assert holds_iv(r, iv.mpf(list(x)) ** n), (x, n, r)
+    r = iv.pow_int(A(x[0]), A(x[1]), n)
+    assert holds_iv(r, mpi.mpf(list(x)) ** n), (x, n, r)
 
 
 def test_trig_extrema_and_poles():
     # the maximum of cos at 0 and 2π, the minimum at π, sin's at ±π/2
-    assert I.cos(A(-0.1), A(0.1))[1][0] == 1.0
-    assert I.cos(A(6.2), A(6.3))[1][0] == 1.0
-    assert I.cos(A(3.1), A(3.2))[0][0] == -1.0
-    assert I.sin(A(1.5), A(1.6))[1][0] == 1.0
-    assert I.sin(A(-1.6), A(-1.5))[0][0] == -1.0
+    assert iv.cos(A(-0.1), A(0.1))[1][0] == 1.0
+    assert iv.cos(A(6.2), A(6.3))[1][0] == 1.0
+    assert iv.cos(A(3.1), A(3.2))[0][0] == -1.0
+    assert iv.sin(A(1.5), A(1.6))[1][0] == 1.0
+    assert iv.sin(A(-1.6), A(-1.5))[0][0] == -1.0
     # a tight result away from extrema
-    lo, hi = I.cos(A(1.0), A(1.0))
+    lo, hi = iv.cos(A(1.0), A(1.0))
     assert holds((lo, hi), mpmath.cos(1)) and hi[0] - lo[0] < 1e-14
     # tan: the whole line over a pole, finite otherwise
-    assert I.tan(A(1.5), A(1.6))[0][0] == -INF
-    lo, hi = I.tan(A(-1.0), A(1.0))
+    assert iv.tan(A(1.5), A(1.6))[0][0] == -INF
+    lo, hi = iv.tan(A(-1.0), A(1.0))
     assert math.isfinite(lo[0]) and math.isfinite(hi[0])
     # the float nearest π/2 is below π/2: no pole in [1, fl(π/2)] (the bound may still be loose)
-    assert holds(I.tan(A(1.0), A(math.pi / 2)), mpmath.tan(mpf(math.pi / 2)))
+    assert holds(iv.tan(A(1.0), A(math.pi / 2)), mpmath.tan(mpf(math.pi / 2)))
 
 
 def test_unbounded_and_overflowing_results_are_not_nan():
     """Regression: the transcendental margins turned ±inf into NaN (NaN counts as empty)."""
     cases = [
-        (I.exp, (710.0, 720.0), mpmath.exp(715)),
-        (I.exp, (-INF, 0.0), mpf(0.5)),
-        (I.log, (1.0, INF), mpmath.log(10 ** 100)),
-        (I.log, (0.0, 1.0), mpmath.log(mpf("1e-320"))),
-        (I.log, (-1.0, 1.0), mpmath.log(mpf("0.5"))),
+        (iv.exp, (710.0, 720.0), mpmath.exp(715)),
+        (iv.exp, (-INF, 0.0), mpf(0.5)),
+        (iv.log, (1.0, INF), mpmath.log(10 ** 100)),
+        (iv.log, (0.0, 1.0), mpmath.log(mpf("1e-320"))),
+        (iv.log, (-1.0, 1.0), mpmath.log(mpf("0.5"))),
     ]
     for f, (lo, hi), v in cases:
         r = f(A(lo), A(hi))
         assert holds(r, v), (f.__name__, lo, hi, r)
-    r = I.pow_int(A(1e200), A(1e201), 3)
+    r = iv.pow_int(A(1e200), A(1e201), 3)
     assert holds(r, mpf(1e200) ** 3)
-    r = I.pow_int(A(-INF), A(2.0), 3)
+    r = iv.pow_int(A(-INF), A(2.0), 3)
     assert holds(r, mpf(-1e308) ** 3) and holds(r, mpf(8))
-    r = I.pow_int(A(-INF), A(INF), 4)
+    r = iv.pow_int(A(-INF), A(INF), 4)
     assert holds(r, mpf(0)) and holds(r, mpf(10) ** 400)
 
 
 def test_empty_results():
-    lo, hi = I.sqrt(A(-2.0), A(-1.0))
+    lo, hi = iv.sqrt(A(-2.0), A(-1.0))
     assert lo[0] > hi[0]
-    lo, hi = I.log(A(-2.0), A(0.0))
+    lo, hi = iv.log(A(-2.0), A(0.0))
     assert lo[0] > hi[0]
-    lo, hi = I.log(A(-2.0), A(-1.0))
+    lo, hi = iv.log(A(-2.0), A(-1.0))
     assert lo[0] > hi[0]
-    lo, hi = I.div(A(1.0), A(1.0), A(0.0), A(0.0))
+    lo, hi = iv.div(A(1.0), A(1.0), A(0.0), A(0.0))
     assert lo[0] > hi[0]
-    assert bool(I.is_empty(np.array([[0.0, 2.0]]), np.array([[1.0, 1.0]]))[0])
-    assert not bool(I.is_empty(np.array([[0.0, 2.0]]), np.array([[1.0, 2.0]]))[0])
-    assert bool(I.is_empty(np.array([[np.nan]]), np.array([[1.0]]))[0])
+    assert bool(iv.is_empty(np.array([[0.0, 2.0]]), np.array([[1.0, 1.0]]))[0])
+    assert not bool(iv.is_empty(np.array([[0.0, 2.0]]), np.array([[1.0, 2.0]]))[0])
+    assert bool(iv.is_empty(np.array([[np.nan]]), np.array([[1.0]]))[0])
 
 
 def test_sqrt_of_partly_negative_interval():
-    lo, hi = I.sqrt(A(-1.0), A(4.0))
+    lo, hi = iv.sqrt(A(-1.0), A(4.0))
     assert lo[0] == 0.0 and 2.0 <= hi[0] < 2.0 + 1e-15
 
 
 def test_point_boxes_are_tight():
     """A point argument gives an interval of a few ulps around the exact value."""
-    for f, v in [(I.exp, mpmath.exp(mpf(0.7))), (I.sin, mpmath.sin(mpf(0.7))),
-                 (I.cos, mpmath.cos(mpf(0.7))), (I.log, mpmath.log(mpf(0.7))),
-                 (I.sqrt, mpmath.sqrt(mpf(0.7)))]:
+    for f, v in [(iv.exp, mpmath.exp(mpf(0.7))), (iv.sin, mpmath.sin(mpf(0.7))),
+                 (iv.cos, mpmath.cos(mpf(0.7))), (iv.log, mpmath.log(mpf(0.7))),
+                 (iv.sqrt, mpmath.sqrt(mpf(0.7)))]:
         lo, hi = f(A(0.7), A(0.7))
         assert holds((lo, hi), v) and hi[0] - lo[0] < 1e-14, f.__name__
-    lo, hi = I.mul(A(3.0), A(3.0), A(7.0), A(7.0))
+    lo, hi = iv.mul(A(3.0), A(3.0), A(7.0), A(7.0))
     assert lo[0] < 21.0 < hi[0] and hi[0] - lo[0] < 1e-13
 
 
 def test_batches_broadcast():
-    lo, hi = I.add(np.array([0.0, 1.0, 2.0]), np.array([1.0, 2.0, 3.0]), 1.0, 1.0)
+    lo, hi = iv.add(np.array([0.0, 1.0, 2.0]), np.array([1.0, 2.0, 3.0]), 1.0, 1.0)
     assert lo.shape == (3,) and np.all(lo < [1.0, 2.0, 3.0]) and np.all(hi > [2.0, 3.0, 4.0])
-    lo, hi = I.cos(np.zeros((2, 3)), np.ones((2, 3)))
+    lo, hi = iv.cos(np.zeros((2, 3)), np.ones((2, 3)))
     assert lo.shape == (2, 3)
 
 
 def test_midpoint_and_hull():
-    m = I.midpoint(np.array([-INF, -INF, 1.0, 0.0]), np.array([INF, 2.0, INF, 0.0]))
+    m = iv.midpoint(np.array([-INF, -INF, 1.0, 0.0]), np.array([INF, 2.0, INF, 0.0]))
     assert m[0] == 0.0 and m[1] <= 2.0 and m[2] >= 1.0 and m[3] == 0.0
-    lo, hi = I.hull(np.array([INF]), np.array([-INF]), np.array([1.0]), np.array([2.0]))
+    lo, hi = iv.hull(np.array([INF]), np.array([-INF]), np.array([1.0]), np.array([2.0]))
     assert (lo[0], hi[0]) == (1.0, 2.0)
 
 
@@ -416,10 +416,10 @@ def widen(draw, v):
 
 
 BWD2 = {
-    "add": (I.bwd_add, lambda a, b: a + b),
-    "sub": (I.bwd_sub, lambda a, b: a - b),
-    "mul": (I.bwd_mul, lambda a, b: a * b),
-    "div": (I.bwd_div, lambda a, b: a / b),
+    "add": (iv.bwd_add, lambda a, b: a + b),
+    "sub": (iv.bwd_sub, lambda a, b: a - b),
+    "mul": (iv.bwd_mul, lambda a, b: a * b),
+    "div": (iv.bwd_div, lambda a, b: a / b),
 }
 
 
@@ -461,15 +461,15 @@ def test_binary_projection_zero_products(name):
 
 
 BWD1 = {
-    "neg": (I.bwd_neg, lambda v: -v, None),
-    "sqr": (I.bwd_sqr, lambda v: v * v, None),
-    "sqrt": (I.bwd_sqrt, mpmath.sqrt, lambda v: v >= 0),
-    "exp": (I.bwd_exp, mpmath.exp, None),
-    "log": (I.bwd_log, mpmath.log, lambda v: v > 0),
-    "abs": (I.bwd_abs, abs, None),
-    "sin": (I.bwd_sin, mpmath.sin, None),
-    "cos": (I.bwd_cos, mpmath.cos, None),
-    "tan": (I.bwd_tan, mpmath.tan, None),
+    "neg": (iv.bwd_neg, lambda v: -v, None),
+    "sqr": (iv.bwd_sqr, lambda v: v * v, None),
+    "sqrt": (iv.bwd_sqrt, mpmath.sqrt, lambda v: v >= 0),
+    "exp": (iv.bwd_exp, mpmath.exp, None),
+    "log": (iv.bwd_log, mpmath.log, lambda v: v > 0),
+    "abs": (iv.bwd_abs, abs, None),
+    "sin": (iv.bwd_sin, mpmath.sin, None),
+    "cos": (iv.bwd_cos, mpmath.cos, None),
+    "tan": (iv.bwd_tan, mpmath.tan, None),
 }
 
 
@@ -511,7 +511,7 @@ def test_scale_projection_keeps_solutions(data, c):
     v = M(c) * M(p)
     assume(abs(v) < M(MAX))
     z = widen(data.draw, v)
-    r = I.bwd_scale(c, A(z[0]), A(z[1]), A(x[0]), A(x[1]))
+    r = iv.bwd_scale(c, A(z[0]), A(z[1]), A(x[0]), A(x[1]))
     assert keeps(r, p), (c, x, z, p, r)
 
 
@@ -524,7 +524,7 @@ def test_pow_projection_keeps_solutions(data, n):
     v = M(p) ** n
     assume(abs(v) < M(MAX) and (v == 0 or abs(v) > M(1e-300)))
     z = widen(data.draw, v)
-    r = I.bwd_pow_int(A(z[0]), A(z[1]), A(x[0]), A(x[1]), n)
+    r = iv.bwd_pow_int(A(z[0]), A(z[1]), A(x[0]), A(x[1]), n)
     assert keeps(r, p), (x, z, p, n, r)
 
 
@@ -533,59 +533,59 @@ def test_odd_roots_of_huge_and_tiny_values():
     for z in (1e300, 1e-300, -1e300, 3e200, 7e-250):
         for n in (3, 5, 7):
             p = mpmath.root(abs(mpf(z)), n) * (1 if z > 0 else -1)
-            r = I.bwd_pow_int(A(z), A(z), A(-INF), A(INF), n)
+            r = iv.bwd_pow_int(A(z), A(z), A(-INF), A(INF), n)
             assert holds(r, p), (z, n, r)
     for z in (1e300, 1e-300):
-        r = I.bwd_pow_int(A(z), A(z), A(0.0), A(INF), 6)
+        r = iv.bwd_pow_int(A(z), A(z), A(0.0), A(INF), 6)
         assert holds(r, mpmath.root(mpf(z), 6))
-    r = I.bwd_pow_int(A(-INF), A(8.0), A(-INF), A(INF), 3)
+    r = iv.bwd_pow_int(A(-INF), A(8.0), A(-INF), A(INF), 3)
     assert not math.isnan(r[0][0]) and holds(r, mpf(2)) and holds(r, -mpf(10) ** 100)
 
 
 def test_consistent_box_is_kept():
     """A box on which the constraint holds everywhere it can is not narrowed."""
-    nxl, nxh, nyl, nyh = I.bwd_add(A(0.0), A(2.0), A(0.0), A(1.0), A(0.0), A(1.0))
+    nxl, nxh, nyl, nyh = iv.bwd_add(A(0.0), A(2.0), A(0.0), A(1.0), A(0.0), A(1.0))
     assert (nxl[0], nxh[0], nyl[0], nyh[0]) == (0.0, 1.0, 0.0, 1.0)
-    nxl, nxh, nyl, nyh = I.bwd_mul(A(-4.0), A(4.0), A(-1.0), A(2.0), A(-2.0), A(2.0))
+    nxl, nxh, nyl, nyh = iv.bwd_mul(A(-4.0), A(4.0), A(-1.0), A(2.0), A(-2.0), A(2.0))
     assert (nxl[0], nxh[0], nyl[0], nyh[0]) == (-1.0, 2.0, -2.0, 2.0)
-    lo, hi = I.bwd_cos(A(-1.0), A(1.0), A(0.5), A(2.5))
+    lo, hi = iv.bwd_cos(A(-1.0), A(1.0), A(0.5), A(2.5))
     assert (lo[0], hi[0]) == (0.5, 2.5)
-    lo, hi = I.bwd_sqr(A(0.0), A(9.0), A(-3.0), A(3.0))
+    lo, hi = iv.bwd_sqr(A(0.0), A(9.0), A(-3.0), A(3.0))
     assert (lo[0], hi[0]) == (-3.0, 3.0)
 
 
 def test_point_box_projection():
     """A point box that is a solution stays; one that is not becomes empty."""
-    lo, hi = I.bwd_sin(A(0.0), A(0.0), A(0.0), A(0.0))
+    lo, hi = iv.bwd_sin(A(0.0), A(0.0), A(0.0), A(0.0))
     assert lo[0] <= 0.0 <= hi[0]
-    lo, hi = I.bwd_cos(A(1.0), A(1.0), A(0.0), A(0.0))
+    lo, hi = iv.bwd_cos(A(1.0), A(1.0), A(0.0), A(0.0))
     assert lo[0] <= 0.0 <= hi[0]
-    lo, hi = I.bwd_cos(A(1.0), A(1.0), A(1.0), A(1.0))
+    lo, hi = iv.bwd_cos(A(1.0), A(1.0), A(1.0), A(1.0))
     assert lo[0] > hi[0]
-    nxl, nxh, nyl, nyh = I.bwd_mul(A(6.0), A(6.0), A(2.0), A(2.0), A(3.0), A(3.0))
+    nxl, nxh, nyl, nyh = iv.bwd_mul(A(6.0), A(6.0), A(2.0), A(2.0), A(3.0), A(3.0))
     assert nxl[0] <= 2.0 <= nxh[0] and nyl[0] <= 3.0 <= nyh[0]
 
 
 def test_projection_to_empty():
-    assert np.greater(*I.bwd_add(A(10.0), A(11.0), A(0.0), A(1.0), A(0.0), A(1.0))[:2])
-    assert np.greater(*I.bwd_mul(A(5.0), A(6.0), A(0.0), A(1.0), A(0.0), A(1.0))[:2])
-    assert np.greater(*I.bwd_cos(A(2.0), A(3.0), A(0.0), A(1.0)))
-    assert np.greater(*I.bwd_sin(A(-3.0), A(-2.0), A(0.0), A(1.0)))
-    assert np.greater(*I.bwd_sqrt(A(-2.0), A(-1.0), A(0.0), A(4.0)))
-    assert np.greater(*I.bwd_sqr(A(-2.0), A(-1.0), A(-4.0), A(4.0)))
-    assert np.greater(*I.bwd_sqr(A(4.0), A(9.0), A(-1.0), A(1.0)))
-    assert np.greater(*I.bwd_log(A(0.0), A(1.0), A(-2.0), A(0.5)))
-    assert np.greater(*I.bwd_exp(A(-2.0), A(-1.0), A(0.0), A(1.0)))
+    assert np.greater(*iv.bwd_add(A(10.0), A(11.0), A(0.0), A(1.0), A(0.0), A(1.0))[:2])
+    assert np.greater(*iv.bwd_mul(A(5.0), A(6.0), A(0.0), A(1.0), A(0.0), A(1.0))[:2])
+    assert np.greater(*iv.bwd_cos(A(2.0), A(3.0), A(0.0), A(1.0)))
+    assert np.greater(*iv.bwd_sin(A(-3.0), A(-2.0), A(0.0), A(1.0)))
+    assert np.greater(*iv.bwd_sqrt(A(-2.0), A(-1.0), A(0.0), A(4.0)))
+    assert np.greater(*iv.bwd_sqr(A(-2.0), A(-1.0), A(-4.0), A(4.0)))
+    assert np.greater(*iv.bwd_sqr(A(4.0), A(9.0), A(-1.0), A(1.0)))
+    assert np.greater(*iv.bwd_log(A(0.0), A(1.0), A(-2.0), A(0.5)))
+    assert np.greater(*iv.bwd_exp(A(-2.0), A(-1.0), A(0.0), A(1.0)))
 
 
 def test_trig_projection_contracts():
     """The projections are not only sound but narrow: cos x ∈ [0.9, 1], x ∈ [0, 2π]."""
-    lo, hi = I.bwd_cos(A(0.9), A(1.0), A(0.0), A(2 * math.pi))
+    lo, hi = iv.bwd_cos(A(0.9), A(1.0), A(0.0), A(2 * math.pi))
     assert lo[0] == 0.0 and hi[0] == 2 * math.pi  # both ends are solutions
-    lo, hi = I.bwd_cos(A(0.9), A(1.0), A(0.5), A(6.0))
+    lo, hi = iv.bwd_cos(A(0.9), A(1.0), A(0.5), A(6.0))
     a = math.acos(0.9)
     assert abs(lo[0] - (2 * math.pi - a)) < 1e-12 and hi[0] == 6.0
-    lo, hi = I.bwd_sin(A(0.99), A(1.0), A(0.0), A(3.0))
+    lo, hi = iv.bwd_sin(A(0.99), A(1.0), A(0.0), A(3.0))
     assert abs(lo[0] - math.asin(0.99)) < 1e-12 and abs(hi[0] - (math.pi - math.asin(0.99))) < 1e-12
-    lo, hi = I.bwd_cos(A(-1.0), A(-0.99), A(-10.0), A(-5.0))
+    lo, hi = iv.bwd_cos(A(-1.0), A(-0.99), A(-10.0), A(-5.0))
     assert lo[0] < -3 * math.pi + 0.2 and hi[0] < -3 * math.pi + 0.2 and lo[0] > -3 * math.pi - 0.2

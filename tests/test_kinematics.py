@@ -7,7 +7,7 @@ import sympy as sp
 
 from cuik.kinematics import (Elementary, KinematicGraph, add_loops, chain_matrix, chain_transform,
                              is_planar, link, loop_equations, planar_closure, split_loop)
-from cuik.store import ConstraintStore
+from cuik.core.store import ConstraintStore
 
 KINDS = ["Tx", "Ty", "Tz", "Rx", "Ry", "Rz"]
 

@@ -10,8 +10,8 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cuik.errors import CuikInputError, ExpressionError
-from cuik.parse import parse_equation
+from cuik.core.errors import CuikInputError, ExpressionError
+from cuik.core.parse import parse_equation
 
 x, y, z = sp.symbols("x y z")
 SYMS = {"x": x, "y": y, "z": z}

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from cuik.kinematics import Elementary as E, inverse
-from cuik.planar import PlanarLoop, arg_box, intersect_mod_2pi, mcos_nsin
+from cuik.kinematics.planar import PlanarLoop, arg_box, intersect_mod_2pi, mcos_nsin
 
 
 def compose(a, b):

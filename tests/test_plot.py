@@ -2,7 +2,7 @@
 
 import pytest
 
-from cuik.cli import main
+from cuik.app.cli import main
 
 from conftest import MODELS
 

@@ -4,8 +4,8 @@ import math
 
 import sympy as sp
 
-from cuik.solve import Status, solve
-from cuik.store import ConstraintStore
+from cuik import Status, solve
+from cuik.core.store import ConstraintStore
 
 
 def test_a_free_unknown_is_never_bisected():

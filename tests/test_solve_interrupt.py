@@ -4,15 +4,15 @@ import math
 
 import numpy as np
 
-import cuik.solve as S
-from cuik.models import load_model
+import cuik.core.solver as S
+from cuik.app.loading import load_model
 
 from conftest import MODELS
 
 
 def test_interrupt_keeps_every_root(monkeypatch):
     model = load_model(MODELS / "equations" / "circle-parabola.toml")
-    real = S._contract
+    real = S._Run._contract
     calls = {"n": 0}
 
     def interrupted(*args, **kwargs):
@@ -21,9 +21,9 @@ def test_interrupt_keeps_every_root(monkeypatch):
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(S, "_contract", interrupted)
+    monkeypatch.setattr(S._Run, "_contract", interrupted)
     result = S.solve(model.store, shave_slices=0)
-    assert result.status is S.Status.LIMIT and result.stats["interrupted"]
+    assert result.status is S.Status.INTERRUPTED and result.stats["interrupted"]
     x2 = (1 + math.sqrt(13)) / 2
     boxes = [(c.lo, c.hi) for c in result.solutions] + result.unfinished
     for s in (-1, 1):

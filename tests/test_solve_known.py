@@ -6,8 +6,9 @@ import math
 import numpy as np
 import sympy as sp
 
-from cuik.models import load_model
-from cuik.solve import Status, solve
+from cuik.app.loading import load_model
+from cuik import Status, solve
+from cuik.app.exit_codes import exit_code
 
 from conftest import MODELS
 
@@ -147,7 +148,7 @@ def test_two_circles_apart_is_infeasible():
     model, result = _solve("two-circles-apart.toml")
     assert result.status is Status.INFEASIBLE
     assert result.solutions == [] and result.unfinished == []
-    assert result.status.exit_code == 1
+    assert exit_code(result.status) == 1
 
 
 def test_without_bisection_one_box_holding_every_root():
@@ -161,7 +162,7 @@ def test_without_bisection_one_box_holding_every_root():
 def test_limits_report_unfinished_and_lose_nothing():
     roots = _three_rpr_roots()
     model, result = _solve("3rpr.toml", max_boxes=5)
-    assert result.status is Status.LIMIT and result.unfinished
+    assert result.status is Status.BOX_LIMIT and result.unfinished
     boxes = [(c.lo, c.hi) for c in result.solutions] + result.unfinished
     for root in roots:
         p = np.array([root[n] for n in result.variables])

@@ -5,8 +5,8 @@ import sympy as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cuik.solve import solve
-from cuik.store import ConstraintStore
+from cuik import solve
+from cuik.core.store import ConstraintStore
 
 
 @st.composite

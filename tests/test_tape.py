@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from mpmath import mp, mpf
 
-from cuik.tape import Tape, enclose_number
+from cuik.core.tape import Tape, enclose_number
 from strategies import expressions
 
 x, y = sp.symbols("x y", real=True)  # as the store makes them

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cuik.models import load_model
-from cuik.solve import solve
+from cuik.app.loading import load_model
+from cuik import solve
 
 ROOT = Path(__file__).resolve().parents[2]
 MODELS = ROOT / "models"

@@ -5,8 +5,8 @@ from pathlib import Path
 
 import pytest
 
-from cuik.errors import ModelError
-from cuik.models import load_model
+from cuik.core.errors import ModelError
+from cuik.app.loading import load_model
 from mech_helpers import MODELS
 
 FOUR_BAR = (MODELS / "linkages/four-bar.toml").read_text()

@@ -10,8 +10,8 @@ import numpy as np
 from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
-from cuik.models import load_model
-from cuik.solve import Status, solve
+from cuik.app.loading import load_model
+from cuik import Status, solve
 
 import mech_reference as ref
 

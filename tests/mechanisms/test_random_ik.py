@@ -11,8 +11,8 @@ import shutil
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from cuik.models import load_model
-from cuik.solve import solve
+from cuik.app.loading import load_model
+from cuik import solve
 
 import mech_reference as ref
 from mech_helpers import MODELS

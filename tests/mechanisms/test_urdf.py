@@ -31,7 +31,7 @@ def test_four_bar_urdf_agrees_with_linkage():
 
 def test_puma_fk_of_urdf_matches_dh():
     """The URDF, read by cuik, has the forward kinematics of Craig's parameters."""
-    from cuik.models import load_model
+    from cuik.app.loading import load_model
 
     mech = load_model(MODELS / "robots/puma560-ik.toml").extra["mechanism"]
     rng = np.random.default_rng(3)
@@ -70,7 +70,7 @@ def test_general_axis_and_prismatic(tmp_path):
     model = tmp_path / "arm.toml"
     model.write_text('kind = "urdf"\nurdf = "arm.urdf"\n[[closures]]\ntype = "pose"\nlink = "l2"\n'
                      'xyz = [0.4, 0.5, 0.6]\n')
-    from cuik.models import load_model
+    from cuik.app.loading import load_model
 
     mech = load_model(model).extra["mechanism"]
     q, d = 0.7, 0.3

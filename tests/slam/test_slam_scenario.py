@@ -3,7 +3,7 @@
 import pytest
 
 from cuik.__main__ import main
-from cuik.errors import ModelError
+from cuik.core.errors import ModelError
 from slam.scenario import read_scenario, to_toml
 from slam.simulate import lobby
 

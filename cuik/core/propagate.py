@@ -14,12 +14,11 @@ from collections import deque
 from typing import Iterable
 
 import numpy as np
-
 import sympy as sp
 
-from .contract import Contradiction, HC4Contractor
-from .tape import enclose_number
+from .hc4 import Contradiction, HC4Contractor
 from .store import ConstraintStore, Contractor
+from .tape import enclose_number
 
 #: a variable "shrank" when its width fell by more than this fraction
 SHRINK_RATIO = 0.1
@@ -82,7 +81,8 @@ class Propagator:
             self.readers.setdefault(v, []).append(k)
         return k
 
-    def run(self, lo: np.ndarray, hi: np.ndarray, agenda: Iterable[int] | None = None):
+    def run(self, lo: np.ndarray, hi: np.ndarray, agenda: Iterable[int] | None = None,
+            max_steps: int | None = None):
         """Contract the boxes ``(B, n)`` to a fixpoint of the contractors.
 
         Parameters
@@ -91,6 +91,10 @@ class Propagator:
             The boxes; narrowed in place and returned.
         agenda : iterable of int, optional
             The contractors to start from (default: all of them).
+        max_steps : int, optional
+            At most this many contractor calls (default: the propagator's
+            ``max_steps``, else ``50·contractors + 1000``): a slowly converging
+            fixpoint can cost more than a bisection.
 
         Returns
         -------
@@ -99,7 +103,7 @@ class Propagator:
         """
         queue = deque(range(len(self.contractors)) if agenda is None else agenda)
         queued = set(queue)
-        limit = self.max_steps or 50 * max(len(self.contractors), 1) + 1000
+        limit = max_steps or self.max_steps or 50 * max(len(self.contractors), 1) + 1000
         steps = 0
         alive = ~np.any(lo > hi, axis=1)
         while queue and steps < limit:

@@ -25,7 +25,7 @@ from typing import Sequence
 import numpy as np
 import sympy as sp
 
-from . import interval as I
+from . import interval as iv
 
 #: instruction names and their arity (``const`` and ``var`` are leaves)
 UNARY = ("neg", "sqr", "pow", "sqrt", "exp", "log", "sin", "cos", "tan", "abs", "scale")
@@ -49,16 +49,16 @@ def enclose_number(value: sp.Expr) -> tuple[float, float]:
             v = float(frac)
         except OverflowError:  # beyond the float range
             big = float(np.finfo(float).max)
-            return (big, I.INF) if frac > 0 else (-I.INF, -big)
+            return (big, iv.INF) if frac > 0 else (-iv.INF, -big)
         if Fraction(v) == frac:
             return v, v
-        return (float(I.down(v)), v) if Fraction(v) > frac else (v, float(I.up(v)))
+        return (float(iv.down(v)), v) if Fraction(v) > frac else (v, float(iv.up(v)))
     if value.is_Float:
         v = float(value)
         if Fraction(v) == Fraction(str(sp.Rational(value))):
             return v, v
     v = float(sp.N(value, 30))
-    return float(I.down(v)), float(I.up(v))
+    return float(iv.down(v)), float(iv.up(v))
 
 
 @dataclass
@@ -228,9 +228,9 @@ class Tape:
                 f = _FORWARD2[op]
                 r = f(L[a[0]], H[a[0]], L[a[1]], H[a[1]])
             elif op == "scale":
-                r = I.scale(ins.const, L[a[0]], H[a[0]])
+                r = iv.scale(ins.const, L[a[0]], H[a[0]])
             elif op == "pow":
-                r = I.pow_int(L[a[0]], H[a[0]], ins.const)
+                r = iv.pow_int(L[a[0]], H[a[0]], ins.const)
             else:
                 r = _FORWARD1[op](L[a[0]], H[a[0]])
             L[ins.out], H[ins.out] = r
@@ -259,14 +259,14 @@ class Tape:
                     L[x], H[x] = nxl, nxh
                     np.logical_or(empty, nxl > nxh, out=empty)
                 if y not in self._const_slots:
-                    L[y], H[y] = I.intersect(L[y], H[y], nyl, nyh) if x == y else (nyl, nyh)
+                    L[y], H[y] = iv.intersect(L[y], H[y], nyl, nyh) if x == y else (nyl, nyh)
                     np.logical_or(empty, L[y] > H[y], out=empty)
                 continue
             (x,) = a
             if op == "scale":
-                r = I.bwd_scale(ins.const, zl, zh, L[x], H[x])
+                r = iv.bwd_scale(ins.const, zl, zh, L[x], H[x])
             elif op == "pow":
-                r = I.bwd_pow_int(zl, zh, L[x], H[x], ins.const)
+                r = iv.bwd_pow_int(zl, zh, L[x], H[x], ins.const)
             else:
                 r = _BACKWARD1[op](zl, zh, L[x], H[x])
             L[x], H[x] = r
@@ -274,10 +274,10 @@ class Tape:
         return empty
 
 
-_FORWARD2 = {"add": I.add, "sub": I.sub, "mul": I.mul, "div": I.div}
-_FORWARD1 = {"neg": I.neg, "sqr": I.sqr, "sqrt": I.sqrt, "exp": I.exp, "log": I.log,
-             "sin": I.sin, "cos": I.cos, "tan": I.tan, "abs": I.abs_}
-_BACKWARD2 = {"add": I.bwd_add, "sub": I.bwd_sub, "mul": I.bwd_mul, "div": I.bwd_div}
-_BACKWARD1 = {"neg": I.bwd_neg, "sqr": I.bwd_sqr, "sqrt": I.bwd_sqrt, "exp": I.bwd_exp,
-              "log": I.bwd_log, "sin": I.bwd_sin, "cos": I.bwd_cos, "tan": I.bwd_tan,
-              "abs": I.bwd_abs}
+_FORWARD2 = {"add": iv.add, "sub": iv.sub, "mul": iv.mul, "div": iv.div}
+_FORWARD1 = {"neg": iv.neg, "sqr": iv.sqr, "sqrt": iv.sqrt, "exp": iv.exp, "log": iv.log,
+             "sin": iv.sin, "cos": iv.cos, "tan": iv.tan, "abs": iv.abs_}
+_BACKWARD2 = {"add": iv.bwd_add, "sub": iv.bwd_sub, "mul": iv.bwd_mul, "div": iv.bwd_div}
+_BACKWARD1 = {"neg": iv.bwd_neg, "sqr": iv.bwd_sqr, "sqrt": iv.bwd_sqrt, "exp": iv.bwd_exp,
+              "log": iv.bwd_log, "sin": iv.bwd_sin, "cos": iv.bwd_cos, "tan": iv.bwd_tan,
+              "abs": iv.bwd_abs}

@@ -11,7 +11,7 @@ A small recursive-descent parser over a fixed grammar::
 
 Names are the declared variables, the constant ``pi`` and the functions
 ``sin cos tan sqrt exp log abs``. Anything else (an attribute, another call,
-``__import__``) is an :class:`~cuik.errors.ExpressionError`. sympy's own
+``__import__``) is an :class:`~cuik.core.errors.ExpressionError`. sympy's own
 ``sympify``/``parse_expr`` are never used on user text: they call ``eval``.
 """
 

@@ -38,7 +38,7 @@ Two arithmetics are offered:
 * ``reduction=False``: plain interval arithmetic on 3×3 homogeneous interval
   matrices whose entries are independent intervals (``--no-reduction``).
 
-Every bound is rounded outward (through :mod:`cuik.interval` or with the margins
+Every bound is rounded outward (through :mod:`cuik.core.interval` or with the margins
 documented here), so the contractor never removes a point of the box that
 satisfies the loop equation.
 
@@ -54,7 +54,7 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from . import interval as iv
+from cuik.core import interval as iv
 from .links import Elementary
 
 EPS = 2.0 ** -52

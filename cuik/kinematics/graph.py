@@ -1,15 +1,14 @@
 """Kinematic graphs, their cycle basis, and the loop equations they compile to.
 
 Frames (bodies, robot poses, landmarks) are nodes; a link between two frames is
-a chain of elementary transforms (:mod:`cuik.links`). Every edge outside a
+a chain of elementary transforms (:mod:`cuik.kinematics.links`). Every edge outside a
 breadth-first expansion tree closes one cycle through the deepest common
 ancestor of its ends (section III of the CuikSLAM paper); each cycle is a loop
-equation ``L1 · L2 · … · Ln = I`` (:mod:`cuik.loops`).
+equation ``L1 · L2 · … · Ln = I`` (:mod:`cuik.kinematics.loops`).
 
 Both front ends (``mechanisms`` and ``slam``) build a :class:`KinematicGraph` and
 call :func:`add_loops` to put its loop equations into a
-:class:`~cuik.store.ConstraintStore`. The link and loop functions are re-exported
-here, so ``from cuik.kinematics import link, loop_equations`` keeps working.
+:class:`~cuik.core.store.ConstraintStore`.
 """
 
 from __future__ import annotations
@@ -18,18 +17,10 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Sequence
 
-from .links import (FOLD_DPS, KINDS, PLANAR_KINDS, SNAP, Elementary, Link, chain_matrix,
-                    chain_transform, elementary_matrix, elementary_numeric, inverse, is_planar,
-                    link, planar_closure)
-from .loops import loop_equations, split_loop
-from .store import ConstraintStore
+from cuik.core.store import ConstraintStore
 
-__all__ = [  # the graph, and the link and loop API re-exported for the front ends
-    "Cycle", "Edge", "KinematicGraph", "add_loops",
-    "FOLD_DPS", "KINDS", "PLANAR_KINDS", "SNAP", "Elementary", "Link", "chain_matrix",
-    "chain_transform", "elementary_matrix", "elementary_numeric", "inverse", "is_planar",
-    "link", "planar_closure", "loop_equations", "split_loop",
-]
+from .links import Elementary, Link, inverse
+from .loops import loop_equations
 
 @dataclass
 class Cycle:

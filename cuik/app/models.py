@@ -1,32 +1,21 @@
 """Reading model files: TOML, dispatched on the top-level ``kind``.
 
-A front end registers a loader ``load(path, data) -> Model`` for its kinds in
-:data:`LOADERS` (by module path, imported only when needed). Every error a model
-file can cause is a :class:`~cuik.errors.ModelError` naming the file and field.
+A front end registers a loader ``load(path, data) -> Model`` for its kinds in the
+:mod:`~cuik.app.registry`; :func:`cuik.app.loading.load_model` dispatches on the kind. Every error a model file can cause is a
+:class:`~cuik.core.errors.ModelError` naming the file and field; the field
+helpers below say so in one line.
 """
 
 from __future__ import annotations
 
-import importlib
 import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from .errors import ModelError
-from .store import ConstraintStore
-
-#: kind -> "module:function" of its loader
-LOADERS = {
-    "equations": "cuik.equations_model:load",
-    "linkage": "mechanisms.linkage:load",
-    "urdf": "mechanisms.urdf:load",
-    "slam": "slam.model:load",
-}
-
-#: the kinds that ``cuik solve`` and ``cuik compare`` take (a slam scenario runs online)
-SOLVABLE = ("equations", "linkage", "urdf")
+from cuik.core.errors import ModelError
+from cuik.core.store import ConstraintStore
 
 
 @dataclass
@@ -63,21 +52,6 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"TOML syntax error: {exc}", file=str(path)) from None
-
-
-def load_model(path: str | Path, kinds: tuple[str, ...] | None = None) -> Model:
-    """Read the model file at ``path`` and compile it with the loader of its kind."""
-    path = Path(path)
-    data = read_toml(path)
-    kind = data.get("kind")
-    allowed = kinds or tuple(LOADERS)
-    if kind is None:
-        raise ModelError("missing field 'kind'", file=str(path), field="kind")
-    if kind not in allowed:
-        hint = "; a slam scenario runs with `cuik slam`" if kind == "slam" else ""
-        raise ModelError(f"kind {kind!r} is not one of {', '.join(allowed)}{hint}", file=str(path), field="kind")
-    module, func = LOADERS[kind].split(":")
-    return getattr(importlib.import_module(module), func)(path, data)
 
 
 # -- field helpers shared by the loaders -------------------------------------------

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from .solve import SolveResult
+from cuik.core.result import SolveResult
+
+from .jsonio import STOPPED_BY, status_field
 
 
 def _interval(lo: float, hi: float) -> str:
@@ -20,11 +22,17 @@ def _table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
+def _status(result: SolveResult) -> str:
+    """``solved``, ``infeasible``, or ``limit (timeout)`` and the like."""
+    why = STOPPED_BY.get(result.status)
+    return status_field(result.status) + (f" ({why})" if why else "")
+
+
 def _summary(result: SolveResult) -> str:
     s = result.stats
     cert = sum(c.certified for c in result.solutions)
     return (f"{len(result.solutions)} solution cluster(s), {cert} certified, "
-            f"{len(result.unfinished)} unfinished; status {result.status.value}; "
+            f"{len(result.unfinished)} unfinished; status {_status(result)}; "
             f"{s['boxes_processed']} boxes processed, {s['bisections']} bisections, "
             f"{s['seconds']:.3g} s")
 

@@ -10,10 +10,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Protocol, Sequence, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 import sympy as sp
+
+from .parse import parse_equation
 
 
 @runtime_checkable
@@ -69,15 +71,15 @@ class ConstraintStore:
     >>> store = ConstraintStore()
     >>> x = store.add_variable("x", -2, 2)
     >>> store.add_equation(x**2 - 1)
-    >>> store.names
-    ['x']
+    >>> store.add_equation("x^3 = x")
+    >>> store.names, [str(e.expr) for e in store.equations]
+    (['x'], ['x**2 - 1', 'x**3 - x'])
     """
 
     variables: list[Variable] = field(default_factory=list)
     equations: list[Equation] = field(default_factory=list)
     contractors: list[Contractor] = field(default_factory=list)
     name: str = ""
-    _compiled: dict = field(default_factory=dict, repr=False, compare=False)
 
     # -- variables -------------------------------------------------------------
     def add_variable(self, name: str, lo: float, hi: float, *, periodic: bool = False) -> sp.Symbol:
@@ -136,15 +138,23 @@ class ConstraintStore:
         return lo, hi
 
     # -- constraints -----------------------------------------------------------
-    def add_equation(self, expr: sp.Expr, *, name: str | None = None,
+    def add_equation(self, expr: sp.Expr | str, *, name: str | None = None,
                      primary: bool = True, source: str = "") -> None:
-        """Add the equation ``expr = 0``.
+        """Add the equation ``expr = 0``, or the equation written in ``expr`` when it is a string.
+
+        A string such as ``"x^2 + y^2 = 1"`` is read by the safe parser
+        (:func:`cuik.core.parse.parse_equation`, never ``eval``) over the store's variables.
 
         Raises
         ------
         ValueError
             If ``expr`` uses a symbol that is not a store variable.
+        ExpressionError
+            If the string does not parse.
         """
+        if isinstance(expr, str):
+            source = source or expr
+            expr = parse_equation(expr, {v.name: v.symbol for v in self.variables})
         expr = sp.sympify(expr)
         index = self._index()
         unknown = [s for s in expr.free_symbols
@@ -157,19 +167,6 @@ class ConstraintStore:
         """Add a dedicated contractor (for instance a planar loop contractor)."""
         self.contractors.append(contractor)
 
-    def compiled(self, what: str, build):
-        """``build()``, cached until a variable, equation or contractor is added.
-
-        The solver keeps its compiled tapes here, so that solving the same store
-        twice (``cuik compare``) compiles once.
-        """
-        key = (what, len(self.variables), len(self.equations), len(self.contractors))
-        if key not in self._compiled:
-            if len(self._compiled) > 8:  # an online store: keep only recent builds
-                self._compiled.clear()
-            self._compiled[key] = build()
-        return self._compiled[key]
-
     def primary_equations(self) -> list[Equation]:
         return [e for e in self.equations if e.primary]
 
@@ -177,7 +174,3 @@ class ConstraintStore:
         """True when the primary equations are as many as the unknowns."""
         return len(self.primary_equations()) == len(self.variables) > 0
 
-
-def box_to_lists(lo: Sequence[float], hi: Sequence[float]) -> list[list[float]]:
-    """A box as ``[[lo, hi], ...]`` (the JSON form of the CLI contract)."""
-    return [[float(a), float(b)] for a, b in zip(lo, hi)]

@@ -1,6 +1,12 @@
-"""Drawings of solution boxes for any model (matplotlib, imported only here).
+"""Plotting: the one place that imports matplotlib, checks a picture's path and saves it.
 
-Every solution box is projected on planes of two unknowns: the first two for
+:func:`pyplot` gives matplotlib's ``pyplot`` on the file-only Agg backend (a
+one-line :class:`~cuik.core.errors.CuikInputError` with the install command if
+matplotlib is missing); :func:`check_image_path` refuses a path that cannot take
+a picture before any work is done; :func:`save_figure` writes and closes a figure.
+The front ends draw through these.
+
+:func:`plot_boxes` draws the solution boxes of any model: every solution box is projected on planes of two unknowns: the first two for
 systems of up to two unknowns, and every pair of the first four otherwise (one
 panel per pair). Certified clusters are drawn in blue, the others in orange, the
 unfinished boxes grey; the initial box frames each panel.
@@ -13,17 +19,48 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import CuikInputError
+from cuik.core.errors import CuikInputError
+
+#: the picture formats a plot is written in
+IMAGE_SUFFIXES = (".png", ".svg")
 
 
-def _pyplot():
+def pyplot():
+    """``matplotlib.pyplot`` on the Agg backend (files only, no screen needed)."""
     try:
         import matplotlib
     except ImportError:
-        raise CuikInputError("--plot needs matplotlib: pip install 'cuik[plot]'") from None
+        raise CuikInputError("drawing needs matplotlib: pip install matplotlib") from None
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
+
+
+def check_image_path(file: str | Path) -> None:
+    """Refuse a picture path that is not ``.png``/``.svg`` or whose directory does not exist.
+
+    Examples
+    --------
+    >>> check_image_path("curve.txt")
+    Traceback (most recent call last):
+    ...
+    cuik.core.errors.CuikInputError: curve.txt: a picture is a .png or .svg file
+    """
+    if Path(file).suffix.lower() not in IMAGE_SUFFIXES:
+        raise CuikInputError("a picture is a .png or .svg file", file=str(file))
+    if not Path(file).resolve().parent.is_dir():
+        raise CuikInputError("no such directory", file=str(file))
+
+
+def save_figure(fig, file: str | Path) -> None:
+    """Write ``fig`` to ``file`` and close it; a failed write is a one-line input error."""
+    plt = pyplot()
+    try:
+        fig.savefig(file)
+    except OSError as exc:  # no permission, a full disk: bad output path, not a bug
+        raise CuikInputError(f"cannot write the picture: {exc.strerror or exc}", file=str(file)) from None
+    finally:
+        plt.close(fig)
 
 
 def plot_boxes(store, result, file: str | Path, title: str = "") -> None:
@@ -34,9 +71,9 @@ def plot_boxes(store, result, file: str | Path, title: str = "") -> None:
     store : ConstraintStore
         For the variable names and the initial box.
     result : SolveResult
-        What :func:`cuik.solve.solve` returned.
+        What :meth:`cuik.core.solver.Solver.solve` returned.
     """
-    plt = _pyplot()
+    plt = pyplot()
     names = store.names
     pairs = [(0, 1)] if len(names) == 2 else list(combinations(range(min(len(names), 4)), 2))
     if len(names) == 1:
@@ -70,12 +107,7 @@ def plot_boxes(store, result, file: str | Path, title: str = "") -> None:
     fig.suptitle(f"{title}: {len(result.solutions)} cluster(s), {n_cert} certified "
                  f"({'with' if result.bisect else 'without'} bisection)", fontsize=10)
     fig.tight_layout()
-    try:
-        fig.savefig(file)
-    except OSError as exc:  # no permission, a full disk: bad output path, not a bug
-        raise CuikInputError(f"--plot: cannot write {file}: {exc.strerror or exc}") from None
-    finally:
-        plt.close(fig)
+    save_figure(fig, file)
 
 
 def _finite(lo, hi):

@@ -13,7 +13,7 @@ from typing import Sequence
 import numpy as np
 import sympy as sp
 
-from .links import (Elementary, Link, chain_matrix, inverse, is_planar,  # noqa: F401
+from .links import (Elementary, Link, chain_matrix, inverse, is_planar,
                     planar_closure)
 
 def _half_cost(chain: Sequence[Elementary], planar: bool) -> tuple[int, int]:

@@ -1,7 +1,7 @@
-"""Contractors: HC4 forward-backward on one equation, and the interval Krawczyk test.
+"""Interval Newton contractors on a square system: Krawczyk and Hansen-Sengupta.
 
-A contractor narrows a batch of boxes ``(B, n)`` without ever removing a point
-that satisfies its constraint (see :class:`cuik.store.Contractor`).
+Both contract a box towards the zeros of ``F`` and certify the boxes that hold
+exactly one zero (see :class:`cuik.core.store.Contractor` for the batch convention).
 """
 
 from __future__ import annotations
@@ -11,81 +11,8 @@ from typing import Sequence
 import numpy as np
 import sympy as sp
 
-from . import interval as I
+from . import interval as iv
 from .tape import Tape
-
-
-class HC4Contractor:
-    """Forward-backward (HC4-revise) contraction of one equation ``f(x) = 0``.
-
-    Contracts ``[x]`` to a box holding ``[x] ∩ {x | f(x) = 0}``: the forward pass
-    evaluates every subexpression over the box, the root is intersected with
-    ``[0, 0]``, and the backward pass projects each node onto its arguments.
-
-    Parameters
-    ----------
-    expr : sympy expression
-        ``f``; the equation is ``f = 0``.
-    symbols : sequence of sympy symbols
-        All store variables, in box order.
-    name : str
-        For messages.
-    """
-
-    def __init__(self, expr: sp.Expr | Sequence[sp.Expr], symbols: Sequence[sp.Symbol], name: str = ""):
-        self.name = name
-        self.exprs = list(expr) if isinstance(expr, (list, tuple)) else [expr]
-        self.tape = Tape(self.exprs, symbols)
-        self.variables = np.array(self.tape.used_vars, dtype=int)
-
-    def __repr__(self) -> str:
-        return f"HC4Contractor({self.name or self.exprs})"
-
-    def contract(self, lo: np.ndarray, hi: np.ndarray):
-        """Narrow the boxes in place; empty boxes get ``lo = +inf, hi = -inf``.
-
-        With several equations the tape is their common DAG (shared
-        subexpressions evaluated once) and every root is intersected with 0.
-        """
-        B = lo.shape[0]
-        tape = self.tape
-        L, H = tape.forward(lo, hi)
-        empty = np.zeros(B, dtype=bool)
-        if tape.forward_empty is not None:  # an array, or a scalar for constant subexpressions
-            empty |= tape.forward_empty
-        for root in tape.outputs:
-            rl, rh = I.intersect(L[root], H[root], 0.0, 0.0)
-            np.logical_or(empty, rl > rh, out=empty)
-            if root < tape.nvars:  # the equation is a bare variable: x = 0
-                L[root], H[root] = np.maximum(L[root], rl), np.minimum(H[root], rh)
-            else:
-                L[root], H[root] = np.broadcast_to(rl, (B,)), np.broadcast_to(rh, (B,))
-        empty |= tape.backward(L, H, B)
-        for v in tape.used_vars:
-            lo[:, v] = np.maximum(lo[:, v], L[v])
-            hi[:, v] = np.minimum(hi[:, v], H[v])
-        if empty.any():
-            cols = self.variables
-            lo[np.ix_(empty, cols)] = np.inf
-            hi[np.ix_(empty, cols)] = -np.inf
-        return lo, hi
-
-
-class Contradiction:
-    """The contractor of an equation without unknowns that is false (``1 = 0``):
-    it proves every box empty."""
-
-    def __init__(self, name: str = ""):
-        self.name = name
-        self.variables = np.array([0], dtype=int)
-
-    def __repr__(self) -> str:
-        return f"Contradiction({self.name})"
-
-    def contract(self, lo, hi):
-        lo[:, 0] = np.inf
-        hi[:, 0] = -np.inf
-        return lo, hi
 
 
 def _point_times_interval(C, xlo, xhi):
@@ -94,14 +21,14 @@ def _point_times_interval(C, xlo, xhi):
         a, b = C * xlo, C * xhi
     a = np.where(np.isnan(a), 0.0, a)
     b = np.where(np.isnan(b), 0.0, b)
-    return I.down(np.minimum(a, b)), I.up(np.maximum(a, b))
+    return iv.down(np.minimum(a, b)), iv.up(np.maximum(a, b))
 
 
 def _sum_last(lo, hi):
     """Rigorous sum over the last axis: ``Σ [x_k]`` with one rounding per term."""
     slo, shi = lo[..., 0], hi[..., 0]
     for k in range(1, lo.shape[-1]):
-        slo, shi = I.add(slo, shi, lo[..., k], hi[..., k])
+        slo, shi = iv.add(slo, shi, lo[..., k], hi[..., k])
     return slo, shi
 
 
@@ -178,7 +105,7 @@ class Krawczyk:
         qualifies. ``J(X)`` of every box is kept in ``_last_jacobian``."""
         jl, jh = self.jacobian(lo, hi)
         self._last_jacobian = (jl, jh)
-        m = I.midpoint(lo, hi)
+        m = iv.midpoint(lo, hi)
         fl, fh = self.values(m, m)
         finite = (np.isfinite(jl).all(axis=(1, 2)) & np.isfinite(jh).all(axis=(1, 2))
                   & np.isfinite(fl).all(axis=1) & np.isfinite(fh).all(axis=1)
@@ -224,15 +151,15 @@ class Krawczyk:
         n = self.n
         (cflo, cfhi), (cjlo, cjhi) = _preconditioned(C, fl, fh, jl, jh)
         eye = np.eye(n)[None]
-        rlo, rhi = I.sub(eye, eye, cjlo, cjhi)          # I - C·J(X)
-        dlo, dhi = I.sub(X_lo, X_hi, mm, mm)            # X - m
-        qlo, qhi = I.mul(rlo, rhi, dlo[:, None, :], dhi[:, None, :])
+        rlo, rhi = iv.sub(eye, eye, cjlo, cjhi)          # I - C·J(X)
+        dlo, dhi = iv.sub(X_lo, X_hi, mm, mm)            # X - m
+        qlo, qhi = iv.mul(rlo, rhi, dlo[:, None, :], dhi[:, None, :])
         slo, shi = _sum_last(qlo, qhi)                  # (I - CJ)(X - m)
-        klo, khi = I.sub(mm, mm, cflo, cfhi)            # m - C·F(m)
-        klo, khi = I.add(klo, khi, slo, shi)
+        klo, khi = iv.sub(mm, mm, cflo, cfhi)            # m - C·F(m)
+        klo, khi = iv.add(klo, khi, slo, shi)
         ok = np.isfinite(klo).all(axis=1) & np.isfinite(khi).all(axis=1)
         cert = ok & np.all((X_lo < klo) & (khi < X_hi), axis=1)
-        nlo, nhi = I.intersect(X_lo, X_hi, klo, khi)
+        nlo, nhi = iv.intersect(X_lo, X_hi, klo, khi)
         return np.where(ok[:, None], nlo, X_lo), np.where(ok[:, None], nhi, X_hi), cert
 
 
@@ -255,20 +182,24 @@ class HansenSengupta(Krawczyk):
         n = self.n
         (cflo, cfhi), (alo, ahi) = _preconditioned(C, fl, fh, jl, jh)   # A = C·J(X)
         blo, bhi = -cfhi, -cflo                                   # b = -C·F(m)
-        ylo, yhi = I.sub(X_lo, X_hi, mm, mm)                     # y = X - m
+        ylo, yhi = iv.sub(X_lo, X_hi, mm, mm)                     # y = X - m
         inside = np.ones(len(X_lo), dtype=bool)
         for i in range(n):
             slo, shi = blo[:, i], bhi[:, i]
             for j in range(n):
                 if j != i:
-                    tlo, thi = I.mul(alo[:, i, j], ahi[:, i, j], ylo[:, j], yhi[:, j])
-                    slo, shi = I.sub(slo, shi, tlo, thi)
+                    tlo, thi = iv.mul(alo[:, i, j], ahi[:, i, j], ylo[:, j], yhi[:, j])
+                    slo, shi = iv.sub(slo, shi, tlo, thi)
             diag_lo, diag_hi = alo[:, i, i], ahi[:, i, i]
             regular = (diag_lo > 0) | (diag_hi < 0)
-            qlo, qhi = I.div(slo, shi, diag_lo, diag_hi)
+            qlo, qhi = iv.div(slo, shi, diag_lo, diag_hi)
             inside &= regular & (ylo[:, i] < qlo) & (qhi < yhi[:, i])
-            nlo, nhi, _, _ = I.bwd_mul(slo, shi, ylo[:, i], yhi[:, i], diag_lo, diag_hi)
+            nlo, nhi, _, _ = iv.bwd_mul(slo, shi, ylo[:, i], yhi[:, i], diag_lo, diag_hi)
             ylo[:, i], yhi[:, i] = nlo, nhi
-        nlo, nhi = I.add(ylo, yhi, mm, mm)
-        nlo, nhi = I.intersect(X_lo, X_hi, nlo, nhi)
+        nlo, nhi = iv.add(ylo, yhi, mm, mm)
+        nlo, nhi = iv.intersect(X_lo, X_hi, nlo, nhi)
         return nlo, nhi, inside
+
+
+#: the interval Newton operators, by name (``SolverOptions.newton_method``)
+NEWTON = {"gauss-seidel": HansenSengupta, "krawczyk": Krawczyk}

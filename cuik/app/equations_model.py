@@ -1,4 +1,8 @@
-"""The ``equations`` model kind: a system of equations with variable ranges."""
+"""The ``equations`` model kind: a system of equations with variable ranges.
+
+The one kind the application layer knows itself (see :mod:`cuik.app.registry`);
+the others come from front ends.
+"""
 
 from __future__ import annotations
 
@@ -7,10 +11,11 @@ from pathlib import Path
 
 import sympy as sp
 
-from .errors import ExpressionError, ModelError
+from cuik.core.errors import ExpressionError, ModelError
+from cuik.core.parse import parse_equation
+from cuik.core.store import ConstraintStore
+
 from .models import Model, check_fields, interval, solve_options
-from .parse import parse_equation
-from .store import ConstraintStore
 
 FIELDS = {"kind", "name", "equations", "variables", "solve"}
 
@@ -53,8 +58,9 @@ def load(path: Path, data: dict) -> Model:
             if expr == 0:
                 continue  # an identity such as "1 = 1"
         store.add_equation(expr, name=where, source=str(text))
+
     def draw(result, file):
-        from .plot import plot_boxes
+        from .plotting import plot_boxes
 
         plot_boxes(store, result, file, title=name)
 
@@ -75,3 +81,4 @@ def _check_finite(expr, text, *, file: str, field: str) -> None:
             ok = False
         if not ok:
             raise ModelError(f"a number in {text!r} is too large", file=file, field=field)
+

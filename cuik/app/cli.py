@@ -1,0 +1,169 @@
+"""The ``cuik`` command: ``solve``, ``compare``, ``equations``, and the front ends' commands.
+
+The built-in commands work on any registered model kind; front ends add their
+own commands (``slam``, ``simulate``) through the :mod:`~cuik.app.registry`.
+Exit status: see :mod:`cuik.app.exit_codes`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from typing import Sequence
+
+from cuik.core.errors import CuikInputError
+
+from .arguments import ArgumentParser, add_solving_flags
+from .exit_codes import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_LIMIT, EXIT_OK, exit_code
+
+
+def build_parser() -> ArgumentParser:
+    """The parser of every command, the registered ones included."""
+    from .registry import registry
+
+    parser = ArgumentParser(prog="cuik", description="Interval branch-and-prune for kinematic loop equations.")
+    sub = parser.add_subparsers(dest="command", parser_class=ArgumentParser, metavar="COMMAND")
+    sub.required = True
+
+    p = sub.add_parser("solve", help="branch-and-prune on an equations, linkage or urdf model")
+    p.add_argument("model", help="the model file (TOML)")
+    add_solving_flags(p)
+    p.add_argument("--plot", metavar="FILE", help="draw the solutions (.png or .svg), where the model kind can")
+
+    p = sub.add_parser("compare", help="the model without and with bisection, side by side")
+    p.add_argument("model", help="the model file (TOML)")
+    add_solving_flags(p)
+
+    p = sub.add_parser("equations", help="print the loop equations a model compiles to, and its unknowns")
+    p.add_argument("model", help="the model file (TOML)")
+    p.add_argument("--json", action="store_true", help="as one JSON document")
+
+    for command in registry().commands.values():
+        command.configure(sub.add_parser(command.name, help=command.help))
+    return parser
+
+
+def solver_options(args, model):
+    """The model's ``[solve]`` table, overridden by the flags given."""
+    from cuik.core.solver import SolverOptions
+
+    opts = dict(model.solve_options)
+    if args.epsilon is not None:
+        opts["epsilon"] = args.epsilon
+    if args.no_bisect:
+        opts["bisect"] = False
+    if args.max_boxes is not None:
+        opts["max_boxes"] = args.max_boxes
+    if args.timeout is not None:
+        opts["timeout"] = args.timeout
+    if getattr(args, "shave", None) is not None:
+        opts["shave_slices"] = args.shave
+    return SolverOptions(**opts)
+
+
+def _run(solver):
+    """Solve, with a progress line on stderr where stderr is a terminal."""
+    from .progress import clear_line, progress_printer
+
+    if not sys.stderr.isatty():
+        return solver.solve()
+    result = solver.solve(progress=progress_printer(sys.stderr))
+    clear_line(sys.stderr)
+    return result
+
+
+def cmd_solve(args) -> int:
+    from cuik.core.solver import Solver
+
+    from .jsonio import result_to_json
+    from .loading import load_model
+    from .plotting import check_image_path
+    from .report import solve_table
+
+    model = load_model(args.model, solvable=True)
+    if args.plot:  # before the work, not after
+        if model.plot is None:
+            raise CuikInputError(f"a model of kind {model.kind!r} cannot be drawn", file=args.model, field="--plot")
+        _as_flag(check_image_path, args.plot)
+    result = _run(Solver(model.store, solver_options(args, model)))
+    if args.json:
+        print(json.dumps(result_to_json(result, model.name)))
+    else:
+        print(solve_table(model, result))
+    if args.plot:
+        _as_flag(model.plot, result, args.plot)
+        if not args.json:
+            print(f"plot written to {args.plot}")
+    return exit_code(result.status)
+
+
+def _as_flag(function, *args):
+    """Call ``function``; an input error it raises is put on the ``--plot`` flag."""
+    try:
+        return function(*args)
+    except CuikInputError as exc:
+        raise CuikInputError(exc.message, file=exc.file, field=exc.field or "--plot") from None
+
+
+def cmd_compare(args) -> int:
+    from cuik.core.solver import Solver
+
+    from .jsonio import result_to_json
+    from .loading import load_model
+    from .report import compare_table
+
+    model = load_model(args.model, solvable=True)
+    solver = Solver(model.store, solver_options(args, model))
+    runs = [_run(solver.with_options(bisect=bisect)) for bisect in (False, True)]  # compiled once
+    if args.json:
+        print(json.dumps({"model": model.name, "runs": [result_to_json(r, model.name) for r in runs]}))
+    else:
+        print(compare_table(model, runs))
+    return exit_code(runs[1].status)
+
+
+def cmd_equations(args) -> int:
+    from .loading import load_model
+    from .report import equations_listing
+
+    model = load_model(args.model)
+    store = model.store
+    if args.json:
+        print(json.dumps({
+            "model": model.name,
+            "unknowns": [{"name": v.name, "range": [v.lo, v.hi]} for v in store.variables],
+            "equations": [{"name": e.name, "expr": str(e.expr), "primary": e.primary, "source": e.source}
+                          for e in store.equations],
+        }))
+    else:
+        print(equations_listing(model))
+    return EXIT_OK
+
+
+BUILT_IN = {"solve": cmd_solve, "compare": cmd_compare, "equations": cmd_equations}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit status."""
+    try:
+        args = build_parser().parse_args(argv)
+        if args.command in BUILT_IN:
+            return BUILT_IN[args.command](args)
+        from .registry import registry
+
+        return registry().commands[args.command].run(args)
+    except CuikInputError as exc:
+        print(f"cuik: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:  # outside a solve (a solve reports its unfinished boxes itself)
+        print("cuik: interrupted", file=sys.stderr)
+        return EXIT_LIMIT
+    except BrokenPipeError:
+        return EXIT_OK
+    except Exception as exc:  # a bug, not bad input: say so in one line
+        if os.environ.get("CUIK_DEBUG"):
+            raise
+        print(f"cuik: internal error: {type(exc).__name__}: {exc} (set CUIK_DEBUG=1 for the traceback)",
+              file=sys.stderr)
+        return EXIT_INTERNAL

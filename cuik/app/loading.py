@@ -1,0 +1,30 @@
+"""Loading a model file with the loader its ``kind`` names in the registry."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from cuik.core.errors import ModelError
+
+from .models import Model, read_toml, short
+from .registry import registry
+
+
+def load_model(path: str | Path, *, solvable: bool = False) -> Model:
+    """Read the model file at ``path`` and compile it with the loader of its kind.
+
+    With ``solvable``, only the kinds that ``cuik solve`` takes are accepted.
+    """
+    path = Path(path)
+    data = read_toml(path)
+    kind = data.get("kind")
+    reg = registry()
+    allowed = reg.kind_names(solvable=solvable)
+    if kind is None:
+        raise ModelError("missing field 'kind'", file=str(path), field="kind")
+    if kind not in allowed:
+        known = reg.kinds.get(kind) if isinstance(kind, str) else None
+        hint = f"; {known.hint}" if known is not None and known.hint else ""
+        raise ModelError(f"kind {short(kind)} is not one of {', '.join(allowed)}{hint}",
+                         file=str(path), field="kind")
+    return reg.kinds[kind].load(path, data)

@@ -1,0 +1,107 @@
+"""CID shaving: constructive interval disjunction over a propagator.
+
+For every variable ``j`` the box is cut into ``slices`` slices along ``j``, each
+slice is propagated, and the hull of what remains replaces the box; the results
+for all ``j`` are intersected::
+
+    X ← ∩_j hull_k propagate(X with x_j ∈ slice_k)
+
+Every solution lies in some slice and survives its propagation, so it stays in
+the hull (Trombettoni & Chabert 2007, "Constructive interval disjunction"). It is
+a contraction, not a bisection: nothing is branched on.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .propagate import Propagator
+
+
+class CIDShaving:
+    """The CID contractor over the variables ``columns`` of a propagator's boxes.
+
+    Parameters
+    ----------
+    propagator : Propagator
+        What propagates each slice.
+    slices : int
+        Slices per variable (at least 1; 1 is plain propagation of the box).
+    columns : sequence of int, optional
+        The variables to shave (default: every variable of finite, non-zero width).
+    max_steps : int, optional
+        The propagation budget of each slice run (see :meth:`Propagator.run`).
+    use_agenda : bool
+        Start each slice's propagation from the contractors that read the sliced
+        variable only (right when the boxes are already a fixpoint of the others).
+
+    Examples
+    --------
+    >>> from cuik.core.store import ConstraintStore
+    >>> store = ConstraintStore()
+    >>> x = store.add_variable("x", -2, 2)
+    >>> store.add_equation(x**2 - 1)
+    >>> shaving = CIDShaving(Propagator.from_store(store), slices=4)
+    >>> lo, hi = shaving.contract(np.array([[-2.0]]), np.array([[2.0]]))
+    >>> float(lo[0, 0]) <= -1 and 1 <= float(hi[0, 0])
+    True
+    """
+
+    def __init__(self, propagator: Propagator, slices: int, columns: Sequence[int] | None = None,
+                 max_steps: int | None = None, use_agenda: bool = False):
+        self.propagator = propagator
+        self.slices = max(int(slices), 1)
+        self.columns = None if columns is None else [int(j) for j in columns]
+        self.max_steps = max_steps
+        self.use_agenda = use_agenda
+        self.variables = np.array(sorted(propagator.readers), dtype=int)
+
+    def contract(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Shave the boxes ``(B, n)``; all ``B · k · slices`` slices run as one batch
+        when there is no agenda, or one batch per variable with it."""
+        B, n = lo.shape
+        w = hi - lo
+        candidates = range(n) if self.columns is None else self.columns
+        cols = [j for j in candidates if np.any(np.isfinite(w[:, j]) & (w[:, j] > 0))]
+        if not cols:
+            return lo, hi
+        if self.use_agenda:
+            return self._per_variable(lo, hi, cols)
+        k, s = len(cols), self.slices
+        slo = np.repeat(np.repeat(lo[:, None, None, :], k, axis=1), s, axis=2)  # (B, k, s, n)
+        shi = np.repeat(np.repeat(hi[:, None, None, :], k, axis=1), s, axis=2)
+        for a, j in enumerate(cols):
+            cuts = self._cuts(lo[:, j], hi[:, j])
+            slo[:, a, :, j] = cuts[:, :-1]
+            shi[:, a, :, j] = cuts[:, 1:]
+        flo, fhi = self.propagator.run(slo.reshape(-1, n), shi.reshape(-1, n), max_steps=self.max_steps)
+        flo, fhi = flo.reshape(B, k, s, n), fhi.reshape(B, k, s, n)
+        dead = np.any(flo > fhi, axis=3, keepdims=True)
+        hlo = np.where(dead, np.inf, flo).min(axis=2)    # hull over the slices: (B, k, n)
+        hhi = np.where(dead, -np.inf, fhi).max(axis=2)
+        return np.maximum(lo, hlo.max(axis=1)), np.minimum(hi, hhi.min(axis=1))  # ∩ over the variables
+
+    def _cuts(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """``slices + 1`` cut points from ``a`` to ``b`` (the ends exact), shape ``(B, slices + 1)``."""
+        frac = np.arange(self.slices + 1) / self.slices
+        cuts = a[:, None] + frac[None, :] * (b - a)[:, None]
+        cuts[:, 0], cuts[:, -1] = a, b
+        return cuts
+
+    def _per_variable(self, lo, hi, cols):
+        """One variable at a time, each slice batch started from that variable's readers."""
+        prop, s = self.propagator, self.slices
+        nlo, nhi = lo.copy(), hi.copy()
+        for j in cols:
+            cuts = self._cuts(lo[:, j], hi[:, j])                 # (B, s + 1)
+            slo, shi = np.repeat(lo, s, axis=0), np.repeat(hi, s, axis=0)
+            slo[:, j], shi[:, j] = cuts[:, :-1].ravel(), cuts[:, 1:].ravel()
+            flo, fhi = prop.run(slo, shi, agenda=prop.readers.get(j, []), max_steps=self.max_steps)
+            B, n = lo.shape
+            flo, fhi = flo.reshape(B, s, n), fhi.reshape(B, s, n)
+            dead = np.any(flo > fhi, axis=2, keepdims=True)
+            nlo = np.maximum(nlo, np.where(dead, np.inf, flo).min(axis=1))
+            nhi = np.minimum(nhi, np.where(dead, -np.inf, fhi).max(axis=1))
+        return nlo, nhi

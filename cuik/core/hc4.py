@@ -1,0 +1,88 @@
+"""HC4: forward-backward contraction of equations on their expression tape.
+
+A contractor narrows a batch of boxes ``(B, n)`` without ever removing a point
+that satisfies its constraint (see :class:`cuik.core.store.Contractor`).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import sympy as sp
+
+from . import interval as iv
+from .tape import Tape
+
+
+class HC4Contractor:
+    """Forward-backward (HC4-revise) contraction of one equation ``f(x) = 0``.
+
+    Contracts ``[x]`` to a box holding ``[x] ∩ {x | f(x) = 0}``: the forward pass
+    evaluates every subexpression over the box, the root is intersected with
+    ``[0, 0]``, and the backward pass projects each node onto its arguments.
+
+    Parameters
+    ----------
+    expr : sympy expression
+        ``f``; the equation is ``f = 0``.
+    symbols : sequence of sympy symbols
+        All store variables, in box order.
+    name : str
+        For messages.
+    """
+
+    def __init__(self, expr: sp.Expr | Sequence[sp.Expr], symbols: Sequence[sp.Symbol], name: str = ""):
+        self.name = name
+        self.exprs = list(expr) if isinstance(expr, (list, tuple)) else [expr]
+        self.tape = Tape(self.exprs, symbols)
+        self.variables = np.array(self.tape.used_vars, dtype=int)
+
+    def __repr__(self) -> str:
+        return f"HC4Contractor({self.name or self.exprs})"
+
+    def contract(self, lo: np.ndarray, hi: np.ndarray):
+        """Narrow the boxes in place; empty boxes get ``lo = +inf, hi = -inf``.
+
+        With several equations the tape is their common DAG (shared
+        subexpressions evaluated once) and every root is intersected with 0.
+        """
+        B = lo.shape[0]
+        tape = self.tape
+        L, H = tape.forward(lo, hi)
+        empty = np.zeros(B, dtype=bool)
+        if tape.forward_empty is not None:  # an array, or a scalar for constant subexpressions
+            empty |= tape.forward_empty
+        for root in tape.outputs:
+            rl, rh = iv.intersect(L[root], H[root], 0.0, 0.0)
+            np.logical_or(empty, rl > rh, out=empty)
+            if root < tape.nvars:  # the equation is a bare variable: x = 0
+                L[root], H[root] = np.maximum(L[root], rl), np.minimum(H[root], rh)
+            else:
+                L[root], H[root] = np.broadcast_to(rl, (B,)), np.broadcast_to(rh, (B,))
+        empty |= tape.backward(L, H, B)
+        for v in tape.used_vars:
+            lo[:, v] = np.maximum(lo[:, v], L[v])
+            hi[:, v] = np.minimum(hi[:, v], H[v])
+        if empty.any():
+            cols = self.variables
+            lo[np.ix_(empty, cols)] = np.inf
+            hi[np.ix_(empty, cols)] = -np.inf
+        return lo, hi
+
+
+class Contradiction:
+    """The contractor of an equation without unknowns that is false (``1 = 0``):
+    it proves every box empty."""
+
+    def __init__(self, name: str = ""):
+        self.name = name
+        self.variables = np.array([0], dtype=int)
+
+    def __repr__(self) -> str:
+        return f"Contradiction({self.name})"
+
+    def contract(self, lo, hi):
+        lo[:, 0] = np.inf
+        hi[:, 0] = -np.inf
+        return lo, hi

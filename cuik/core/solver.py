@@ -1,0 +1,380 @@
+"""Branch-and-prune: contraction to a fixpoint, optional bisection, certified clusters.
+
+The loop works on batches of boxes (numpy arrays ``(B, n)``): each batch is
+contracted by the propagator (HC4 on every equation and the store's own
+contractors, with a budget), by CID shaving, and, for square systems, by
+interval Newton steps (Hansen-Sengupta by default); boxes proved empty are
+dropped, boxes narrower than ``epsilon`` are solutions, the others are bisected.
+No step removes a true solution: every zero inside the initial box ends in a
+solution box or, when a limit stops the run, in an unfinished box.
+
+At the end, small uncertified clusters are polished (:mod:`cuik.core.polish`);
+solution boxes that touch or overlap form one cluster (modulo 2π for whole-turn
+angles); a cluster whose ε-inflated hull passes the Newton test holds exactly
+one solution and is certified (:mod:`cuik.core.clusters`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from . import interval as iv
+from .bisection import bisect
+from .cid import CIDShaving
+from .clusters import group_boxes, make_clusters
+from .newton import NEWTON, Krawczyk
+from .polish import polish
+from .propagate import Propagator
+from .result import SolveResult, Status
+from .store import ConstraintStore
+
+#: boxes contracted together in one batch
+BATCH = 256
+#: interval Newton steps on a box, at most, while they still narrow it
+NEWTON_STEPS = 8
+#: contractor calls per propagation run, per contractor (then bisection takes over)
+PROPAGATION_BUDGET = 3
+#: CID slices per variable when the caller does not say (0 turns shaving off) ...
+DEFAULT_SHAVE = 3
+#: ... for systems with at most this many unknowns (shaving costs n·slices propagations)
+SHAVE_MAX_VARIABLES = 12
+#: the final polish shaves with this many times the slices ...
+POLISH_SLICES_FACTOR = 2
+#: ... and this many times the propagation budget ...
+POLISH_BUDGET_FACTOR = 4
+#: ... on the members of the clusters of at most this many boxes
+POLISH_CLUSTER = 3
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """How :class:`Solver` works.
+
+    Attributes
+    ----------
+    epsilon : float
+        A box narrower than this in every constrained variable is a solution box.
+    bisect : bool
+        Without bisection the answer is the pruned initial box (at most one solution).
+    max_boxes : int, optional
+        Stop after processing this many boxes (:attr:`Status.BOX_LIMIT`).
+    timeout : float, optional
+        Stop after this many seconds (:attr:`Status.TIME_LIMIT`). Either way the
+        boxes not yet processed are reported as unfinished, never dropped.
+    batch : int
+        Boxes contracted together.
+    shave_slices : int, optional
+        CID shaving with this many slices per variable after each propagation
+        (0: off; default :data:`DEFAULT_SHAVE` for systems of at most
+        :data:`SHAVE_MAX_VARIABLES` unknowns, else off).
+    newton_method : {"gauss-seidel", "krawczyk"}
+        The interval Newton operator used on square systems.
+    grouped : bool, optional
+        One HC4 contractor over all equations (their common DAG: shared
+        subexpressions evaluated once) instead of one per equation. Default: for
+        systems of at most :data:`SHAVE_MAX_VARIABLES` unknowns, where every
+        equation shares variables with the others and the agenda saves little.
+    """
+
+    epsilon: float = 1e-8
+    bisect: bool = True
+    max_boxes: int | None = None
+    timeout: float | None = None
+    batch: int = BATCH
+    shave_slices: int | None = None
+    newton_method: str = "gauss-seidel"
+    grouped: bool | None = None
+
+    def __post_init__(self):
+        if not self.epsilon > 0:
+            raise ValueError(f"epsilon must be positive, got {self.epsilon}")
+        if self.newton_method not in NEWTON:
+            raise ValueError(f"newton_method must be one of {', '.join(NEWTON)}, got {self.newton_method!r}")
+        if self.batch < 1:
+            raise ValueError(f"batch must be at least 1, got {self.batch}")
+
+
+class Solver:
+    """Branch-and-prune on a constraint store.
+
+    The solver compiles the store's equations (HC4 tapes, the interval Newton
+    operator) on its first solve and keeps them: solving again, or with other
+    options through :meth:`with_options`, compiles nothing. A store that gained
+    variables, equations or contractors since is compiled again.
+
+    Parameters
+    ----------
+    store : ConstraintStore
+    options : SolverOptions, optional
+    **changes
+        Options to set on top of ``options`` (``Solver(store, epsilon=1e-6)``).
+
+    Examples
+    --------
+    >>> store = ConstraintStore()
+    >>> x = store.add_variable("x", -2, 2)
+    >>> store.add_equation(x**2 - 2)
+    >>> result = Solver(store, epsilon=1e-10).solve()
+    >>> [round(float(c.lo[0]), 9) for c in result.solutions], result.status.value
+    ([-1.414213562, 1.414213562], 'solved')
+    """
+
+    def __init__(self, store: ConstraintStore, options: SolverOptions | None = None, **changes):
+        options = options or SolverOptions()
+        self.store = store
+        self.options = dataclasses.replace(options, **changes) if changes else options
+        self._compiled: dict = {}   # shared by the solvers of with_options
+
+    def with_options(self, **changes) -> "Solver":
+        """A solver on the same store with some options changed, sharing the compiled contractors."""
+        other = Solver(self.store, dataclasses.replace(self.options, **changes))
+        other._compiled = self._compiled
+        return other
+
+    # -- compiled contractors ------------------------------------------------------
+    def _compile(self, what, build):
+        store = self.store
+        key = (what, len(store.variables), len(store.equations), len(store.contractors))
+        if key not in self._compiled:
+            self._compiled[key] = build()
+        return self._compiled[key]
+
+    def propagator(self, grouped: bool) -> Propagator:
+        """The HC4 contractors of the equations and the store's own, in one propagator."""
+        return self._compile(("propagator", grouped), lambda: Propagator.from_store(self.store, grouped=grouped))
+
+    def newton(self) -> Krawczyk | None:
+        """The interval Newton operator of the primary equations (square systems only)."""
+        if not self.store.is_square():
+            return None
+        method = self.options.newton_method
+        return self._compile(("newton", method), lambda: NEWTON[method](
+            [e.expr for e in self.store.primary_equations()], self.store.symbols))
+
+    # -- solving -------------------------------------------------------------------
+    def solve(self, *, initial: tuple[np.ndarray, np.ndarray] | None = None,
+              progress: Callable[[dict], None] | None = None) -> SolveResult:
+        """Branch-and-prune from the store's domains (or ``initial``).
+
+        Parameters
+        ----------
+        initial : pair of arrays, optional
+            A start box other than the store's domains.
+        progress : callable, optional
+            Called about once a second with the statistics so far (and ``pending``).
+
+        Returns
+        -------
+        SolveResult
+        """
+        with iv.quiet():  # numpy's warnings off once for the run, not at every operation
+            return _Run(self, initial, progress).run()
+
+
+def solve(store: ConstraintStore, *, initial=None, progress=None, **options) -> SolveResult:
+    """``Solver(store, SolverOptions(**options)).solve(initial=..., progress=...)``, in one call."""
+    return Solver(store, SolverOptions(**options)).solve(initial=initial, progress=progress)
+
+
+class _BoxStack:
+    """The boxes waiting to be processed, newest first (depth-first keeps it small)."""
+
+    def __init__(self, lo, hi):
+        self.lo, self.hi = [lo], [hi]
+        self.count = len(lo)
+
+    def push(self, lo, hi):
+        if len(lo):
+            self.lo.append(lo)
+            self.hi.append(hi)
+            self.count += len(lo)
+
+    def pop(self, take: int):
+        """Up to ``take`` of the newest boxes."""
+        parts_lo, parts_hi, got = [], [], 0
+        while self.lo and got < take:
+            blo, bhi = self.lo.pop(), self.hi.pop()
+            need = take - got
+            if len(blo) > need:
+                self.lo.append(blo[:-need])
+                self.hi.append(bhi[:-need])
+                blo, bhi = blo[-need:], bhi[-need:]
+            parts_lo.append(blo)
+            parts_hi.append(bhi)
+            got += len(blo)
+        self.count -= got
+        return np.concatenate(parts_lo), np.concatenate(parts_hi)
+
+    def boxes(self) -> list:
+        return [b for blo, bhi in zip(self.lo, self.hi) for b in zip(blo, bhi)]
+
+
+class _Run:
+    """One solve: the state of the loop, kept apart from the solver that can run again."""
+
+    def __init__(self, solver: Solver, initial, progress):
+        self.t0 = time.perf_counter()
+        self.store = store = solver.store
+        self.options = opts = solver.options
+        n = len(store.variables)
+        grouped = opts.grouped if opts.grouped is not None else n <= SHAVE_MAX_VARIABLES
+        self.prop = solver.propagator(grouped)
+        # a slowly converging fixpoint costs more than a bisection: cap each run
+        self.budget = PROPAGATION_BUDGET * max(len(self.prop.contractors), 1)
+        slices = opts.shave_slices
+        self.slices = (DEFAULT_SHAVE if n <= SHAVE_MAX_VARIABLES else 0) if slices is None else slices
+        self.shaving = CIDShaving(self.prop, self.slices, max_steps=self.budget) if self.slices else None
+        self.newton = solver.newton()
+        read = set()
+        for c in self.prop.contractors:
+            read.update(np.asarray(c.variables).tolist())
+        self.constrained = np.array(sorted(read), dtype=int)
+        # an unknown that no constraint reads is free: its whole range is solution,
+        # so it is never bisected and never held to epsilon
+        self.free = [j for j in range(n) if j not in read]
+        lo0, hi0 = initial if initial is not None else store.initial_box()
+        lo0, hi0 = np.asarray(lo0, dtype=float), np.asarray(hi0, dtype=float)
+        self.w0 = hi0 - lo0
+        self.stack = _BoxStack(lo0[None], hi0[None])
+        self.progress = progress
+        self.sol_lo, self.sol_hi, self.sol_cert = [], [], []
+        self.stats = {"boxes_processed": 0, "bisections": 0, "empty_boxes": 0, "solution_boxes": 0,
+                      "certified_boxes": 0, "seconds": 0.0}
+
+    def run(self) -> SolveResult:
+        stopped = self._branch_and_prune()
+        return self._finish(stopped)
+
+    def _limit_reached(self) -> Status | None:
+        opts = self.options
+        if opts.max_boxes is not None and self.stats["boxes_processed"] >= opts.max_boxes:
+            return Status.BOX_LIMIT
+        if opts.timeout is not None and time.perf_counter() - self.t0 >= opts.timeout:
+            return Status.TIME_LIMIT
+        return None
+
+    def _branch_and_prune(self) -> Status | None:
+        """The loop; returns why it stopped early, or None when every box was processed."""
+        opts, stats, stack = self.options, self.stats, self.stack
+        last_report = self.t0
+        while stack.count:
+            stopped = self._limit_reached()
+            if stopped is not None:
+                return stopped
+            take = opts.batch if opts.max_boxes is None else \
+                max(1, min(opts.batch, opts.max_boxes - stats["boxes_processed"]))
+            batch_lo, batch_hi = stack.pop(take)
+            try:
+                self._process(batch_lo.copy(), batch_hi.copy())
+            except KeyboardInterrupt:
+                # Ctrl-C: the batch in hand goes back, unprocessed; what is done is kept
+                # (a box may then be both a solution and unfinished: never lost)
+                stack.push(batch_lo, batch_hi)
+                stats["interrupted"] = True
+                return Status.INTERRUPTED
+            stats["boxes_processed"] += len(batch_lo)
+            now = time.perf_counter()
+            if self.progress is not None and now - last_report >= 1.0:
+                last_report = now
+                self.progress({**stats, "pending": stack.count, "solution_boxes": len(self.sol_lo),
+                               "seconds": now - self.t0})
+        return None
+
+    def _process(self, lo, hi) -> None:
+        """Contract a batch; keep its solution boxes, push the children of the others."""
+        opts, stats = self.options, self.stats
+        lo, hi, certified, jac = self._contract(lo, hi)
+        alive = ~np.any(lo > hi, axis=1) & ~np.any(np.isnan(lo) | np.isnan(hi), axis=1)
+        stats["empty_boxes"] += int((~alive).sum())
+        lo, hi, certified = lo[alive], hi[alive], certified[alive]
+        if jac is not None:
+            jac = (jac[0][alive], jac[1][alive])
+        if not len(lo):
+            return
+        small = np.all((hi - lo)[:, self.constrained] <= opts.epsilon, axis=1)
+        done = small | (not opts.bisect)
+        rest = ~done
+        children = None
+        if rest.any():
+            children = bisect(lo[rest], hi[rest], None if jac is None else (jac[0][rest], jac[1][rest]),
+                              opts.epsilon, self.free, self.w0)
+        # commit only once nothing can raise any more (an interrupt re-pushes the batch)
+        if done.any():
+            self.sol_lo.extend(lo[done])
+            self.sol_hi.extend(hi[done])
+            self.sol_cert.extend(certified[done])
+        if children is not None:
+            self.stack.push(*children)
+            stats["bisections"] += int(rest.sum())
+
+    def _contract(self, lo, hi):
+        """Propagate to a fixpoint (and shave), then interval Newton while it helps."""
+        B = lo.shape[0]
+        prop, budget, newton, eps = self.prop, self.budget, self.newton, self.options.epsilon
+        lo, hi = prop.run(lo, hi, max_steps=budget)
+        if self.shaving is not None:
+            alive = ~np.any(lo > hi, axis=1)
+            if alive.any():
+                lo[alive], hi[alive] = self.shaving.contract(lo[alive], hi[alive])
+        certified = np.zeros(B, dtype=bool)
+        if newton is None:
+            return lo, hi, certified, None
+        jac = None
+        for step in range(NEWTON_STEPS):
+            alive = ~np.any(lo > hi, axis=1)
+            if not alive.any():
+                break
+            idx = np.nonzero(alive)[0]
+            w_before = hi[idx] - lo[idx]
+            nlo, nhi, cert, j = newton.contract(lo[idx], hi[idx])
+            if jac is None:
+                jac = (np.zeros((B, newton.n, newton.n)), np.zeros((B, newton.n, newton.n)))
+            jac[0][idx], jac[1][idx] = j
+            lo[idx], hi[idx] = nlo, nhi
+            certified[idx] |= cert
+            w_after = nhi - nlo
+            # keep iterating where Newton still contracts a lot: on a certified box
+            # it converges quadratically, down to the rounding level (tight boxes
+            # whose midpoints close the loops to machine precision)
+            gain = np.any(w_after < 0.5 * w_before, axis=1)
+            active = gain & (cert | ~np.all(w_after <= eps, axis=1))
+            if not active.any():
+                break
+            if step == 0:  # re-run the propagator on the boxes Newton narrowed
+                lo, hi = prop.run(lo, hi, max_steps=budget)
+        return lo, hi, certified, jac
+
+    def _periodic(self):
+        """``(column, lo, hi)`` of every variable whose domain is one whole turn."""
+        return [(j, v.lo, v.hi) for j, v in enumerate(self.store.variables)
+                if v.periodic and abs((v.hi - v.lo) - 2 * np.pi) <= 1e-12 * (1 + abs(v.hi))]
+
+    def _finish(self, stopped: Status | None) -> SolveResult:
+        """Polish, cluster and certify the solution boxes; the result."""
+        stats = self.stats
+        sol_lo, sol_hi, sol_cert = self.sol_lo, self.sol_hi, self.sol_cert
+        periodic = self._periodic()
+        if sol_lo and self.options.bisect:
+            small = {i for g in group_boxes(sol_lo, sol_hi, periodic) if len(g) <= POLISH_CLUSTER for i in g}
+            sol_lo, sol_hi, sol_cert, dropped = polish(
+                self.prop, sol_lo, sol_hi, sol_cert, slices=max(self.slices, 1) * POLISH_SLICES_FACTOR,
+                candidates=small, max_steps=POLISH_BUDGET_FACTOR * self.budget)
+            stats["empty_boxes"] += dropped
+        clusters = make_clusters(sol_lo, sol_hi, sol_cert, self.newton, periodic)
+        unfinished = self.stack.boxes() if stopped is not None else []
+        stats["solution_boxes"] = len(sol_lo)
+        stats["certified_boxes"] = int(np.sum(sol_cert)) if sol_cert else 0
+        stats["seconds"] = round(time.perf_counter() - self.t0, 6)
+        if stopped is not None and unfinished:
+            status = stopped
+        elif clusters:
+            status = Status.SOLVED
+        else:
+            status = Status.INFEASIBLE
+        return SolveResult(status, self.store.names, clusters, unfinished, stats,
+                           self.options.bisect, self.options.epsilon)
