@@ -55,47 +55,37 @@ _minimum, _maximum, _fmin, _fmax = np.minimum, np.maximum, np.fmin, np.fmax
 _where = np.where
 
 
-class _Quiet:
-    """Silence the warnings of inf - inf, 0 · inf and 1/0, which the code handles.
+class quiet:
+    """numpy's floating-point warnings off (inf - inf, 0 · inf and 1/0, which the code handles).
 
-    Inside :func:`quiet` (a whole solve) the warnings are already off, and this
-    costs nothing; outside it enters its own ``np.errstate``.
+    Nested regions cost nothing: only the outermost enters ``np.errstate``, so a
+    whole solve or SLAM step enters it once and every operation inside is free.
+    Every interval operation, and other interval-like numpy code (the planar
+    contractor), runs inside one.
+
+    Examples
+    --------
+    >>> with quiet():
+    ...     float(np.float64(1.0) / 0.0)
+    inf
     """
 
     __slots__ = ("state",)
-    depth = 0  # how many quiet() regions are open
+    depth = 0  # how many regions are open
 
     def __enter__(self):
-        if _Quiet.depth:
+        if quiet.depth:
             self.state = None
-            return
-        self.state = np.errstate(invalid="ignore", divide="ignore", over="ignore")
-        self.state.__enter__()
-
-    def __exit__(self, *exc):
-        if self.state is not None:
-            self.state.__exit__(*exc)
-
-
-_quiet = _Quiet
-#: the same context for other modules that run interval-like numpy code (the
-#: planar contractor): free inside :func:`quiet`, its own ``np.errstate`` outside
-silenced = _Quiet
-
-
-class quiet:
-    """A region (a whole solve) where interval arithmetic runs with numpy's
-    floating-point warnings off, entered once instead of at every operation."""
-
-    def __enter__(self):
-        self.state = np.errstate(invalid="ignore", divide="ignore", over="ignore")
-        self.state.__enter__()
-        _Quiet.depth += 1
+        else:
+            self.state = np.errstate(invalid="ignore", divide="ignore", over="ignore")
+            self.state.__enter__()
+        quiet.depth += 1
         return self
 
     def __exit__(self, *exc):
-        _Quiet.depth -= 1
-        self.state.__exit__(*exc)
+        quiet.depth -= 1
+        if self.state is not None:
+            self.state.__exit__(*exc)
 
 
 def down(x):
@@ -170,7 +160,7 @@ def width(lo, hi):
 def midpoint(lo, hi):
     """A point inside every non-empty interval (also for unbounded ones)."""
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    with _quiet():
+    with quiet():
         m = 0.5 * lo + 0.5 * hi
         m = np.where(np.isneginf(lo) & np.isposinf(hi), 0.0, m)
         m = np.where(np.isneginf(lo) & np.isfinite(hi), hi - 1.0 - np.abs(hi), m)
@@ -222,13 +212,13 @@ def add(alo, ahi, blo, bhi):
 
     A NaN bound (``∞ - ∞``, only with an empty or infinite-point operand) becomes ±∞.
     """
-    with _quiet():
+    with quiet():
         return _add(alo, ahi, blo, bhi)
 
 
 def sub(alo, ahi, blo, bhi):
     """``[a] - [b] = [a_lo - b_hi, a_hi - b_lo]``, rounded outward."""
-    with _quiet():
+    with quiet():
         return _sub(alo, ahi, blo, bhi)
 
 
@@ -238,7 +228,7 @@ def mul(alo, ahi, blo, bhi):
     The convention ``0 · ∞ = 0`` holds: a NaN corner product is dropped (the other
     corner on its edge bounds it), and a result with no finite corner is the whole line.
     """
-    with _quiet():
+    with quiet():
         return _mul(alo, ahi, blo, bhi)
 
 
@@ -248,7 +238,7 @@ def scale(c: float, lo, hi):
     if c == 0.0:  # 0 · x = 0, also for x = ±inf
         z = np.zeros(np.broadcast(lo, hi).shape)
         return z, z.copy()
-    with _quiet():
+    with quiet():
         a, b = np.multiply(c, lo), np.multiply(c, hi)
     if c < 0:
         a, b = b, a
@@ -279,14 +269,14 @@ def div(alo, ahi, blo, bhi):
     one-sided limits ``a/0⁺ = ±∞``, ``a/0⁻ = ∓∞`` (a half-line when ``0 ∉ [a]``, and
     ``[0, 0]`` when ``[a] = [0, 0]``); where ``[b] = [0, 0]`` the set is empty.
     """
-    with _quiet():
+    with quiet():
         return _div(alo, ahi, blo, bhi)
 
 
 def sqr(lo, hi):
     """``[x]² = [min x², max x²]`` (0 when ``0 ∈ [x]``), rounded outward."""
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    with _quiet():
+    with quiet():
         # distance of [x] to 0, and the largest magnitude (both exact)
         d = _maximum(lo, 0.0) - _minimum(hi, 0.0)
         m = _maximum(-lo, hi)
@@ -306,7 +296,7 @@ def pow_int(lo, hi, n: int):
     if n == 2:
         return sqr(lo, hi)
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    with _quiet():
+    with quiet():
         if n % 2:  # odd: increasing
             return _down_k(np.power(lo, n)), _up_k(np.power(hi, n))
         d = _maximum(lo, 0.0) - _minimum(hi, 0.0)
@@ -317,7 +307,7 @@ def pow_int(lo, hi, n: int):
 def sqrt(lo, hi):
     """``√[x]`` over ``[x] ∩ [0, ∞)``; empty where ``x_hi < 0``."""
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    with _quiet():
+    with quiet():
         a, b = np.sqrt(_maximum(lo, 0.0)), np.sqrt(hi)
     rlo = _maximum(down(a), 0.0)
     rhi = up(b)
@@ -327,7 +317,7 @@ def sqrt(lo, hi):
 
 def exp(lo, hi):
     """``exp[x]`` (increasing), with the margin :data:`TRANS_ULPS`."""
-    with _quiet():
+    with quiet():
         a, b = np.exp(lo), np.exp(hi)
         return _maximum(_down_k(a), 0.0), _up_k(b)
 
@@ -335,7 +325,7 @@ def exp(lo, hi):
 def log(lo, hi):
     """``log[x]`` over ``[x] ∩ (0, ∞)``; empty where ``x_hi <= 0``."""
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    with _quiet():
+    with quiet():
         a = np.log(_maximum(lo, 0.0))  # log 0 = -inf
         b = np.log(hi)
         rlo, rhi = _down_k(a), _up_k(b)
@@ -346,7 +336,7 @@ def log(lo, hi):
 def abs_(lo, hi):
     """``|[x]|`` (exact)."""
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    with _quiet():  # (an empty [x] may overflow)
+    with quiet():  # (an empty [x] may overflow)
         return _maximum(lo, 0.0) - _minimum(hi, 0.0), _maximum(-lo, hi)
 
 
@@ -377,7 +367,7 @@ def _trig_round(a, b):
 def cos(lo, hi):
     """``cos[x]``: the endpoint values widened by the margin, and ±1 where the
     interval may hold a multiple of 2π (max) or an odd multiple of π (min)."""
-    with _quiet():
+    with quiet():
         rlo, rhi = _trig_round(np.cos(lo), np.cos(hi))
         # x/(2π) an integer: maximum; an integer + 1/2: minimum
         ulo, uhi = np.multiply(lo, _INV_TWO_PI), np.multiply(hi, _INV_TWO_PI)
@@ -390,7 +380,7 @@ def cos(lo, hi):
 
 def sin(lo, hi):
     """``sin[x]``: as :func:`cos`, with maxima at ``π/2 + 2kπ`` and minima at ``-π/2 + 2kπ``."""
-    with _quiet():
+    with quiet():
         rlo, rhi = _trig_round(np.sin(lo), np.sin(hi))
         ulo, uhi = np.multiply(lo, _INV_TWO_PI), np.multiply(hi, _INV_TWO_PI)
         has_max = _may_hold(ulo, uhi, 0.25)
@@ -408,7 +398,7 @@ def _tan_pole(lo, hi):
 def tan(lo, hi):
     """``tan[x]``: the whole line where ``[x]`` may hold a pole ``π/2 + kπ``,
     else the (increasing) endpoint values with the margin."""
-    with _quiet():
+    with quiet():
         a, b = np.tan(lo), np.tan(hi)
         pole = _tan_pole(lo, hi)
         return _where(pole, -INF, _down_k(a) - TRIG_ABS), _where(pole, INF, _up_k(b) + TRIG_ABS)
@@ -419,7 +409,7 @@ def tan(lo, hi):
 
 def bwd_add(zlo, zhi, xlo, xhi, ylo, yhi):
     """z = x + y: ``x ← x ∩ (z - y)``, ``y ← y ∩ (z - x)``."""
-    with _quiet():
+    with quiet():
         a, b = _sub(zlo, zhi, ylo, yhi)
         nxlo, nxhi = _maximum(xlo, a), _minimum(xhi, b)
         a, b = _sub(zlo, zhi, nxlo, nxhi)
@@ -428,7 +418,7 @@ def bwd_add(zlo, zhi, xlo, xhi, ylo, yhi):
 
 def bwd_sub(zlo, zhi, xlo, xhi, ylo, yhi):
     """z = x - y: ``x ← x ∩ (z + y)``, ``y ← y ∩ (x - z)``."""
-    with _quiet():
+    with quiet():
         a, b = _add(zlo, zhi, ylo, yhi)
         nxlo, nxhi = _maximum(xlo, a), _minimum(xhi, b)
         a, b = _sub(nxlo, nxhi, zlo, zhi)
@@ -455,7 +445,7 @@ def _rel_div(zlo, zhi, ylo, yhi):
 
 def bwd_mul(zlo, zhi, xlo, xhi, ylo, yhi):
     """z = x·y: ``x ← x ∩ z/y``, ``y ← y ∩ z/x`` (relational division)."""
-    with _quiet():
+    with quiet():
         qlo, qhi = _rel_div(zlo, zhi, ylo, yhi)
         nxlo, nxhi = _maximum(xlo, qlo), _minimum(xhi, qhi)
         qlo, qhi = _rel_div(zlo, zhi, nxlo, nxhi)
@@ -467,7 +457,7 @@ def bwd_scale(c: float, zlo, zhi, xlo, xhi):
     c = float(c)
     if c == 0:
         return xlo, xhi
-    with _quiet():
+    with quiet():
         a, b = np.divide(zlo, c), np.divide(zhi, c)
     if c < 0:
         a, b = b, a
@@ -476,7 +466,7 @@ def bwd_scale(c: float, zlo, zhi, xlo, xhi):
 
 def bwd_div(zlo, zhi, xlo, xhi, ylo, yhi):
     """z = x/y: ``x ← x ∩ z·y``, ``y ← y ∩ x/z`` (relational)."""
-    with _quiet():
+    with quiet():
         a, b = _mul(zlo, zhi, ylo, yhi)
         nxlo, nxhi = _maximum(xlo, a), _minimum(xhi, b)
         qlo, qhi = _rel_div(nxlo, nxhi, zlo, zhi)
@@ -491,7 +481,7 @@ def bwd_neg(zlo, zhi, xlo, xhi):
 def _root_hull_even(zlo, zhi, xlo, xhi, n):
     """x ∩ {x | x^n ∈ [z]} for even n: x ∈ ±[z_lo^(1/n), z_hi^(1/n)], hull of both sides."""
     zlo = np.maximum(zlo, 0.0)
-    with _quiet():
+    with quiet():
         if n == 2:
             rlo, rhi = np.sqrt(zlo), np.sqrt(zhi)
             rlo, rhi = np.maximum(down(rlo), 0.0), up(rhi)
@@ -541,7 +531,7 @@ def bwd_pow_int(zlo, zhi, xlo, xhi, n: int):
         return intersect(xlo, xhi, zlo, zhi)
     if n % 2 == 0:
         return _root_hull_even(zlo, zhi, xlo, xhi, n)
-    with _quiet():
+    with quiet():
         return intersect(xlo, xhi, _root_down(zlo, n), _root_up(zhi, n))
 
 
@@ -641,20 +631,20 @@ def bwd_cos(zlo, zhi, xlo, xhi):
     Where ``[x]`` is too wide (about 3π, or unbounded) it is left as it is.
     The shift by ``2kπ`` is done in interval arithmetic, so it never loses a point.
     """
-    with _quiet():
+    with quiet():
         return _bwd_cos_shifted(zlo, zhi, xlo, xhi, 0.0, 0.0)
 
 
 def bwd_sin(zlo, zhi, xlo, xhi):
     """z = sin x = cos(x - π/2): as :func:`bwd_cos`, on ``x - π/2`` (in interval arithmetic)."""
-    with _quiet():
+    with quiet():
         return _bwd_cos_shifted(zlo, zhi, xlo, xhi, HALF_PI[0], HALF_PI[1])
 
 
 def bwd_tan(zlo, zhi, xlo, xhi):
     """z = tan x: on a branch free of poles, ``x ← x ∩ (atan[z] + kπ)``."""
     xlo, xhi, zlo, zhi = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (xlo, xhi, zlo, zhi)))
-    with _quiet():
+    with quiet():
         pole = _tan_pole(xlo, xhi)
         k = np.round(np.where(pole, 0.0, 0.5 * (xlo + xhi)) / PI[0])
         alo = _down_k(np.arctan(zlo)) - TRIG_ABS

@@ -70,9 +70,6 @@ PI_LO, PI_HI = iv.PI
 _CODE = {"Tx": 0, "Ty": 1, "Rz": 2}
 
 
-_q = iv.silenced  # warnings off (free inside a solve's or a SLAM step's iv.quiet())
-
-
 # -- angle helpers ------------------------------------------------------------------
 
 def _may_hold(lo, hi, offset):
@@ -80,7 +77,7 @@ def _may_hold(lo, hi, offset):
 
     ``offset`` is a float array known to a few ulps; any doubt answers True.
     """
-    with _q():
+    with iv.quiet():
         k = np.ceil((lo - offset) / TWO_PI_HI - 1e-9)
         point = offset + k * TWO_PI_LO
         point = np.minimum(point, offset + k * TWO_PI_HI)
@@ -105,9 +102,9 @@ def intersect_mod_2pi(vlo, vhi, tlo, thi):
     (the pieces would be many); an empty result has ``lo > hi``.
     """
     vlo, vhi, tlo, thi = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (vlo, vhi, tlo, thi)))
-    with _q():
+    with iv.quiet():
         k0 = np.round((0.5 * (vlo + vhi) - 0.5 * (tlo + thi)) / (2 * np.pi))
-    with _q():
+    with iv.quiet():
         ok = np.isfinite(k0) & ((thi - tlo) < 2 * np.pi) & ((vhi - vlo) + (thi - tlo) < 4 * np.pi)
     k0 = np.where(ok, k0, 0.0)
     rlo = np.full(vlo.shape, np.inf)
@@ -140,7 +137,7 @@ def mcos_nsin(mlo, mhi, nlo, nhi, tlo, thi):
         *(np.asarray(a, dtype=float) for a in (mlo, mhi, nlo, nhi, tlo, thi)))
     m = np.stack([mlo, mlo, mhi, mhi])
     n = np.stack([nlo, nhi, nlo, nhi])
-    with _q():
+    with iv.quiet():
         ca, sa, cb, sb = np.cos(tlo), np.sin(tlo), np.cos(thi), np.sin(thi)
         fa = m * ca + n * sa
         fb = m * cb + n * sb
@@ -172,7 +169,7 @@ def arg_box(xlo, xhi, ylo, yhi):
     widened by ``1e-14`` rad. Returns ``(lo, hi, known)``; where ``known`` is
     False (the box may hold the origin) ``lo, hi`` are meaningless.
     """
-    with _q():
+    with iv.quiet():
         cx, cy = 0.5 * (xlo + xhi), 0.5 * (ylo + yhi)
         c = np.arctan2(cy, cx)
         lo = np.full(np.shape(c), np.inf)
@@ -196,7 +193,7 @@ def _cumsum_out(lo, hi):
     ``2k·EPS·Σ|x_i|`` (plus a tiny absolute term) is subtracted/added.
     """
     z = np.zeros((1,) + lo.shape[1:])
-    with _q():
+    with iv.quiet():
         slo = np.cumsum(np.concatenate([z, lo]), axis=0)
         shi = np.cumsum(np.concatenate([z, hi]), axis=0)
         k = np.arange(lo.shape[0] + 1, dtype=float).reshape((-1,) + (1,) * (lo.ndim - 1))
@@ -533,7 +530,7 @@ class PlanarLoop:
                 lo[bad, self.variables[0] if len(self.variables) else 0] = np.inf
                 hi[bad, self.variables[0] if len(self.variables) else 0] = -np.inf
             new_w = hi[:, self.variables] - lo[:, self.variables]
-            with _q():
+            with iv.quiet():
                 shrunk = new_w < old_w * (1.0 - LOCAL_RATIO)
             if not shrunk[~np.any(lo > hi, axis=1)].any():
                 break
