@@ -7,7 +7,7 @@ import pytest
 
 from cuik.core.errors import ModelError
 from cuik.app.loading import load_model
-from mech_helpers import MODELS
+from tests.helpers.mechanisms import MODELS
 
 FOUR_BAR = (MODELS / "linkages/four-bar.toml").read_text()
 

@@ -2,8 +2,8 @@
 
 import json
 
-import mech_reference as ref
-from mech_helpers import MODELS, in_cluster
+from tests.helpers import mechanism_reference as ref
+from tests.helpers.mechanisms import MODELS, in_cluster
 
 
 def test_solve_json_four_bar(capsys):

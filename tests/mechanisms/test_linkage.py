@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-import mech_reference as ref
-from mech_helpers import check_modes, midpoint, solved
+from tests.helpers import mechanism_reference as ref
+from tests.helpers.mechanisms import check_modes, midpoint, solved
 
 B = 0.8824
 RPR_BASE = [(0.0, 0.0), (15.91, 0.0), (0.0, 10.0)]

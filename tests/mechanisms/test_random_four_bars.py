@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from cuik.app.loading import load_model
 from cuik import Status, solve
 
-import mech_reference as ref
+from tests.helpers import mechanism_reference as ref
 
 TEMPLATE = '''kind = "linkage"
 name = "random-four-bar"

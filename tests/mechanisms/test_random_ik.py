@@ -14,8 +14,8 @@ from hypothesis import strategies as st
 from cuik.app.loading import load_model
 from cuik import solve
 
-import mech_reference as ref
-from mech_helpers import MODELS
+from tests.helpers import mechanism_reference as ref
+from tests.helpers.mechanisms import MODELS
 
 angles = st.floats(-2.8, 2.8).map(lambda v: round(v, 3))
 

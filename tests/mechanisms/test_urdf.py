@@ -4,8 +4,8 @@ import tomllib
 
 import numpy as np
 
-import mech_reference as ref
-from mech_helpers import MODELS, check_modes, midpoint, solved
+from tests.helpers import mechanism_reference as ref
+from tests.helpers.mechanisms import MODELS, check_modes, midpoint, solved
 
 
 def test_planar_3r_ik_two_solutions():

@@ -6,6 +6,7 @@ from pathlib import Path
 from cuik.__main__ import main
 from slam.scenario import read_scenario
 from slam.simulate import lobby
+from tests.helpers import MODELS
 
 
 def test_simulate_writes_the_preset_with_truth(tmp_path):
@@ -104,7 +105,7 @@ def test_ctrl_c_reports_the_steps_done(monkeypatch, capsys):
         return real(self, step, noise)
 
     monkeypatch.setattr(SlamSession, "add_step", interrupted)
-    scenario = Path(__file__).resolve().parents[2] / "models" / "slam" / "lobby.toml"
+    scenario = MODELS / "slam" / "lobby.toml"
     code = main(["slam", str(scenario), "--json"])
     doc = json.loads(capsys.readouterr().out)
     assert code == 3 and doc["steps"] == 3 and doc["stats"]["complete"] is False

@@ -4,7 +4,7 @@ import pytest
 
 from cuik.app.cli import main
 
-from conftest import MODELS
+from tests.helpers import MODELS
 
 pytest.importorskip("matplotlib")
 

@@ -33,9 +33,8 @@ from pathlib import Path
 import pytest
 
 from cuik.app.cli import main
+from tests.helpers import MODELS
 
-ROOT = Path(__file__).resolve().parents[1]
-MODELS = ROOT / "models"
 N = int(os.environ.get("CUIK_FUZZ_N", "30"))
 
 # -- a tiny TOML writer (inline tables only, enough for any parsed document) ----------

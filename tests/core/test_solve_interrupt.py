@@ -7,7 +7,7 @@ import numpy as np
 import cuik.core.solver as S
 from cuik.app.loading import load_model
 
-from conftest import MODELS
+from tests.helpers import MODELS
 
 
 def test_interrupt_keeps_every_root(monkeypatch):

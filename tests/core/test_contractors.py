@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from cuik.core.hc4 import HC4Contractor
 from cuik.core.newton import Krawczyk
-from strategies import expressions
+from tests.helpers.strategies import expressions
 
 x, y = sp.symbols("x y", real=True)  # as the store makes them
 SYMS = [x, y]

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from mpmath import mp, mpf
 
 from cuik.core.tape import Tape, enclose_number
-from strategies import expressions
+from tests.helpers.strategies import expressions
 
 x, y = sp.symbols("x y", real=True)  # as the store makes them
 SYMS = [x, y]

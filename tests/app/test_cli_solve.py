@@ -9,7 +9,7 @@ import pytest
 
 from cuik.app.cli import main
 
-from conftest import MODELS, in_some_box
+from tests.helpers import MODELS, in_some_box
 
 
 def run(argv, capsys):

@@ -3,15 +3,12 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
-
 import numpy as np
 
 from cuik.app.loading import load_model
 from cuik import solve
 
-ROOT = Path(__file__).resolve().parents[2]
-MODELS = ROOT / "models"
+from .paths import MODELS
 
 
 def solved(relpath: str, **overrides):

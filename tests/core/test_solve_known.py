@@ -10,7 +10,7 @@ from cuik.app.loading import load_model
 from cuik import Status, solve
 from cuik.app.exit_codes import exit_code
 
-from conftest import MODELS
+from tests.helpers import MODELS
 
 
 def _solve(name, **kw):
