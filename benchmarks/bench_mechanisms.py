@@ -11,8 +11,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from cuik.app.loading import load_model
 from cuik import solve
+from cuik.app.loading import load_model
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
 

@@ -4,18 +4,19 @@ Both readers (:mod:`mechanisms.linkage`, :mod:`mechanisms.urdf`) build a
 :class:`Mechanism`; it turns solution boxes back into joint values (``describe``),
 evaluates the loops and the frames at a configuration (forward kinematics in
 floats), and holds what the plots draw (the anchor points of every body).
+:mod:`mechanisms.model` wraps it into the application's model; this module
+imports neither that nor the drawings.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
 
-from cuik.kinematics import KinematicGraph, chain_transform, inverse, is_planar
 from cuik.core.store import ConstraintStore
+from cuik.kinematics import KinematicGraph, chain_transform, inverse, is_planar, wrap_angle
 
 
 @dataclass
@@ -116,32 +117,10 @@ class Mechanism:
             half = (np.asarray(cluster.hi) - np.asarray(cluster.lo)) / 2
             parts = []
             for j, m, h in zip(self.joints, mid, half):
-                v = wrap(m) if j.kind == "angle" else m
+                v = wrap_angle(m) if j.kind == "angle" else m
                 parts.append(f"{j.name} = {v:.9g} ± {h:.2g}")
             lines.append(f"solution {k} ({cluster.boxes} boxes, {flag}): " + ", ".join(parts))
         if not result.solutions:
             lines.append("no solution")
         return lines
 
-
-def wrap(angle: float) -> float:
-    """``angle`` modulo 2π, in ``(-π, π]``."""
-    a = math.remainder(float(angle), 2 * math.pi)
-    return math.pi if a == -math.pi else a
-
-
-def to_model(mech: Mechanism, kind: str, path, data: dict):
-    """The :class:`cuik.app.models.Model` of a mechanism read from ``path``: its store,
-    the file's ``[solve]`` options, solutions described by joint name, and plots."""
-    from pathlib import Path
-
-    from cuik.app.models import Model, solve_options
-
-    def draw(result, file):
-        from .plot import plot
-
-        plot(mech, result, file)
-
-    return Model(name=mech.name, kind=kind, path=Path(path), store=mech.store,
-                 solve_options=solve_options(data, file=Path(path)),
-                 describe=mech.describe, plot=draw, extra={"mechanism": mech})

@@ -1,10 +1,14 @@
-"""Drawings of a mechanism's solutions (matplotlib, imported only here).
+"""Drawings of a mechanism's solutions.
 
 - isolated solutions (assembly modes, inverse-kinematics solutions): one panel
   per solution, the mechanism drawn at the midpoint of its cluster; planar
   mechanisms in the plane, spatial ones in 3-D;
 - one degree of freedom left: the cover of the configuration curve, every
   solution box projected on the plane of the first two unknowns.
+
+matplotlib comes through :func:`cuik.app.plotting.pyplot` and the figure is
+written by :func:`cuik.app.plotting.save_figure` (a one-line input error naming
+the file when it cannot be written).
 """
 
 from __future__ import annotations
@@ -14,12 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
-from cuik.core.errors import CuikInputError
+from cuik.app.plotting import pyplot, save_figure
 
 from .mechanism import Mechanism
 
 
 def _draw_planar(ax, mech: Mechanism, x, title: str) -> None:
+    """Draw a planar mechanism at configuration ``x`` on the axes ``ax``: bodies, sliders, joints."""
     pts = mech.points(x)
     ground = mech.graph.root
     for body, p in pts.items():
@@ -36,7 +41,7 @@ def _draw_planar(ax, mech: Mechanism, x, title: str) -> None:
         v = (frames[b] @ np.append(pb, 1.0))[:2]
         ax.plot([u[0], v[0]], [u[1], v[1]], color="C1", lw=3, solid_capstyle="round")
     # joints: where two bodies meet
-    for body, p in pts.items():
+    for p in pts.values():
         ax.plot(p[:, 0], p[:, 1], "o", ms=4, mfc="white", mec="k")
     if ground in pts:
         g = pts[ground]
@@ -47,6 +52,7 @@ def _draw_planar(ax, mech: Mechanism, x, title: str) -> None:
 
 
 def _draw_spatial(ax, mech: Mechanism, x, title: str) -> None:
+    """Draw a spatial mechanism at configuration ``x`` on the 3-D axes ``ax``: one segment per link."""
     frames = mech.frames(x)
     graph = mech.fk_graph or mech.graph
     for e in graph.edges:
@@ -58,51 +64,68 @@ def _draw_spatial(ax, mech: Mechanism, x, title: str) -> None:
 
 
 def plot(mech: Mechanism, result, file: str | Path) -> None:
-    """Draw the solutions of ``result`` into ``file`` (``.png`` or ``.svg``)."""
-    import matplotlib
+    """Draw the solutions of ``result`` into ``file`` (``.png`` or ``.svg``).
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Rectangle
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism the solutions are configurations of.
+    result : SolveResult
+        What the solver returned for ``mech.store``.
+    file : str or Path
+        The picture to write.
 
-    sols = list(result.solutions)
+    Raises
+    ------
+    CuikInputError
+        When matplotlib is missing or the file cannot be written.
+    """
+    plt = pyplot()
     if mech.dof >= 1 and len(mech.joints) >= 2:
-        fig, ax = plt.subplots(figsize=(6, 5))
-        i, j = 0, 1
-        for k, c in enumerate(sols):
-            for lo, hi in (c.members or [(c.lo, c.hi)]):
-                ax.add_patch(Rectangle((lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j],
-                                       fc=f"C{k % 10}", ec=f"C{k % 10}", alpha=0.5, lw=0.5))
-        for lo, hi in result.unfinished:
-            ax.add_patch(Rectangle((lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j], fc="none", ec="red", lw=0.5))
-        a, b = mech.joints[i], mech.joints[j]
-        ax.set_xlim(max(a.lo, -10 * math.pi), min(a.hi, 10 * math.pi))
-        ax.set_ylim(max(b.lo, -10 * math.pi), min(b.hi, 10 * math.pi))
-        ax.set_xlabel(a.name)
-        ax.set_ylabel(b.name)
-        ax.set_title(f"{mech.name}: cover of the configuration curve "
-                     f"({sum(c.boxes for c in sols)} boxes)", fontsize=10)
+        fig = _curve_figure(plt, mech, result)
     else:
-        n = max(1, len(sols))
-        cols = min(n, 3)
-        rows = math.ceil(n / cols)
-        kw = {} if mech.planar else {"subplot_kw": {"projection": "3d"}}
-        fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3.8 * rows), squeeze=False, **kw)
-        for k, ax in enumerate(axes.ravel()):
-            if k >= len(sols):
-                ax.set_axis_off()
-                continue
-            c = sols[k]
-            x = (np.asarray(c.lo) + np.asarray(c.hi)) / 2
-            title = f"solution {k + 1}" + (" (certified)" if c.certified else "")
-            (_draw_planar if mech.planar else _draw_spatial)(ax, mech, x, title)
-        if not sols:
-            axes[0, 0].text(0.5, 0.5, "no solution", ha="center", va="center")
-        fig.suptitle(f"{mech.name}: {len(sols)} solution{'s' if len(sols) != 1 else ''}")
+        fig = _modes_figure(plt, mech, list(result.solutions))
     fig.tight_layout()
-    try:
-        fig.savefig(str(file))
-    except OSError as exc:  # a missing directory, no permission: bad input, not a bug
-        raise CuikInputError(f"--plot: cannot write the file: {exc.strerror or exc}", file=str(file)) from None
-    finally:
-        plt.close(fig)
+    save_figure(fig, file)
+
+
+def _curve_figure(plt, mech: Mechanism, result):
+    """The cover of a configuration curve: solution boxes on the plane of the first two unknowns."""
+    sols = list(result.solutions)
+    fig, ax = plt.subplots(figsize=(6, 5))
+    i, j = 0, 1
+    for k, c in enumerate(sols):
+        for lo, hi in (c.members or [(c.lo, c.hi)]):
+            ax.add_patch(plt.Rectangle((lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j],
+                                       fc=f"C{k % 10}", ec=f"C{k % 10}", alpha=0.5, lw=0.5))
+    for lo, hi in result.unfinished:
+        ax.add_patch(plt.Rectangle((lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j], fc="none", ec="red", lw=0.5))
+    a, b = mech.joints[i], mech.joints[j]
+    ax.set_xlim(max(a.lo, -10 * math.pi), min(a.hi, 10 * math.pi))
+    ax.set_ylim(max(b.lo, -10 * math.pi), min(b.hi, 10 * math.pi))
+    ax.set_xlabel(a.name)
+    ax.set_ylabel(b.name)
+    ax.set_title(f"{mech.name}: cover of the configuration curve "
+                 f"({sum(c.boxes for c in sols)} boxes)", fontsize=10)
+    return fig
+
+
+def _modes_figure(plt, mech: Mechanism, sols: list):
+    """One panel per isolated solution, the mechanism drawn at the midpoint of its cluster."""
+    n = max(1, len(sols))
+    cols = min(n, 3)
+    rows = math.ceil(n / cols)
+    kw = {} if mech.planar else {"subplot_kw": {"projection": "3d"}}
+    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3.8 * rows), squeeze=False, **kw)
+    for k, ax in enumerate(axes.ravel()):
+        if k >= len(sols):
+            ax.set_axis_off()
+            continue
+        c = sols[k]
+        x = (np.asarray(c.lo) + np.asarray(c.hi)) / 2
+        title = f"solution {k + 1}" + (" (certified)" if c.certified else "")
+        (_draw_planar if mech.planar else _draw_spatial)(ax, mech, x, title)
+    if not sols:
+        axes[0, 0].text(0.5, 0.5, "no solution", ha="center", va="center")
+    fig.suptitle(f"{mech.name}: {len(sols)} solution{'s' if len(sols) != 1 else ''}")
+    return fig

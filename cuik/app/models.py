@@ -1,9 +1,9 @@
 """Reading model files: TOML, dispatched on the top-level ``kind``.
 
 A front end registers a loader ``load(path, data) -> Model`` for its kinds in the
-:mod:`~cuik.app.registry`; :func:`cuik.app.loading.load_model` dispatches on the kind. Every error a model file can cause is a
-:class:`~cuik.core.errors.ModelError` naming the file and field; the field
-helpers below say so in one line.
+:mod:`~cuik.app.registry`; :func:`cuik.app.loading.load_model` dispatches on the
+kind. Every error a model file can cause is a :class:`~cuik.core.errors.ModelError`
+naming the file and field; the field helpers below say so in one line.
 """
 
 from __future__ import annotations

@@ -6,10 +6,11 @@ matplotlib is missing); :func:`check_image_path` refuses a path that cannot take
 a picture before any work is done; :func:`save_figure` writes and closes a figure.
 The front ends draw through these.
 
-:func:`plot_boxes` draws the solution boxes of any model: every solution box is projected on planes of two unknowns: the first two for
-systems of up to two unknowns, and every pair of the first four otherwise (one
-panel per pair). Certified clusters are drawn in blue, the others in orange, the
-unfinished boxes grey; the initial box frames each panel.
+:func:`plot_boxes` draws the solution boxes of any model: every solution box is
+projected on planes of two unknowns: the first two for systems of up to two
+unknowns, and every pair of the first four otherwise (one panel per pair).
+Certified clusters are drawn in blue, the others in orange, the unfinished boxes
+grey; the initial box frames each panel.
 """
 
 from __future__ import annotations
@@ -83,7 +84,7 @@ def plot_boxes(store, result, file: str | Path, title: str = "") -> None:
     rows = int(np.ceil(len(pairs) / cols))
     fig, axes = plt.subplots(rows, cols, figsize=(max(4.2 * cols, 6.5), 4.0 * rows + 0.4), squeeze=False)
     for ax, (i, j) in zip(axes.ravel(), pairs):
-        def rect(lo, hi, **kw):
+        def rect(lo, hi, ax=ax, i=i, j=j, **kw):
             y0, y1 = (lo[j], hi[j]) if i != j else (0.0, 1.0)
             ax.add_patch(plt.Rectangle((lo[i], y0), max(hi[i] - lo[i], 0.0), max(y1 - y0, 0.0), **kw))
 

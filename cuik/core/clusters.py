@@ -64,7 +64,7 @@ def periodic_hull(intervals, dlo, dhi):
         else:
             segs.append([a, b])
     best, arc = segs[0][0] + period - segs[-1][1], (segs[0][0], segs[-1][1])  # the wrap gap
-    for (a0, b0), (a1, b1) in zip(segs, segs[1:]):
+    for (_, b0), (a1, _) in zip(segs, segs[1:]):
         if a1 - b0 > best:
             best, arc = a1 - b0, (a1, float(iv.up(b0 + iv.TWO_PI[1] * period / (2 * np.pi))))
     if best <= 0:

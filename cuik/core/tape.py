@@ -34,6 +34,10 @@ BINARY = ("add", "sub", "mul", "div")
 PARTIAL = frozenset({"sqrt", "log", "div", "pow"})
 
 
+#: the sympy functions of one argument the tape knows, by instruction name
+_FUNCTIONS = {sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.exp: "exp", sp.log: "log", sp.Abs: "abs"}
+
+
 def enclose_number(value: sp.Expr) -> tuple[float, float]:
     """A float interval holding the exact real ``value`` (a sympy number or constant).
 
@@ -134,77 +138,82 @@ class Tape:
         return slot
 
     def _compile(self, e: sp.Expr) -> int:
+        """Emit the instructions of the node ``e`` (its arguments through :meth:`_emit`)."""
         if e.is_Number or e.is_NumberSymbol:
             return self._const(e)
         if e.is_Add:
-            coeff, terms = e.as_coeff_add()
-            slot = None
-            for t in terms:
-                c, rest = t.as_coeff_Mul()
-                negative = c.is_Number and c < 0
-                s = self._emit(-t if negative else t)
-                if slot is None:
-                    slot = self._new("neg", (s,)) if negative else s
-                else:
-                    slot = self._new("sub" if negative else "add", (slot, s))
-            if coeff != 0:
-                slot = self._new("add", (slot, self._const(coeff)))
-            return slot
+            return self._compile_add(e)
         if e.is_Mul:
-            coeff, factors = e.as_coeff_mul()
-            num, den = [], []
-            for f in factors:
-                if f.is_Pow and f.exp.is_Number and f.exp < 0:
-                    den.append(f.base ** (-f.exp))
-                else:
-                    num.append(f)
-            slot = None
-            for f in num:
-                s = self._emit(f)
-                slot = s if slot is None else self._new("mul", (slot, s))
-            if den:
-                d = None
-                for f in den:
-                    s = self._emit(f)
-                    d = s if d is None else self._new("mul", (d, s))
-                if slot is None:
-                    slot = self._const(sp.Integer(1))
-                slot = self._new("div", (slot, d))
-            if coeff != 1:
-                lo, hi = enclose_number(coeff)
-                if lo == hi:
-                    slot = self._new("scale", (slot,), lo)
-                else:
-                    slot = self._new("mul", (slot, self._const(coeff)))
-            return slot
+            return self._compile_mul(e)
         if e.is_Pow:
-            base, ex = e.args
-            b = self._emit(base)
-            if ex.is_Integer:
-                n = int(ex)
-                if n == 2:
-                    return self._new("sqr", (b,))
-                return self._new("pow", (b,), n)
-            if ex == sp.Rational(1, 2):
-                return self._new("sqrt", (b,))
-            if ex == sp.Rational(-1, 2):
-                return self._new("div", (self._const(sp.Integer(1)), self._new("sqrt", (b,))))
-            # general power b^e = exp(e · log b), defined for b > 0 (emitted as
-            # instructions: sympy would fold exp(e log b) straight back into b^e)
-            logb = self._new("log", (b,))
-            lo, hi = enclose_number(ex) if ex.is_Number else (None, None)
-            if lo is not None and lo == hi:
-                prod = self._new("scale", (logb,), lo)
-            else:
-                prod = self._new("mul", (logb, self._emit(ex)))
-            return self._new("exp", (prod,))
-        name = {sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.exp: "exp",
-                sp.log: "log", sp.Abs: "abs"}.get(e.func)
+            return self._compile_pow(e)
+        name = _FUNCTIONS.get(e.func)
         if name is not None and len(e.args) == 1:
             return self._new(name, (self._emit(e.args[0]),))
-        if e.func is sp.exp:
-            return self._new("exp", (self._emit(e.args[0]),))
         raise ValueError(f"cannot compile {e!r} ({e.func.__name__}) into interval operations")
+
+    def _compile_add(self, e: sp.Expr) -> int:
+        """``c + Σ ±t``: a chain of ``add``/``sub``, negative terms subtracted, not negated."""
+        coeff, terms = e.as_coeff_add()
+        slot = None
+        for t in terms:
+            c, _ = t.as_coeff_Mul()
+            negative = c.is_Number and c < 0
+            s = self._emit(-t if negative else t)
+            if slot is None:
+                slot = self._new("neg", (s,)) if negative else s
+            else:
+                slot = self._new("sub" if negative else "add", (slot, s))
+        if coeff != 0:
+            slot = self._new("add", (slot, self._const(coeff)))
+        return slot
+
+    def _product(self, factors) -> int | None:
+        """A chain of ``mul`` over the factors (None for no factor)."""
+        slot = None
+        for f in factors:
+            s = self._emit(f)
+            slot = s if slot is None else self._new("mul", (slot, s))
+        return slot
+
+    def _compile_mul(self, e: sp.Expr) -> int:
+        """``c · Π num / Π den``: one division by the product of the negative powers,
+        and the coefficient as an exact ``scale`` when it is a double."""
+        coeff, factors = e.as_coeff_mul()
+        num = [f for f in factors if not (f.is_Pow and f.exp.is_Number and f.exp < 0)]
+        den = [f.base ** (-f.exp) for f in factors if f.is_Pow and f.exp.is_Number and f.exp < 0]
+        slot = self._product(num)
+        if den:
+            if slot is None:
+                slot = self._const(sp.Integer(1))
+            slot = self._new("div", (slot, self._product(den)))
+        if coeff != 1:
+            lo, hi = enclose_number(coeff)
+            if lo == hi:
+                slot = self._new("scale", (slot,), lo)
+            else:
+                slot = self._new("mul", (slot, self._const(coeff)))
+        return slot
+
+    def _compile_pow(self, e: sp.Expr) -> int:
+        """``b^n`` (``sqr`` for n = 2), ``sqrt`` for ±1/2, else ``exp(e · log b)`` (b > 0)."""
+        base, ex = e.args
+        b = self._emit(base)
+        if ex.is_Integer:
+            n = int(ex)
+            return self._new("sqr", (b,)) if n == 2 else self._new("pow", (b,), n)
+        if ex == sp.Rational(1, 2):
+            return self._new("sqrt", (b,))
+        if ex == sp.Rational(-1, 2):
+            return self._new("div", (self._const(sp.Integer(1)), self._new("sqrt", (b,))))
+        # emitted as instructions: sympy would fold exp(e log b) straight back into b^e
+        logb = self._new("log", (b,))
+        lo, hi = enclose_number(ex) if ex.is_Number else (None, None)
+        if lo is not None and lo == hi:
+            prod = self._new("scale", (logb,), lo)
+        else:
+            prod = self._new("mul", (logb, self._emit(ex)))
+        return self._new("exp", (prod,))
 
     # -- evaluation ------------------------------------------------------------
     def forward(self, lo: np.ndarray, hi: np.ndarray):

@@ -22,6 +22,7 @@ from cuik.core.store import ConstraintStore
 from .links import Elementary, Link, inverse
 from .loops import loop_equations
 
+
 @dataclass
 class Cycle:
     """One cycle of the basis: the edges around it, each with its direction.
@@ -250,7 +251,7 @@ def add_loops(store: ConstraintStore, graph: KinematicGraph,
     """
     symbols = {v.name: v.symbol for v in store.variables}
     added = []
-    for k, cycle in enumerate(graph.cycles if cycles is None else cycles):
+    for cycle in graph.cycles if cycles is None else cycles:
         chain = cycle.chain(graph)
         closing = graph.edges[cycle.closing_edge].name
         for label, expr, primary in loop_equations(chain, symbols):

@@ -13,8 +13,8 @@ from typing import Sequence
 import numpy as np
 import sympy as sp
 
-from .links import (Elementary, Link, chain_matrix, inverse, is_planar,
-                    planar_closure)
+from .links import Elementary, Link, chain_matrix, inverse, is_planar, planar_closure
+
 
 def _half_cost(chain: Sequence[Elementary], planar: bool) -> tuple[int, int]:
     """(variables in the translation part, occurrences of variables there) of a forward chain.

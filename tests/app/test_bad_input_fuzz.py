@@ -169,7 +169,6 @@ def urdf_variants(text: str, rng: random.Random, n: int) -> list[tuple[str, str]
     ]
     out = [(d, t) for d, t in fixed if t is not None]
     root = ET.fromstring(text)
-    joints = root.findall("joint")
     for _ in range(n):
         r = copy.deepcopy(root)
         js = r.findall("joint")
@@ -214,7 +213,8 @@ def urdf_variants(text: str, rng: random.Random, n: int) -> list[tuple[str, str]
             o = j.find("origin")
             if o is None:
                 o = ET.SubElement(j, "origin")
-            o.set(rng.choice(["xyz", "rpy"]), rng.choice(["1 2", "nan nan nan", "inf 0 0", "x y z", "1e308 1e308 1e308"]))
+            o.set(rng.choice(["xyz", "rpy"]),
+                  rng.choice(["1 2", "nan nan nan", "inf 0 0", "x y z", "1e308 1e308 1e308"]))
         elif op == "drop_elem":
             sub = list(j)
             if sub:

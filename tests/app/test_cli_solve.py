@@ -8,7 +8,6 @@ import sys
 import pytest
 
 from cuik.app.cli import main
-
 from tests.helpers import MODELS, in_some_box
 
 

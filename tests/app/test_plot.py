@@ -3,7 +3,6 @@
 import pytest
 
 from cuik.app.cli import main
-
 from tests.helpers import MODELS
 
 pytest.importorskip("matplotlib")

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import sympy as sp
 
-from cuik.core.interval import PI
 from cuik import solve
 from cuik.core.clusters import periodic_hull
+from cuik.core.interval import PI
 from cuik.core.store import ConstraintStore
 
 

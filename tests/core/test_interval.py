@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
-from mpmath import iv as mpi, mp, mpf
+from mpmath import iv as mpi
+from mpmath import mp, mpf
 
 from cuik.core import interval as iv
-
 
 
 @pytest.fixture(scope="module", autouse=True)

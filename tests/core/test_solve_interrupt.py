@@ -6,7 +6,6 @@ import numpy as np
 
 import cuik.core.solver as S
 from cuik.app.loading import load_model
-
 from tests.helpers import MODELS
 
 

@@ -6,10 +6,9 @@ import math
 import numpy as np
 import sympy as sp
 
-from cuik.app.loading import load_model
 from cuik import Status, solve
 from cuik.app.exit_codes import exit_code
-
+from cuik.app.loading import load_model
 from tests.helpers import MODELS
 
 

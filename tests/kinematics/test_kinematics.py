@@ -5,9 +5,19 @@ import math
 import numpy as np
 import sympy as sp
 
-from cuik.kinematics import (Elementary, KinematicGraph, add_loops, chain_matrix, chain_transform,
-                             is_planar, link, loop_equations, planar_closure, split_loop)
 from cuik.core.store import ConstraintStore
+from cuik.kinematics import (
+    Elementary,
+    KinematicGraph,
+    add_loops,
+    chain_matrix,
+    chain_transform,
+    is_planar,
+    link,
+    loop_equations,
+    planar_closure,
+    split_loop,
+)
 
 KINDS = ["Tx", "Ty", "Tz", "Rx", "Ry", "Rz"]
 
