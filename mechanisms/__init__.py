@@ -6,6 +6,13 @@ Each reader turns a model file into a kinematic graph
 
 - :mod:`mechanisms.linkage` reads ``kind = "linkage"``;
 - :mod:`mechanisms.urdf` reads ``kind = "urdf"`` (with yourdfpy);
-- :mod:`mechanisms.mechanism` maps solutions back to joint values;
-- :mod:`mechanisms.plot` draws assembly modes and configuration curves.
+- :mod:`mechanisms.mechanism` holds what both build, a
+  :class:`~mechanisms.mechanism.Mechanism`, and maps solutions back to joint values;
+- :mod:`mechanisms.plot` draws assembly modes and configuration curves;
+- :mod:`mechanisms.model` wraps a mechanism into a :class:`cuik.app.models.Model`
+  (its store, described and drawn in joint terms);
+- :mod:`mechanisms.frontend` registers the two kinds with the application.
+
+Imports run one way: ``linkage``, ``urdf`` -> ``model`` -> ``plot`` ->
+``mechanism``.
 """

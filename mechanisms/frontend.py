@@ -7,12 +7,14 @@ from cuik.app.registry import ModelKind, Registry
 
 
 def _load_linkage(path, data):
+    """:func:`mechanisms.linkage.load`, imported when a linkage is first read."""
     from .linkage import load
 
     return load(path, data)
 
 
 def _load_urdf(path, data):
+    """:func:`mechanisms.urdf.load`, imported when an URDF model is first read."""
     from .urdf import load
 
     return load(path, data)

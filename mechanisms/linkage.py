@@ -20,22 +20,19 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
-from cuik.core.errors import ModelError
-from cuik.core.interval import PI
-from cuik.kinematics import KinematicGraph, add_loops, link
 from cuik.app.models import Model, check_fields, interval, number, short, vector
+from cuik.core.errors import ModelError
 from cuik.core.store import ConstraintStore
+from cuik.kinematics import FULL_CIRCLE, KinematicGraph, Link, add_loops, link
 
-from .mechanism import Joint, Mechanism, to_model
+from .mechanism import Joint, Mechanism
+from .model import to_model
 
 TOP_FIELDS = {"kind", "name", "ground", "bodies", "joints", "solve", "description"}
 JOINT_FIELDS = {
     "revolute": {"name", "type", "bodies", "points", "angle", "range"},
     "prismatic": {"name", "type", "bodies", "points", "axis", "angle", "range", "offset"},
 }
-#: the default range of an unknown angle: [-π, π] rounded outward, so that a
-#: configuration at exactly ±π (outside [-3.141592653589793, 3.141592653589793]) is kept
-FULL_CIRCLE = (-PI[1], PI[1])
 
 
 def load(path: Path, data: dict[str, Any]) -> Model:
@@ -51,104 +48,191 @@ def load(path: Path, data: dict[str, Any]) -> Model:
 
 
 def _text(value: Any, *, file: Path, field: str) -> str:
+    """``value`` as a non-empty string, or a :class:`ModelError` on ``field``."""
     if not isinstance(value, str) or not value.strip():
         raise ModelError(f"expected a non-empty string, got {value!r}", file=str(file), field=field)
     return value
 
 
 def build(path: Path, data: dict[str, Any]) -> Mechanism:
-    """The :class:`~mechanisms.mechanism.Mechanism` of a ``linkage`` model's data."""
+    """The :class:`~mechanisms.mechanism.Mechanism` of a ``linkage`` model's data.
+
+    Parameters
+    ----------
+    path : Path
+        The model file (for messages, and the default name: its stem).
+    data : dict
+        The file's parsed TOML.
+
+    Returns
+    -------
+    Mechanism
+        One store variable per joint that is not fixed, in the order of the
+        joints; one loop equation per independent cycle.
+
+    Raises
+    ------
+    ModelError
+        As :func:`load`.
+
+    Examples
+    --------
+    A four-bar with its crank angle given (``models/linkages/four-bar.toml``):
+
+    >>> joints = [
+    ...     {"name": "O2", "type": "revolute", "bodies": ["ground", "crank"], "angle": 0.7},
+    ...     {"name": "A", "type": "revolute", "bodies": ["crank", "coupler"], "points": [[1.5, 0], [0, 0]]},
+    ...     {"name": "B", "type": "revolute", "bodies": ["coupler", "rocker"], "points": [[3.5, 0], [0, 0]]},
+    ...     {"name": "O4", "type": "revolute", "bodies": ["rocker", "ground"], "points": [[3, 0], [4, 0]]},
+    ... ]
+    >>> mech = build(Path("four-bar.toml"), {"kind": "linkage", "joints": joints})
+    >>> mech.name, [j.name for j in mech.joints], mech.dof
+    ('four-bar', ['A', 'B', 'O4'], 0)
+    """
     path = Path(path)
-    f = str(path)
     check_fields(data, TOP_FIELDS, file=path)
     name = _text(data.get("name", path.stem), file=path, field="name")
     ground = _text(data.get("ground", "ground"), file=path, field="ground")
-    declared = None
-    if "bodies" in data:
-        if not isinstance(data["bodies"], list):
-            raise ModelError("expected a list of body names", file=f, field="bodies")
-        declared = [_text(b, file=path, field=f"bodies[{i}]") for i, b in enumerate(data["bodies"])]
-        if ground not in declared:
-            raise ModelError(f"the ground {ground!r} is not among the bodies", file=f, field="bodies")
+    declared = _declared_bodies(data, ground, file=path)
+    joints = _joint_tables(data, file=path)
+    mech = Mechanism(name=name, graph=KinematicGraph(ground), store=ConstraintStore(name=name))
+    nxg = nx.MultiGraph()
+    seen: set[str] = set()
+    for k, joint in enumerate(joints):
+        _add_joint(mech, nxg, joint, k, seen, declared, file=path)
+    _check_connected(mech.graph, nxg, file=path)
+    mech.anchors = {body: _dedupe(pts) for body, pts in mech.anchors.items()}
+    add_loops(mech.store, mech.graph)
+    return mech
+
+
+def _declared_bodies(data: dict[str, Any], ground: str, *, file: Path) -> list[str] | None:
+    """The optional ``bodies`` list (``None`` when absent); it must hold the ground."""
+    if "bodies" not in data:
+        return None
+    if not isinstance(data["bodies"], list):
+        raise ModelError("expected a list of body names", file=str(file), field="bodies")
+    declared = [_text(b, file=file, field=f"bodies[{i}]") for i, b in enumerate(data["bodies"])]
+    if ground not in declared:
+        raise ModelError(f"the ground {ground!r} is not among the bodies", file=str(file), field="bodies")
+    return declared
+
+
+def _joint_tables(data: dict[str, Any], *, file: Path) -> list:
+    """The ``[[joints]]`` tables: a non-empty list."""
     joints = data.get("joints")
     if not isinstance(joints, list) or not joints:
-        raise ModelError("a linkage needs at least one [[joints]] table", file=f, field="joints")
+        raise ModelError("a linkage needs at least one [[joints]] table", file=str(file), field="joints")
+    return joints
 
-    store = ConstraintStore(name=name)
-    graph = KinematicGraph(ground)
-    mech = Mechanism(name=name, graph=graph, store=store)
-    anchors: dict[str, list[np.ndarray]] = {}
-    seen: set[str] = set()
-    nxg = nx.MultiGraph()
-    for k, joint in enumerate(joints):
-        where = f"joints[{k}]"
-        if not isinstance(joint, dict):
-            raise ModelError("expected a table", file=f, field=where)
-        jtype = joint.get("type")
-        if not isinstance(jtype, str) or jtype not in JOINT_FIELDS:
-            raise ModelError(f"type must be 'revolute' or 'prismatic', got {short(jtype)}", file=f, field=f"{where}.type")
-        check_fields(joint, JOINT_FIELDS[jtype], file=path, where=where)
-        if "name" not in joint:
-            raise ModelError("missing field 'name'", file=f, field=f"{where}.name")
-        jname = _text(joint["name"], file=path, field=f"{where}.name")
-        where = f"joints[{k}] ({jname})"
-        if jname in seen:
-            raise ModelError(f"joint name {jname!r} used twice", file=f, field=f"{where}.name")
-        seen.add(jname)
-        bodies = joint.get("bodies")
-        if not isinstance(bodies, list) or len(bodies) != 2:
-            raise ModelError("expected two body names [A, B]", file=f, field=f"{where}.bodies")
-        a, b = (_text(x, file=path, field=f"{where}.bodies") for x in bodies)
-        if a == b:
-            raise ModelError(f"a joint connects two different bodies, got {a!r} twice", file=f, field=f"{where}.bodies")
-        for body in (a, b):
-            if declared is not None and body not in declared:
-                raise ModelError(f"unknown body {body!r} (bodies are {', '.join(declared)})",
-                                 file=f, field=f"{where}.bodies")
-        points = joint.get("points", [[0.0, 0.0], [0.0, 0.0]])
-        if not isinstance(points, list) or len(points) != 2:
-            raise ModelError("expected two points [[xA, yA], [xB, yB]]", file=f, field=f"{where}.points")
-        pa = vector(points[0], 2, file=path, field=f"{where}.points[0]")
-        pb = vector(points[1], 2, file=path, field=f"{where}.points[1]")
 
-        if jtype == "revolute":
-            if "angle" in joint and "range" in joint:
-                raise ModelError("give either a fixed 'angle' or a 'range', not both", file=f, field=f"{where}.range")
-            if "angle" in joint:
-                theta: Any = number(joint["angle"], file=path, field=f"{where}.angle")
-            else:
-                lo, hi = interval(joint.get("range", list(FULL_CIRCLE)), file=path, field=f"{where}.range")
-                store.add_variable(jname, lo, hi, periodic=True)
-                mech.joints.append(Joint(jname, "angle", lo, hi))
-                theta = jname
-            chain = link(("Tx", pa[0]), ("Ty", pa[1]), ("Rz", theta), ("Tx", -pb[0]), ("Ty", -pb[1]))
-        else:
-            if "axis" not in joint:
-                raise ModelError("missing field 'axis'", file=f, field=f"{where}.axis")
-            ax = vector(joint["axis"], 2, file=path, field=f"{where}.axis")
-            if math.hypot(*ax) == 0.0:
-                raise ModelError("the axis is the zero vector", file=f, field=f"{where}.axis")
-            alpha = math.atan2(ax[1], ax[0])
-            angle = number(joint.get("angle", 0.0), file=path, field=f"{where}.angle")
-            if ("range" in joint) == ("offset" in joint):
-                raise ModelError("give exactly one of 'range' (unknown displacement) or 'offset' (fixed)",
-                                 file=f, field=f"{where}.range")
-            if "offset" in joint:
-                d: Any = number(joint["offset"], file=path, field=f"{where}.offset")
-            else:
-                lo, hi = interval(joint["range"], file=path, field=f"{where}.range")
-                store.add_variable(jname, lo, hi)
-                mech.joints.append(Joint(jname, "length", lo, hi))
-                d = jname
-            chain = link(("Tx", pa[0]), ("Ty", pa[1]), ("Rz", alpha), ("Tx", d), ("Rz", angle - alpha),
-                         ("Tx", -pb[0]), ("Ty", -pb[1]))
-        graph.add_link(a, b, chain, name=jname)
-        nxg.add_edge(a, b, key=jname)
-        anchors.setdefault(a, []).append(np.array([pa[0], pa[1], 0.0]))
-        anchors.setdefault(b, []).append(np.array([pb[0], pb[1], 0.0]))
-        if jtype == "prismatic":
-            mech.segments.append((a, np.array([pa[0], pa[1], 0.0]), b, np.array([pb[0], pb[1], 0.0])))
+def _add_joint(mech: Mechanism, nxg: nx.MultiGraph, joint: Any, k: int, seen: set[str],
+               declared: list[str] | None, *, file: Path) -> None:
+    """Add joint number ``k`` to ``mech`` (its link, unknown, anchors) and to the body graph ``nxg``."""
+    jtype, jname, where = _joint_head(joint, k, seen, file=file)
+    a, b = _joint_bodies(joint, where, declared, file=file)
+    pa, pb = _joint_points(joint, where, file=file)
+    if jtype == "revolute":
+        chain = _revolute_link(mech, joint, jname, where, pa, pb, file=file)
+    else:
+        chain = _prismatic_link(mech, joint, jname, where, pa, pb, file=file)
+    mech.graph.add_link(a, b, chain, name=jname)
+    nxg.add_edge(a, b, key=jname)
+    mech.anchors.setdefault(a, []).append(np.array([pa[0], pa[1], 0.0]))
+    mech.anchors.setdefault(b, []).append(np.array([pb[0], pb[1], 0.0]))
+    if jtype == "prismatic":
+        mech.segments.append((a, np.array([pa[0], pa[1], 0.0]), b, np.array([pb[0], pb[1], 0.0])))
 
+
+def _joint_head(joint: Any, k: int, seen: set[str], *, file: Path) -> tuple[str, str, str]:
+    """Joint number ``k``'s type and (new) name, and ``where`` it is for messages."""
+    f = str(file)
+    where = f"joints[{k}]"
+    if not isinstance(joint, dict):
+        raise ModelError("expected a table", file=f, field=where)
+    jtype = joint.get("type")
+    if not isinstance(jtype, str) or jtype not in JOINT_FIELDS:
+        raise ModelError(f"type must be 'revolute' or 'prismatic', got {short(jtype)}",
+                         file=f, field=f"{where}.type")
+    check_fields(joint, JOINT_FIELDS[jtype], file=file, where=where)
+    if "name" not in joint:
+        raise ModelError("missing field 'name'", file=f, field=f"{where}.name")
+    jname = _text(joint["name"], file=file, field=f"{where}.name")
+    where = f"joints[{k}] ({jname})"
+    if jname in seen:
+        raise ModelError(f"joint name {jname!r} used twice", file=f, field=f"{where}.name")
+    seen.add(jname)
+    return jtype, jname, where
+
+
+def _joint_bodies(joint: dict, where: str, declared: list[str] | None, *, file: Path) -> tuple[str, str]:
+    """The two different bodies ``[A, B]`` a joint connects (declared ones, if ``bodies`` is given)."""
+    f = str(file)
+    bodies = joint.get("bodies")
+    if not isinstance(bodies, list) or len(bodies) != 2:
+        raise ModelError("expected two body names [A, B]", file=f, field=f"{where}.bodies")
+    a, b = (_text(x, file=file, field=f"{where}.bodies") for x in bodies)
+    if a == b:
+        raise ModelError(f"a joint connects two different bodies, got {a!r} twice", file=f, field=f"{where}.bodies")
+    for body in (a, b):
+        if declared is not None and body not in declared:
+            raise ModelError(f"unknown body {body!r} (bodies are {', '.join(declared)})",
+                             file=f, field=f"{where}.bodies")
+    return a, b
+
+
+def _joint_points(joint: dict, where: str, *, file: Path) -> tuple[list[float], list[float]]:
+    """The joint's point ``pA`` on its first body and ``pB`` on its second (default: both origins)."""
+    points = joint.get("points", [[0.0, 0.0], [0.0, 0.0]])
+    if not isinstance(points, list) or len(points) != 2:
+        raise ModelError("expected two points [[xA, yA], [xB, yB]]", file=str(file), field=f"{where}.points")
+    pa = vector(points[0], 2, file=file, field=f"{where}.points[0]")
+    pb = vector(points[1], 2, file=file, field=f"{where}.points[1]")
+    return pa, pb
+
+
+def _revolute_link(mech: Mechanism, joint: dict, jname: str, where: str, pa, pb, *, file: Path) -> Link:
+    """``Trans(pA) · Rz(θ) · Trans(-pB)``: θ the fixed ``angle``, or an unknown over ``range``."""
+    if "angle" in joint and "range" in joint:
+        raise ModelError("give either a fixed 'angle' or a 'range', not both", file=str(file), field=f"{where}.range")
+    if "angle" in joint:
+        theta: Any = number(joint["angle"], file=file, field=f"{where}.angle")
+    else:
+        lo, hi = interval(joint.get("range", list(FULL_CIRCLE)), file=file, field=f"{where}.range")
+        mech.store.add_variable(jname, lo, hi, periodic=True)
+        mech.joints.append(Joint(jname, "angle", lo, hi))
+        theta = jname
+    return link(("Tx", pa[0]), ("Ty", pa[1]), ("Rz", theta), ("Tx", -pb[0]), ("Ty", -pb[1]))
+
+
+def _prismatic_link(mech: Mechanism, joint: dict, jname: str, where: str, pa, pb, *, file: Path) -> Link:
+    """``Trans(pA) · Rz(α) Tx(d) Rz(angle - α) · Trans(-pB)``: d the fixed ``offset``, or an unknown."""
+    f = str(file)
+    if "axis" not in joint:
+        raise ModelError("missing field 'axis'", file=f, field=f"{where}.axis")
+    ax = vector(joint["axis"], 2, file=file, field=f"{where}.axis")
+    if math.hypot(*ax) == 0.0:
+        raise ModelError("the axis is the zero vector", file=f, field=f"{where}.axis")
+    alpha = math.atan2(ax[1], ax[0])
+    angle = number(joint.get("angle", 0.0), file=file, field=f"{where}.angle")
+    if ("range" in joint) == ("offset" in joint):
+        raise ModelError("give exactly one of 'range' (unknown displacement) or 'offset' (fixed)",
+                         file=f, field=f"{where}.range")
+    if "offset" in joint:
+        d: Any = number(joint["offset"], file=file, field=f"{where}.offset")
+    else:
+        lo, hi = interval(joint["range"], file=file, field=f"{where}.range")
+        mech.store.add_variable(jname, lo, hi)
+        mech.joints.append(Joint(jname, "length", lo, hi))
+        d = jname
+    return link(("Tx", pa[0]), ("Ty", pa[1]), ("Rz", alpha), ("Tx", d), ("Rz", angle - alpha),
+                ("Tx", -pb[0]), ("Ty", -pb[1]))
+
+
+def _check_connected(graph: KinematicGraph, nxg: nx.MultiGraph, *, file: Path) -> None:
+    """Grow the expansion tree; every body must reach the ground and lie on a loop."""
+    f = str(file)
+    ground = graph.root
     if ground not in nxg:
         raise ModelError(f"no joint connects the ground {ground!r}", file=f, field="ground")
     graph.rebuild_tree()
@@ -156,12 +240,10 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
     if loose:
         raise ModelError(f"body {loose[0]!r} is not connected to the ground {ground!r}", file=f, field="joints")
     _check_constrained(nxg, ground, file=f)
-    mech.anchors = {body: _dedupe(pts) for body, pts in anchors.items()}
-    add_loops(store, graph)
-    return mech
 
 
 def _dedupe(points: list[np.ndarray]) -> list[np.ndarray]:
+    """``points`` without repeats (up to ``np.allclose``), in their first order."""
     out: list[np.ndarray] = []
     for p in points:
         if not any(np.allclose(p, q) for q in out):

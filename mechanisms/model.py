@@ -52,6 +52,7 @@ def to_model(mech: Mechanism, kind: str, path: str | Path, data: dict[str, Any])
     path = Path(path)
 
     def draw(result, file: str | Path) -> None:
+        """Draw ``result``'s solutions of ``mech`` into ``file``."""
         plot(mech, result, file)
 
     return Model(name=mech.name, kind=kind, path=path, store=mech.store,

@@ -54,8 +54,8 @@ def four_bar(theta2, a, b, c, d):
     return out
 
 
-def slider_crank(theta2, r, l, e):
-    """Assembly modes of the slider-crank: crank r from O2, rod l, slider on y = e.
+def slider_crank(theta2, r, rod, e):
+    """Assembly modes of the slider-crank: crank r from O2, rod length ``rod``, slider on y = e.
 
     Returns ``(A, B, S)``: relative angles at the crank pin and at the slider
     pin, and the slider's displacement x along the ground's x axis.
@@ -63,7 +63,7 @@ def slider_crank(theta2, r, l, e):
     pa = r * np.array([math.cos(theta2), math.sin(theta2)])
     out = []
     for s in (1.0, -1.0):
-        dx = s * math.sqrt(l * l - (e - pa[1]) ** 2)
+        dx = s * math.sqrt(rod * rod - (e - pa[1]) ** 2)
         pb = np.array([pa[0] + dx, e])
         phr = ang(pb - pa)
         out.append(np.array([wrap(phr - theta2), wrap(-phr), pb[0]]))

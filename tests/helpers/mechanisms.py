@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import math
+
 import numpy as np
 
-from cuik.app.loading import load_model
 from cuik import solve
+from cuik.app.loading import load_model
 
 from .paths import MODELS
 

@@ -5,8 +5,8 @@ from pathlib import Path
 
 import pytest
 
-from cuik.core.errors import ModelError
 from cuik.app.loading import load_model
+from cuik.core.errors import ModelError
 from tests.helpers.mechanisms import MODELS
 
 FOUR_BAR = (MODELS / "linkages/four-bar.toml").read_text()
@@ -45,7 +45,8 @@ def test_unknown_top_field(tmp_path):
 
 
 def test_empty_range(tmp_path):
-    text = FOUR_BAR.replace('points = [[3.5, 0.0], [0.0, 0.0]]', 'points = [[3.5, 0.0], [0.0, 0.0]]\nrange = [1.0, -1.0]')
+    text = FOUR_BAR.replace('points = [[3.5, 0.0], [0.0, 0.0]]',
+                            'points = [[3.5, 0.0], [0.0, 0.0]]\nrange = [1.0, -1.0]')
     err = error(write(tmp_path, text))
     assert "empty range" in err.message and err.field.endswith(".range")
 
@@ -56,14 +57,16 @@ def test_bad_joint_type(tmp_path):
 
 
 def test_body_on_no_loop(tmp_path):
-    text = FOUR_BAR + '\n[[joints]]\nname = "P"\ntype = "revolute"\nbodies = ["rocker", "pendulum"]\npoints = [[1.0, 0.0], [0.0, 0.0]]\n'
+    text = FOUR_BAR + ('\n[[joints]]\nname = "P"\ntype = "revolute"\nbodies = ["rocker", "pendulum"]\n'
+                       'points = [[1.0, 0.0], [0.0, 0.0]]\n')
     err = error(write(tmp_path, text))
     assert "pendulum" in err.message and err.field == "joints"
 
 
 def test_body_not_connected_to_ground(tmp_path):
     text = FOUR_BAR + ('\n[[joints]]\nname = "P"\ntype = "revolute"\nbodies = ["u", "v"]\n'
-                       '\n[[joints]]\nname = "Q"\ntype = "revolute"\nbodies = ["v", "u"]\npoints = [[1.0, 0.0], [0.0, 1.0]]\n')
+                       '\n[[joints]]\nname = "Q"\ntype = "revolute"\nbodies = ["v", "u"]\n'
+                       'points = [[1.0, 0.0], [0.0, 1.0]]\n')
     err = error(write(tmp_path, text))
     assert "not connected" in err.message
 

@@ -10,9 +10,8 @@ import numpy as np
 from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
-from cuik.app.loading import load_model
 from cuik import Status, solve
-
+from cuik.app.loading import load_model
 from tests.helpers import mechanism_reference as ref
 
 TEMPLATE = '''kind = "linkage"

@@ -11,9 +11,8 @@ import shutil
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from cuik.app.loading import load_model
 from cuik import solve
-
+from cuik.app.loading import load_model
 from tests.helpers import mechanism_reference as ref
 from tests.helpers.mechanisms import MODELS
 
