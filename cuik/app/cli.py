@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import sys
+import time
 from typing import Sequence
 
 from cuik.core.errors import CuikInputError
@@ -45,7 +46,11 @@ def build_parser() -> ArgumentParser:
 
 
 def solver_options(args, model):
-    """The model's ``[solve]`` table, overridden by the flags given."""
+    """The model's ``[solve]`` table, overridden by the flags given.
+
+    A timeout bounds the whole command: what reading and compiling the model took
+    is taken off it (``args.started`` is when the command started).
+    """
     from cuik.core.solver import SolverOptions
 
     opts = dict(model.solve_options)
@@ -59,7 +64,14 @@ def solver_options(args, model):
         opts["timeout"] = args.timeout
     if getattr(args, "shave", None) is not None:
         opts["shave_slices"] = args.shave
+    if opts.get("timeout") is not None:
+        opts["timeout"] = remaining(opts["timeout"], args)
     return SolverOptions(**opts)
+
+
+def remaining(timeout: float, args) -> float:
+    """What is left of ``timeout`` seconds since the command started (at least 0)."""
+    return max(0.0, timeout - (time.perf_counter() - getattr(args, "started", time.perf_counter())))
 
 
 def _run(solver):
@@ -115,7 +127,11 @@ def cmd_compare(args) -> int:
 
     model = load_model(args.model, solvable=True)
     solver = Solver(model.store, solver_options(args, model))
-    runs = [_run(solver.with_options(bisect=bisect)) for bisect in (False, True)]  # compiled once
+    total = args.timeout if args.timeout is not None else model.solve_options.get("timeout")
+    runs = []
+    for bisect in (False, True):  # compiled once; one timeout over both runs
+        timeout = None if total is None else remaining(total, args)
+        runs.append(_run(solver.with_options(bisect=bisect, timeout=timeout)))
     if args.json:
         print(json.dumps({"model": model.name, "runs": [result_to_json(r, model.name) for r in runs]}))
     else:
@@ -147,7 +163,9 @@ BUILT_IN = {"solve": cmd_solve, "compare": cmd_compare, "equations": cmd_equatio
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
     try:
+        started = time.perf_counter()
         args = build_parser().parse_args(argv)
+        args.started = started
         if args.command in BUILT_IN:
             return BUILT_IN[args.command](args)
         from .registry import registry

@@ -7,9 +7,12 @@ solution and is certified.
 
 from __future__ import annotations
 
+import time
 from typing import Sequence
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from . import interval as iv
 from .newton import Krawczyk
@@ -19,37 +22,109 @@ from .result import Cluster
 Periodic = tuple[int, float, float]
 
 
-def group_boxes(boxes_lo, boxes_hi, periodic=()):
-    """Group boxes that touch or overlap (union-find on pairwise intersection).
+def group_boxes(boxes_lo, boxes_hi, periodic: Sequence[Periodic] = ()) -> list[list[int]]:
+    """Group boxes that touch or overlap: the connected components of the relation
+    "the two boxes share a point", in ``O(S log S)`` for boxes spread along an axis.
 
-    ``periodic`` lists ``(j, lo, hi)`` for angles whose domain ``[lo, hi]`` is one
-    whole turn: there a box touching ``lo`` also touches a box touching ``hi``.
+    Sort-and-sweep: the boxes are sorted by their lower bound on the axis along
+    which they are most spread out (hull width over median box width); a box can
+    only meet the boxes that start on that axis before it ends (a contiguous run
+    in that order, found by binary search), and only those pairs are compared in
+    full, in numpy blocks; the components of the touching pairs come from
+    scipy's ``connected_components``. ``periodic`` lists ``(j, lo, hi)`` for angles whose domain
+    ``[lo, hi]`` is one whole turn: there a box touching ``lo`` also touches a box
+    touching ``hi``. Such a box enters the sweep again as a *ghost* with ``x_j``
+    moved to ``[hi, hi]`` (one ghost for every non-empty set of the whole-turn
+    angles at whose low end it lies).
+
+    Returns the groups as lists of box indices, each in increasing order, the
+    groups in the order of their first box.
+
+    Examples
+    --------
+    >>> lo = [[0.0, 0.0], [1.0, 0.5], [5.0, 5.0], [2.0, 1.0]]
+    >>> hi = [[1.0, 1.0], [2.0, 1.0], [6.0, 6.0], [3.0, 2.0]]
+    >>> group_boxes(lo, hi)
+    [[0, 1, 3], [2]]
     """
     S = len(boxes_lo)
-    parent = list(range(S))
-
-    def find(a):
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        return a
-
-    if S:
-        L = np.array(boxes_lo)
-        H = np.array(boxes_hi)
-        for i in range(S):
-            meet = (L[i] <= H[i + 1:]) & (L[i + 1:] <= H[i])
-            for j, dlo, dhi in periodic:
-                wrap = ((L[i, j] <= dlo) & (H[i + 1:, j] >= dhi)) | ((L[i + 1:, j] <= dlo) & (H[i, j] >= dhi))
-                meet[:, j] |= wrap
-            for k in np.nonzero(np.all(meet, axis=1))[0] + i + 1:
-                ra, rb = find(i), find(int(k))
-                if ra != rb:
-                    parent[rb] = ra
+    if not S:
+        return []
+    L = np.asarray(boxes_lo, dtype=float).reshape(S, -1)
+    H = np.asarray(boxes_hi, dtype=float).reshape(S, -1)
+    owner = np.arange(S)
+    ghosts_lo, ghosts_hi, ghost_owner = _ghosts(L, H, periodic)
+    if ghost_owner.size:
+        L, H = np.concatenate([L, ghosts_lo]), np.concatenate([H, ghosts_hi])
+        owner = np.concatenate([owner, ghost_owner])
+    axis = _sweep_axis(L, H)
+    order = np.argsort(L[:, axis], kind="stable")
+    L, H, owner = L[order], H[order], owner[order]
+    # entry k can only meet the entries after it whose lower bound on the axis is
+    # not above its upper bound: the contiguous run k+1 … ends[k]-1 in this order
+    ends = np.searchsorted(L[:, axis], H[:, axis], side="right")
+    rows, cols = [], []
+    for a, b in _blocks(ends - np.arange(len(L)) - 1, PAIRS_PER_BLOCK):
+        counts = np.maximum(ends[a:b] - np.arange(a, b) - 1, 0)
+        first = np.repeat(np.arange(a, b), counts)
+        offset = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+        second = first + 1 + offset
+        meet = np.all((L[first] <= H[second]) & (L[second] <= H[first]), axis=1)
+        rows.append(owner[first[meet]])
+        cols.append(owner[second[meet]])
+    rows = np.concatenate(rows) if rows else np.zeros(0, dtype=int)
+    cols = np.concatenate(cols) if cols else np.zeros(0, dtype=int)
+    graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(S, S))
+    _, labels = connected_components(graph, directed=False)
     groups: dict[int, list[int]] = {}
-    for i in range(S):
-        groups.setdefault(find(i), []).append(i)
+    for i, label in enumerate(labels.tolist()):
+        groups.setdefault(label, []).append(i)
     return list(groups.values())
+
+
+#: candidate pairs compared at once (memory: about 100 bytes a pair and a variable)
+PAIRS_PER_BLOCK = 1 << 20
+
+
+def _blocks(counts, limit):
+    """Consecutive ranges ``[a, b)`` of entries whose candidate counts sum to about ``limit``."""
+    total = np.cumsum(np.maximum(counts, 0))
+    a = 0
+    while a < len(counts):
+        base = total[a - 1] if a else 0
+        b = int(np.searchsorted(total, base + limit, side="right"))
+        b = max(b, a + 1)
+        yield a, b
+        a = b
+
+
+def _ghosts(L, H, periodic):
+    """The ghost copies of the boxes at the low end of whole-turn angles (see :func:`group_boxes`)."""
+    out_lo, out_hi, out_owner = [], [], []
+    for j, dlo, dhi in periodic:
+        # every ghost made so far, and every box, gets a copy moved across this angle
+        base_lo = [L] + out_lo
+        base_hi = [H] + out_hi
+        base_owner = [np.arange(len(L))] + out_owner
+        for blo, bhi, bown in zip(base_lo, base_hi, base_owner):
+            at_low = blo[:, j] <= dlo
+            if at_low.any():
+                glo, ghi = blo[at_low].copy(), bhi[at_low].copy()
+                glo[:, j] = ghi[:, j] = dhi
+                out_lo.append(glo)
+                out_hi.append(ghi)
+                out_owner.append(bown[at_low])
+    if not out_owner:
+        return L[:0], H[:0], np.zeros(0, dtype=int)
+    return np.concatenate(out_lo), np.concatenate(out_hi), np.concatenate(out_owner)
+
+
+def _sweep_axis(L, H) -> int:
+    """The axis along which the boxes are most spread out: hull width over median width."""
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        spread = (np.max(H, axis=0) - np.min(L, axis=0)) / np.maximum(np.median(H - L, axis=0), 1e-300)
+    spread = np.where(np.isfinite(spread), spread, 0.0)
+    return int(np.argmax(spread))
 
 
 def periodic_hull(intervals, dlo, dhi):
@@ -92,28 +167,33 @@ def certify_hull(newton: Krawczyk, lo, hi):
 
 
 def make_clusters(sol_lo, sol_hi, sol_cert, newton: Krawczyk | None,
-                  periodic: Sequence[Periodic] = ()) -> list[Cluster]:
+                  periodic: Sequence[Periodic] = (), *, groups: list[list[int]] | None = None,
+                  deadline: float | None = None) -> list[Cluster]:
     """The clusters of the solution boxes, sorted by their lower corners.
 
     A cluster of one box already certified stays certified; any other is
     certified when :func:`certify_hull` proves its hull holds exactly one zero
-    (only for square systems, where ``newton`` is given).
+    (only for square systems, where ``newton`` is given). ``groups`` are those of
+    :func:`group_boxes` when already known; after ``deadline`` (a
+    ``time.perf_counter()`` value) no new certification is tried: those clusters
+    are reported uncertified, which is always true to say.
     """
-    groups = group_boxes(sol_lo, sol_hi, periodic)
+    if groups is None:
+        groups = group_boxes(sol_lo, sol_hi, periodic)
     clusters = []
     for g in groups:
-        glo = np.min([sol_lo[i] for i in g], axis=0)
-        ghi = np.max([sol_hi[i] for i in g], axis=0)
-        for j, dlo, dhi in periodic:
-            if len(g) > 1:
-                glo[j], ghi[j] = periodic_hull([(sol_lo[i][j], sol_hi[i][j]) for i in g], dlo, dhi)
+        members = [(sol_lo[i], sol_hi[i]) for i in g]
+        glo = np.min([m[0] for m in members], axis=0)
+        ghi = np.max([m[1] for m in members], axis=0)
+        if len(g) > 1:
+            for j, dlo, dhi in periodic:
+                glo[j], ghi[j] = periodic_hull([(a[j], b[j]) for a, b in members], dlo, dhi)
         certified = False
         if newton is not None:
             if len(g) == 1 and sol_cert[g[0]]:
                 certified = True
-            else:
+            elif deadline is None or time.perf_counter() <= deadline:
                 glo, ghi, certified = certify_hull(newton, glo, ghi)
-        clusters.append(Cluster(glo, ghi, len(g), certified,
-                                [(sol_lo[i], sol_hi[i]) for i in g]))
+        clusters.append(Cluster(glo, ghi, len(g), certified, members))
     clusters.sort(key=lambda c: tuple(c.lo))
     return clusters

@@ -10,7 +10,7 @@ neighbour).
 
 from __future__ import annotations
 
-from typing import Collection
+import time
 
 import numpy as np
 
@@ -23,36 +23,43 @@ POLISH_ROUNDS = 4
 POLISH_GAIN = 0.1
 
 
-def polish(prop: Propagator, sol_lo: list, sol_hi: list, sol_cert: list, *, slices: int,
-           candidates: Collection[int], max_steps: int | None = None):
-    """Try harder to discard the uncertified solution boxes, once, at the end.
+def polish(prop: Propagator, lo: np.ndarray, hi: np.ndarray, *, slices: int,
+           max_steps: int | None = None, deadline: float | None = None):
+    """Try harder to discard the boxes ``(B, n)``: propagation and shaving, in rounds.
 
     Parameters
     ----------
     prop : Propagator
-    sol_lo, sol_hi, sol_cert : lists
-        The solution boxes (arrays of shape ``(n,)``) and their certification flags.
+    lo, hi : arrays (B, n)
+        The uncertified solution boxes to try (the members of small clusters: the
+        long clusters covering a curve are left as they are).
     slices : int
         CID slices per variable.
-    candidates : collection of int
-        The indices of the boxes to try (the members of small clusters: the long
-        clusters covering a curve are left as they are).
     max_steps : int, optional
         The propagation budget of each run.
+    deadline : float, optional
+        A ``time.perf_counter()`` value after which no new round starts.
 
     Returns
     -------
-    sol_lo, sol_hi, sol_cert, dropped
-        The new solution lists (the boxes not tried first, in their order) and
-        how many boxes were proved empty.
+    lo, hi, alive
+        The contracted boxes and which of them may still hold a solution (the
+        others were proved empty).
+
+    Examples
+    --------
+    >>> from cuik.core.store import ConstraintStore
+    >>> store = ConstraintStore()
+    >>> x = store.add_variable("x", -2, 2)
+    >>> store.add_equation(x**2 + 1)          # no real root: the box is proved empty
+    >>> polish(Propagator.from_store(store), np.array([[-0.1]]), np.array([[0.1]]), slices=2)[2]
+    array([False])
     """
-    todo = [i for i, c in enumerate(sol_cert) if not c and i in candidates]
-    if not todo:
-        return sol_lo, sol_hi, sol_cert, 0
-    lo = np.array([sol_lo[i] for i in todo])
-    hi = np.array([sol_hi[i] for i in todo])
+    lo, hi = lo.copy(), hi.copy()
     shaving = CIDShaving(prop, slices, max_steps=max_steps)
     for _ in range(POLISH_ROUNDS):
+        if deadline is not None and time.perf_counter() > deadline:
+            break
         before = hi - lo
         lo, hi = prop.run(lo, hi, max_steps=max_steps)
         alive = ~np.any(lo > hi, axis=1)
@@ -62,10 +69,4 @@ def polish(prop: Propagator, sol_lo: list, sol_hi: list, sol_cert: list, *, slic
             still = np.nan_to_num((hi - lo) - (1 - POLISH_GAIN) * before, nan=0.0) >= 0
         if np.all(still):
             break
-    alive = ~np.any(~(lo <= hi), axis=1)
-    tried = set(todo)
-    keep = [i for i in range(len(sol_lo)) if i not in tried]   # every box not tried stays
-    new_lo = [sol_lo[i] for i in keep] + [lo[k] for k in range(len(todo)) if alive[k]]
-    new_hi = [sol_hi[i] for i in keep] + [hi[k] for k in range(len(todo)) if alive[k]]
-    new_cert = [sol_cert[i] for i in keep] + [False] * int(alive.sum())
-    return new_lo, new_hi, new_cert, int((~alive).sum())
+    return lo, hi, ~np.any(~(lo <= hi), axis=1)

@@ -49,6 +49,10 @@ POLISH_SLICES_FACTOR = 2
 POLISH_BUDGET_FACTOR = 4
 #: ... on the members of the clusters of at most this many boxes
 POLISH_CLUSTER = 3
+#: with a timeout T, the polish and the certification are tried until
+#: T + max(FINISH_GRACE, FINISH_GRACE_RATIO · T) seconds (then skipped: sound, less tight)
+FINISH_GRACE = 1.0
+FINISH_GRACE_RATIO = 0.05
 
 
 @dataclass(frozen=True)
@@ -354,23 +358,69 @@ class _Run:
         return [(j, v.lo, v.hi) for j, v in enumerate(self.store.variables)
                 if v.periodic and abs((v.hi - v.lo) - 2 * np.pi) <= 1e-12 * (1 + abs(v.hi))]
 
-    def _finish(self, stopped: Status | None) -> SolveResult:
-        """Polish, cluster and certify the solution boxes; the result."""
-        stats = self.stats
+    def _finish_deadline(self) -> float | None:
+        """When the polish and the certification of clusters stop being tried:
+        a timeout bounds the whole solve, these included, up to a small grace."""
+        timeout = self.options.timeout
+        if timeout is None:
+            return None
+        return self.t0 + timeout + max(FINISH_GRACE, FINISH_GRACE_RATIO * timeout)
+
+    def _polished(self, groups, deadline):
+        """The solution boxes with the members of small uncertified clusters polished
+        (:mod:`cuik.core.polish`), and their groups: a polished box only shrinks, so
+        it never meets a box of another group; only the polished ones are regrouped."""
         sol_lo, sol_hi, sol_cert = self.sol_lo, self.sol_hi, self.sol_cert
+        todo = [i for g in groups if len(g) <= POLISH_CLUSTER for i in g if not sol_cert[i]]
+        if not todo:
+            return sol_lo, sol_hi, sol_cert, groups
+        lo, hi, alive = polish(self.prop, np.array([sol_lo[i] for i in todo]), np.array([sol_hi[i] for i in todo]),
+                               slices=max(self.slices, 1) * POLISH_SLICES_FACTOR,
+                               max_steps=POLISH_BUDGET_FACTOR * self.budget, deadline=deadline)
+        self.stats["empty_boxes"] += int((~alive).sum())
+        tried = set(todo)
+        keep = [i for i in range(len(sol_lo)) if i not in tried]
+        new_index = {old: k for k, old in enumerate(keep)}
+        new_lo = [sol_lo[i] for i in keep] + [lo[k] for k in range(len(todo)) if alive[k]]
+        new_hi = [sol_hi[i] for i in keep] + [hi[k] for k in range(len(todo)) if alive[k]]
+        new_cert = [sol_cert[i] for i in keep] + [False] * int(alive.sum())
+        kept_groups = [[new_index[i] for i in g] for g in groups if all(i in new_index for i in g)]
+        partial = [[new_index[i] for i in g if i in new_index] for g in groups
+                   if not all(i in new_index for i in g) and any(i in new_index for i in g)]
+        # the polished boxes, with the certified members of their small groups
+        redo = sorted({i for g in partial for i in g}) + list(range(len(keep), len(new_lo)))
+        sub = group_boxes([new_lo[i] for i in redo], [new_hi[i] for i in redo], self._periodic())
+        return new_lo, new_hi, new_cert, kept_groups + [[redo[k] for k in g] for g in sub]
+
+    def _finish(self, stopped: Status | None) -> SolveResult:
+        """Polish, cluster and certify the solution boxes; the result.
+
+        Ctrl-C here skips what is left (the polish, the certification): every box
+        found is kept, grouped in clusters, and the run ends as interrupted.
+        """
+        stats = self.stats
+        deadline = self._finish_deadline()
         periodic = self._periodic()
-        if sol_lo and self.options.bisect:
-            small = {i for g in group_boxes(sol_lo, sol_hi, periodic) if len(g) <= POLISH_CLUSTER for i in g}
-            sol_lo, sol_hi, sol_cert, dropped = polish(
-                self.prop, sol_lo, sol_hi, sol_cert, slices=max(self.slices, 1) * POLISH_SLICES_FACTOR,
-                candidates=small, max_steps=POLISH_BUDGET_FACTOR * self.budget)
-            stats["empty_boxes"] += dropped
-        clusters = make_clusters(sol_lo, sol_hi, sol_cert, self.newton, periodic)
+        sol_lo, sol_hi, sol_cert = self.sol_lo, self.sol_hi, self.sol_cert
+        groups = group_boxes(sol_lo, sol_hi, periodic)
+        newton = self.newton
+        try:
+            if sol_lo and self.options.bisect and (deadline is None or time.perf_counter() < deadline):
+                sol_lo, sol_hi, sol_cert, groups = self._polished(groups, deadline)
+        except KeyboardInterrupt:
+            stopped, stats["interrupted"] = Status.INTERRUPTED, True
+        try:
+            clusters = make_clusters(sol_lo, sol_hi, sol_cert, newton, periodic, groups=groups, deadline=deadline)
+        except KeyboardInterrupt:
+            stopped, stats["interrupted"] = Status.INTERRUPTED, True
+            # no new certification: the boxes certified one by one keep their flag
+            clusters = make_clusters(sol_lo, sol_hi, sol_cert, newton, periodic, groups=groups,
+                                     deadline=-np.inf)
         unfinished = self.stack.boxes() if stopped is not None else []
         stats["solution_boxes"] = len(sol_lo)
         stats["certified_boxes"] = int(np.sum(sol_cert)) if sol_cert else 0
         stats["seconds"] = round(time.perf_counter() - self.t0, 6)
-        if stopped is not None and unfinished:
+        if stopped is not None and (unfinished or stopped is Status.INTERRUPTED):
             status = stopped
         elif clusters:
             status = Status.SOLVED

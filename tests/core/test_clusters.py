@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import sympy as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from cuik import solve
 from cuik.core.clusters import periodic_hull
@@ -51,3 +53,51 @@ def test_touching_boxes_are_one_cluster_and_far_ones_are_not():
     assert len(result.solutions) == 2
     centres = sorted(float(0.5 * (c.lo[0] + c.hi[0])) for c in result.solutions)
     assert np.allclose(centres, [-1.0, 1.0], atol=1e-9)
+
+
+def _pairwise_groups(L, H, periodic=()):
+    """The reference: every pair compared (O(S²)), components by a graph search."""
+    import networkx as nx
+
+    S = len(L)
+    g = nx.Graph()
+    g.add_nodes_from(range(S))
+    for i in range(S):
+        for k in range(i + 1, S):
+            meet = (L[i] <= H[k]) & (L[k] <= H[i])
+            for j, dlo, dhi in periodic:
+                meet[j] |= (L[i][j] <= dlo and H[k][j] >= dhi) or (L[k][j] <= dlo and H[i][j] >= dhi)
+            if np.all(meet):
+                g.add_edge(i, k)
+    return sorted(sorted(c) for c in nx.connected_components(g))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.data())
+def test_sweep_groups_equal_the_pairwise_reference(data):
+    from cuik.core.clusters import group_boxes
+
+    n = data.draw(st.integers(1, 3))
+    S = data.draw(st.integers(0, 40))
+    grid = st.integers(0, 12).map(lambda k: -math.pi + k * (2 * math.pi / 12))  # touching is common
+    L, H = [], []
+    for _ in range(S):
+        a = np.array([data.draw(grid) for _ in range(n)])
+        w = np.array([data.draw(st.sampled_from([0.0, 2 * math.pi / 12, 2 * math.pi / 6])) for _ in range(n)])
+        L.append(a)
+        H.append(np.minimum(a + w, math.pi))
+    periodic = [(j, -math.pi, math.pi) for j in range(n) if data.draw(st.booleans())]
+    got = sorted(group_boxes(L, H, periodic))
+    assert got == _pairwise_groups(L, H, periodic)
+
+
+def test_ten_thousand_boxes_along_a_circle_are_one_cluster():
+    # the unit circle covered by 10,000 touching boxes (the time it takes is in
+    # benchmarks/bench_clusters.py)
+    from cuik.core.clusters import group_boxes
+
+    t = np.linspace(0, 2 * np.pi, 10001)
+    p = np.stack([np.cos(t), np.sin(t)], axis=1)
+    L, H = np.minimum(p[:-1], p[1:]), np.maximum(p[:-1], p[1:])
+    groups = group_boxes(list(L), list(H))
+    assert len(groups) == 1 and len(groups[0]) == 10000
