@@ -1,57 +1,74 @@
-"""Engine benchmark: boxes processed and seconds on systems with published solution counts.
+"""Engine benchmark: each contractor's worth, beside IBEX, on systems with known solution counts.
 
 Runs cuik's branch-and-prune on the shipped `equations` models (the 3-RPR direct
-kinematics, cyclohexane, Kin1) and, when the optional `codac` package (IBEX's
-Python wrapper: `pip install codac==1.5.7`) is installed, the same systems with
-IBEX's HC4 + Newton (CtcFwdBwd, CtcNewton, CtcFixPoint) in a depth-first
-branch-and-prune written here, so that both are measured in one run.
+kinematics, cyclohexane, Kin1) and, when the Minibex reader can read them, the
+IBEX systems of ``../shared/benchmarks/ibex/`` (Neveu1, Dietmaier), each with the
+strategies below, switched on one after the other, so that the table shows what
+each part buys. When the optional ``codac`` package (IBEX's Python wrapper:
+``pip install codac==1.5.7``) is installed, the same systems run with IBEX's HC4 +
+Newton (CtcFwdBwd, CtcNewton, CtcFixPoint) in a depth-first branch-and-prune
+written here, in the same run; ibexsolve's own figures, measured on these machines
+(``../shared/benchmarks/ibex-suite/ibexsolve-reference.json``), are printed beside.
 
-    python benchmarks/bench_engine.py            # all systems
-    python benchmarks/bench_engine.py 3rpr       # the ones whose name contains "3rpr"
+    python benchmarks/bench_engine.py                 # all systems, all strategies
+    python benchmarks/bench_engine.py kin1 cyclo      # the systems whose name contains one of these
+    python benchmarks/bench_engine.py --timeout 60    # per run (default 120 s)
+
+Per-box cost: seconds / boxes, printed in microseconds.
 """
 
 from __future__ import annotations
 
-import sys
+import argparse
+import json
 import time
 from pathlib import Path
 
+from cuik import Solver
+from cuik.app.loading import load_model
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+IBEX = ROOT.parent / "shared" / "benchmarks"
 
-from cuik.app.loading import load_model  # noqa: E402
-from cuik.core.solver import solve  # noqa: E402
-
-SYSTEMS = [  # (model file, published count, epsilon)
-    ("models/equations/3rpr.toml", 6, 1e-8),
-    ("models/equations/cyclohexane.toml", 16, 1e-8),
-    ("models/equations/kin1.toml", 16, 1e-8),
+SYSTEMS = [  # (model file, known count, ibexsolve reference key or figures)
+    (ROOT / "models/equations/3rpr.toml", 6, None),
+    (ROOT / "models/equations/cyclohexane.toml", 16, "others/cyclohexan3D.bch"),
+    (ROOT / "models/equations/kin1.toml", 16, {"cells": 49, "cpu_s": 0.1}),  # measured in the engine-speed issue
+    (IBEX / "ibex/Neveu1.bch", 128, "polynom/Neveu1.bch"),
+    (IBEX / "ibex/Dietmaier.bch", 40, "polynom/Dietmaier.bch"),
 ]
 
+#: name -> SolverOptions changes; each line adds one part
+STRATEGIES = {
+    "HC4+Newton": dict(shave_slices=0),
+    "+CID 3x1 (0.1.0 default)": dict(shave_slices=3, shave_rounds=1, propagation_budget=3),
+    "+CID 16x2 (default)": dict(),
+    "+CID 16x2 +X-Taylor LP": dict(lp=True),
+}
 
-def run_cuik(path, eps, shave):
-    model = load_model(ROOT / path)
+
+def run_cuik(model, options, timeout):
     t = time.perf_counter()
-    r = solve(model.store, epsilon=eps, shave_slices=shave)
-    return len(r.solutions), sum(c.certified for c in r.solutions), r.stats["boxes_processed"], \
-        time.perf_counter() - t
+    r = Solver(model.store, timeout=timeout, **options).solve()
+    seconds = time.perf_counter() - t
+    return (len(r.solutions), sum(c.certified for c in r.solutions), r.stats["boxes_processed"], seconds,
+            r.status.value)
 
 
-def run_codac(path, eps):
+def run_codac(model, eps, timeout):
     """IBEX HC4 + Newton to a fixpoint, depth-first, largest-first bisection (ratio 0.45)."""
     import codac
-    model = load_model(ROOT / path)
     store = model.store
-    names = store.names
     body = "; ".join(str(e.expr).replace("**", "^") for e in store.equations)
-    f = codac.Function(*names, f"({body})")
+    f = codac.Function(*store.names, f"({body})")
     ctc = codac.CtcFixPoint(codac.CtcCompo([codac.CtcFwdBwd(f), codac.CtcNewton(f)]), 0.1)
     lo, hi = store.initial_box()
     t = time.perf_counter()
     stack = [codac.IntervalVector([[a, b] for a, b in zip(lo, hi)])]
-    boxes = 0
-    sols = []
+    boxes, sols = 0, []
     while stack:
+        if time.perf_counter() - t > timeout:
+            return None, boxes, time.perf_counter() - t, "time_limit"
         b = stack.pop()
         boxes += 1
         ctc.contract(b)
@@ -63,8 +80,7 @@ def run_codac(path, eps):
         left, right = b.bisect(b.extr_diam_index(False), 0.45)
         stack += [right, left]
     seconds = time.perf_counter() - t
-    # count clusters of touching boxes
-    groups = []
+    groups = []  # clusters of touching boxes
     for s in sols:
         for g in groups:
             if any(s.intersects(o) for o in g):
@@ -72,32 +88,59 @@ def run_codac(path, eps):
                 break
         else:
             groups.append([s])
-    return len(groups), boxes, seconds
+    return len(groups), boxes, seconds, "solved"
 
 
-def main(argv):
-    pick = argv[1:] or [""]
+def reference(key):
+    if isinstance(key, dict) or key is None:
+        return key
+    path = IBEX / "ibex-suite" / "ibexsolve-reference.json"
+    if not path.exists():
+        return None
+    return json.loads(path.read_text())["files"].get(key)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("pick", nargs="*", help="run only the systems whose name contains one of these")
+    ap.add_argument("--timeout", type=float, default=120.0, help="seconds per run (default 120)")
+    args = ap.parse_args()
     try:
         import codac  # noqa: F401
         have_codac = True
     except ImportError:
         have_codac = False
-        print("(codac not installed: `pip install codac==1.5.7` adds the IBEX columns)")
-    print(f"{'system':14} {'known':>5} | {'solver':22} {'clusters':>8} {'certified':>9} "
-          f"{'boxes':>7} {'seconds':>8}")
-    for path, known, eps in SYSTEMS:
-        name = Path(path).stem
-        if not any(p in name for p in pick):
+        print("(codac not installed: `pip install codac==1.5.7` adds the IBEX HC4+Newton rows)")
+    print(f"{'system':12} {'known':>5} | {'solver':26} {'clusters':>8} {'cert':>5} {'boxes':>7} "
+          f"{'seconds':>8} {'us/box':>7}  status")
+    for path, known, ref in SYSTEMS:
+        name = path.stem.lower()
+        if args.pick and not any(p.lower() in name for p in args.pick):
             continue
-        for shave in (0, 3):
-            n, cert, boxes, sec = run_cuik(path, eps, shave)
-            label = "cuik HC4+Newton" + (f"+CID{shave}" if shave else "")
-            print(f"{name:14} {known:>5} | {label:22} {n:>8} {cert:>9} {boxes:>7} {sec:>8.3f}", flush=True)
+        if not path.exists():
+            print(f"{name:12} {known:>5} | (missing: {path.relative_to(ROOT.parent)})")
+            continue
+        try:
+            model = load_model(path)
+        except Exception as exc:  # a .bch file before the Minibex reader: say so, go on
+            print(f"{name:12} {known:>5} | cannot read: {exc}")
+            continue
+        for label, options in STRATEGIES.items():
+            n, cert, boxes, sec, status = run_cuik(model, options, args.timeout)
+            print(f"{name:12} {known:>5} | {'cuik ' + label:26} {n:>8} {cert:>5} {boxes:>7} {sec:>8.3f} "
+                  f"{1e6 * sec / max(boxes, 1):>7.0f}  {status}", flush=True)
         if have_codac:
-            n, boxes, sec = run_codac(path, eps)
-            print(f"{name:14} {known:>5} | {'ibex HC4+Newton (DFS)':22} {n:>8} {'-':>9} {boxes:>7} {sec:>8.3f}",
-                  flush=True)
+            n, boxes, sec, status = run_codac(model, 1e-8, args.timeout)
+            print(f"{name:12} {known:>5} | {'ibex HC4+Newton (DFS)':26} {n if n is not None else '-':>8} "
+                  f"{'-':>5} {boxes:>7} {sec:>8.3f} {1e6 * sec / max(boxes, 1):>7.0f}  {status}", flush=True)
+        r = reference(ref)
+        if r:
+            cells = r.get("cells")
+            cpu = r.get("cpu_s")
+            print(f"{name:12} {known:>5} | {'ibexsolve (reference)':26} {r.get('solutions', '-')!s:>8} {'-':>5} "
+                  f"{cells if cells is not None else '-':>7} {cpu if cpu is not None else float('nan'):>8.3f} "
+                  f"{'':>7}  {r.get('status', 'solved')}")
 
 
 if __name__ == "__main__":
-    main(sys.argv)
+    main()

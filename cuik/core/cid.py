@@ -17,6 +17,7 @@ from typing import Sequence
 
 import numpy as np
 
+from . import interval as iv
 from .propagate import Propagator
 
 
@@ -86,7 +87,14 @@ class CIDShaving:
     def _cuts(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """``slices + 1`` cut points from ``a`` to ``b`` (the ends exact), shape ``(B, slices + 1)``."""
         frac = np.arange(self.slices + 1) / self.slices
-        cuts = a[:, None] + frac[None, :] * (b - a)[:, None]
+        with np.errstate(invalid="ignore", over="ignore"):
+            cuts = a[:, None] + frac[None, :] * (b - a)[:, None]
+        # an unbounded (or overflowing) range: every inner cut at one finite point
+        # inside it (slices [a, m], [m, m], ..., [m, b] still cover it; NaN cuts would
+        # make the hull NaN and the box be dropped, losing its solutions)
+        bad = ~np.all(np.isfinite(cuts[:, 1:-1]), axis=1)
+        if bad.any():
+            cuts[bad, 1:-1] = iv.midpoint(a[bad], b[bad])[:, None]
         cuts[:, 0], cuts[:, -1] = a, b
         return cuts
 

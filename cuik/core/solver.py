@@ -31,6 +31,7 @@ from .newton import NEWTON, Krawczyk
 from .polish import polish
 from .propagate import Propagator
 from .result import SolveResult, Status
+from .xtaylor import XTaylor
 from .store import ConstraintStore
 
 #: boxes contracted together in one batch
@@ -38,11 +39,15 @@ BATCH = 256
 #: interval Newton steps on a box, at most, while they still narrow it
 NEWTON_STEPS = 8
 #: contractor calls per propagation run, per contractor (then bisection takes over)
-PROPAGATION_BUDGET = 3
+PROPAGATION_BUDGET = 10
 #: CID slices per variable when the caller does not say (0 turns shaving off) ...
-DEFAULT_SHAVE = 3
+DEFAULT_SHAVE = 16
 #: ... for systems with at most this many unknowns (shaving costs n·slices propagations)
 SHAVE_MAX_VARIABLES = 12
+#: shaving is repeated, at most this many rounds, while a round narrows some box by
+#: more than SHAVE_GAIN of a width (3BCID's fixpoint, cut short)
+SHAVE_ROUNDS = 2
+SHAVE_GAIN = 0.1
 #: the final polish shaves with this many times the slices ...
 POLISH_SLICES_FACTOR = 2
 #: ... and this many times the propagation budget ...
@@ -83,6 +88,15 @@ class SolverOptions:
         subexpressions evaluated once) instead of one per equation. Default: for
         systems of at most :data:`SHAVE_MAX_VARIABLES` unknowns, where every
         equation shares variables with the others and the agenda saves little.
+    lp : bool
+        The X-Taylor linear relaxation (:mod:`cuik.core.xtaylor`: 2n LPs per box,
+        with safe bounds) after interval Newton, on the boxes Newton did not
+        certify (square systems).
+    shave_rounds : int
+        CID rounds per box, at most, while a round still narrows a box by more
+        than :data:`SHAVE_GAIN` of a width (3BCID's fixpoint, cut short).
+    propagation_budget : int
+        Contractor calls per propagation run, per contractor.
     """
 
     epsilon: float = 1e-8
@@ -93,6 +107,9 @@ class SolverOptions:
     shave_slices: int | None = None
     newton_method: str = "gauss-seidel"
     grouped: bool | None = None
+    lp: bool = False
+    shave_rounds: int = SHAVE_ROUNDS
+    propagation_budget: int = PROPAGATION_BUDGET
 
     def __post_init__(self):
         if not self.epsilon > 0:
@@ -229,11 +246,12 @@ class _Run:
         grouped = opts.grouped if opts.grouped is not None else n <= SHAVE_MAX_VARIABLES
         self.prop = solver.propagator(grouped)
         # a slowly converging fixpoint costs more than a bisection: cap each run
-        self.budget = PROPAGATION_BUDGET * max(len(self.prop.contractors), 1)
+        self.budget = opts.propagation_budget * max(len(self.prop.contractors), 1)
         slices = opts.shave_slices
         self.slices = (DEFAULT_SHAVE if n <= SHAVE_MAX_VARIABLES else 0) if slices is None else slices
         self.shaving = CIDShaving(self.prop, self.slices, max_steps=self.budget) if self.slices else None
         self.newton = solver.newton()
+        self.xtaylor = XTaylor(self.newton) if opts.lp and self.newton is not None else None
         read = set()
         for c in self.prop.contractors:
             read.update(np.asarray(c.variables).tolist())
@@ -321,10 +339,16 @@ class _Run:
         B = lo.shape[0]
         prop, budget, newton, eps = self.prop, self.budget, self.newton, self.options.epsilon
         lo, hi = prop.run(lo, hi, max_steps=budget)
-        if self.shaving is not None:
+        for _ in range(self.options.shave_rounds if self.shaving is not None else 0):
             alive = ~np.any(lo > hi, axis=1)
-            if alive.any():
-                lo[alive], hi[alive] = self.shaving.contract(lo[alive], hi[alive])
+            if not alive.any():
+                break
+            before = hi[alive] - lo[alive]
+            lo[alive], hi[alive] = self.shaving.contract(lo[alive], hi[alive])
+            with np.errstate(invalid="ignore"):
+                moved = np.any((hi[alive] - lo[alive]) < (1 - SHAVE_GAIN) * before)
+            if not moved:
+                break
         certified = np.zeros(B, dtype=bool)
         if newton is None:
             return lo, hi, certified, None
@@ -351,6 +375,11 @@ class _Run:
                 break
             if step == 0:  # re-run the propagator on the boxes Newton narrowed
                 lo, hi = prop.run(lo, hi, max_steps=budget)
+        if self.xtaylor is not None:
+            todo = np.nonzero(~certified & ~np.any(lo > hi, axis=1) & ~np.all(hi - lo <= eps, axis=1))[0]
+            if len(todo):
+                lo[todo], hi[todo] = self.xtaylor.contract(lo[todo], hi[todo])
+                lo[todo], hi[todo] = prop.run(lo[todo], hi[todo], max_steps=budget)
         return lo, hi, certified, jac
 
     def _periodic(self):
