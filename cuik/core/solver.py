@@ -31,8 +31,8 @@ from .newton import NEWTON, Krawczyk
 from .polish import polish
 from .propagate import Propagator
 from .result import SolveResult, Status
-from .xtaylor import XTaylor
 from .store import ConstraintStore
+from .xtaylor import XTaylor
 
 #: boxes contracted together in one batch
 BATCH = 256
