@@ -90,6 +90,13 @@ class Registry:
 _REGISTRY: Registry | None = None
 
 
+def _load_equations(path, data):
+    """The built-in ``equations`` kind, imported when a model needs it (sympy is slow to import)."""
+    from .equations_model import load
+
+    return load(path, data)
+
+
 def registry() -> Registry:
     """The registry of this process: the built-in kind, then every installed front end's.
 
@@ -99,8 +106,7 @@ def registry() -> Registry:
     global _REGISTRY
     if _REGISTRY is None:
         reg = Registry()
-        from .equations_model import load as load_equations
-        reg.add_kind(ModelKind("equations", load_equations))
+        reg.add_kind(ModelKind("equations", _load_equations))
         seen = set()
         for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
             if ep.value not in seen:  # one front end installed twice (a stale copy) counts once
