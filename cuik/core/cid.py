@@ -59,12 +59,16 @@ class CIDShaving:
         self.use_agenda = use_agenda
         self.variables = np.array(sorted(propagator.readers), dtype=int)
 
-    def contract(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Shave the boxes ``(B, n)``; all ``B · k · slices`` slices run as one batch
-        when there is no agenda, or one batch per variable with it."""
+    def contract(self, lo: np.ndarray, hi: np.ndarray,
+                 columns: Sequence[int] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Shave the boxes ``(B, n)`` along ``columns`` (default: the contractor's);
+        all ``B · k · slices`` slices run as one batch when there is no agenda, or
+        one batch per variable with it."""
         B, n = lo.shape
         w = hi - lo
-        candidates = range(n) if self.columns is None else self.columns
+        if columns is None:
+            columns = self.columns
+        candidates = range(n) if columns is None else columns
         cols = [j for j in candidates if np.any(np.isfinite(w[:, j]) & (w[:, j] > 0))]
         if not cols:
             return lo, hi

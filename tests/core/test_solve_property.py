@@ -50,3 +50,16 @@ def test_planted_root_is_never_lost(system):
     result = solve(store, epsilon=1e-6, max_boxes=3000)
     boxes = [(cl.lo, cl.hi) for cl in result.solutions] + list(result.unfinished)
     assert any(np.all(lo <= point) and np.all(point <= hi) for lo, hi in boxes)
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(planted_systems())
+def test_planted_root_is_never_lost_with_every_contractor_on(system):
+    # the X-Taylor LP relaxation (safe dual bounds), Krawczyk, shaving in rounds
+    n, p, A, B, c = system
+    store = _store(n, p, A, B, c)
+    point = np.array(p)
+    result = solve(store, epsilon=1e-6, max_boxes=300, lp=True, newton_method="krawczyk",
+                   shave_slices=8, shave_rounds=3)
+    boxes = [(cl.lo, cl.hi) for cl in result.solutions] + list(result.unfinished)
+    assert any(np.all(lo <= point) and np.all(point <= hi) for lo, hi in boxes)
