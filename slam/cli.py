@@ -5,6 +5,9 @@ common flags (``--json``, ``--epsilon``, ``--no-bisect``, ``--max-boxes``,
 ``--timeout``).
 SLAM never bisects, so ``--epsilon``, ``--no-bisect`` and ``--max-boxes`` change
 nothing; ``--timeout`` stops between steps (exit 3, the boxes of the steps done).
+
+This is the command layer: the library (:mod:`slam.select`, :mod:`slam.plot`)
+raises errors that name no flag, and the functions here put the flag on them.
 """
 
 from __future__ import annotations
@@ -17,7 +20,11 @@ from pathlib import Path
 
 from cuik.app.arguments import positive_int as _positive_int
 from cuik.app.exit_codes import EXIT_LIMIT, EXIT_OK
+from cuik.app.plotting import check_image_path
 from cuik.core.errors import CuikInputError
+
+#: the flag of every keyword argument of :func:`slam.select.left_out`
+SELECTION_FLAGS = {"drop": "--drop", "only": "--only", "closure_gap": "--closure-gap"}
 
 
 def configure_slam_parser(parser: argparse.ArgumentParser) -> None:
@@ -49,18 +56,36 @@ def _drop(text: str) -> tuple[int, str]:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def _on_flag(flag: str, function, *args, **kwargs):
+    """Call ``function``; an input error it raises without a field is put on ``flag``."""
+    try:
+        return function(*args, **kwargs)
+    except CuikInputError as exc:
+        raise CuikInputError(exc.message, file=exc.file, field=exc.field or flag) from None
+
+
 def session_from_args(args, scenario):
     """The :class:`~slam.online.SlamSession` that the flags of ``cuik slam`` ask for
-    (before any step): arithmetic, landmarks and the observations left out."""
+    (before any step): arithmetic, landmarks and the observations left out.
+
+    Raises
+    ------
+    CuikInputError
+        On the flag at fault, for a selection of observations that does not fit
+        the scenario (:class:`~slam.select.SelectionError`).
+    """
     from .online import SlamSession
-    from .select import DEFAULT_CLOSURE_GAP, observation_filter
+    from .select import DEFAULT_CLOSURE_GAP, SelectionError, observation_filter
     gap = getattr(args, "closure_gap", None)
     if gap is not None and not getattr(args, "no_closure", False):
         raise CuikInputError("--closure-gap goes with --no-closure", field="--closure-gap")
-    use = observation_filter(scenario, drop=getattr(args, "drop", None) or (),
-                             only=getattr(args, "only", None),
-                             no_closure=getattr(args, "no_closure", False),
-                             closure_gap=DEFAULT_CLOSURE_GAP if gap is None else gap)
+    try:
+        use = observation_filter(scenario, drop=getattr(args, "drop", None) or (),
+                                 only=getattr(args, "only", None),
+                                 no_closure=getattr(args, "no_closure", False),
+                                 closure_gap=DEFAULT_CLOSURE_GAP if gap is None else gap)
+    except SelectionError as exc:
+        raise CuikInputError(str(exc), field=SELECTION_FLAGS[exc.argument]) from None
     return SlamSession(name=scenario.name, reduction=not args.no_reduction,
                        landmarks=not args.no_landmarks, odometry_noise=scenario.odometry_noise, use=use)
 
@@ -114,8 +139,8 @@ def run_slam(args) -> int:
     """Run a scenario step by step and print (or ``--json``) every enclosure."""
     from .enclosure import report
     from .scenario import read_scenario
-    if args.plot and Path(args.plot).suffix.lower() not in (".png", ".svg"):
-        raise CuikInputError(f"a plot is a .png or .svg file, got {args.plot!r}", field="--plot")
+    if args.plot:  # before the work, not after
+        _on_flag("--plot", check_image_path, args.plot)
     scenario = read_scenario(args.model)
     t0 = time.perf_counter()
     session = session_from_args(args, scenario)
@@ -167,11 +192,8 @@ def run_slam(args) -> int:
             from .scenario import Truth
             seen = {n for n, _ in lms}
             sub = Truth(truth.poses[: session.steps], {k: v for k, v in truth.landmarks.items() if k in seen})
-        try:
-            draw([(poses, lms)], args.plot, truth=sub, title=f"{scenario.name}: {session.steps} steps")
-        except OSError as exc:  # a missing directory, no permission
-            raise CuikInputError(f"cannot write the plot: {exc.strerror or exc}", file=args.plot,
-                                 field="--plot") from None
+        _on_flag("--plot", draw, [(poses, lms)], args.plot, truth=sub,
+                 title=f"{scenario.name}: {session.steps} steps")
     return status
 
 
@@ -184,7 +206,7 @@ def run_simulate(args) -> int:
         try:
             Path(args.out).write_text(text, encoding="utf-8")
         except OSError as exc:
-            raise CuikInputError(f"cannot write: {exc}", file=args.out) from None
+            raise CuikInputError(f"cannot write: {exc.strerror or exc}", file=args.out, field="--out") from None
     else:
         sys.stdout.write(text)
     return EXIT_OK

@@ -19,8 +19,18 @@ import numpy as np
 
 from cuik.core import interval as iv
 from cuik.kinematics import Elementary, inverse
-from cuik.kinematics.planar import (_cumsum_out, _prefixes_reduced, _transforms_plain, _transforms_reduced,
-                         intersect_mod_2pi, rotate, shift_2pi)
+from cuik.kinematics.se2 import (
+    KIND_CODE,
+    TX,
+    TY,
+    intersect_mod_2pi,
+    matrix_products,
+    pose_prefixes,
+    pose_products,
+    prefix_sums,
+    rotate,
+    shift_2pi,
+)
 
 from .online import LinkRecord, SlamSession, landmark_frame, pose_frame
 
@@ -33,25 +43,41 @@ def _link_chain(rec: LinkRecord, forward: bool):
 
 
 def path_product(session: SlamSession, steps: list[tuple[LinkRecord, bool]]) -> Box:
-    """The interval pose ``L_1 ⋯ L_m`` of a path (links with their directions),
-    in the session's arithmetic (``(θ, x, y)`` or plain 3×3 matrices)."""
+    """The interval pose ``L_1 ⋯ L_m`` of a path, in the session's arithmetic.
+
+    With the reductions, the pose form ``(θ, x, y)``
+    (:func:`~cuik.kinematics.se2.pose_prefixes`) with its translation intersected
+    with the mean value form (:func:`mean_value_translation`); without, the
+    plain 3×3 interval matrices (:func:`~cuik.kinematics.se2.matrix_products`).
+
+    Parameters
+    ----------
+    session : SlamSession
+        Its box gives the links' ranges.
+    steps : list of (LinkRecord, bool)
+        The links of the path, each with its direction (True: source to target).
+
+    Returns
+    -------
+    lo, hi : ndarray, shape ``(3,)``
+        The box of ``(x, y, θ)`` of the end of the path in the frame of its start.
+    """
     chain = [e for rec, fw in steps for e in _link_chain(rec, fw)]
     if not chain:
         return np.zeros(3), np.zeros(3)
-    code = {"Tx": 0, "Ty": 1, "Rz": 2}
-    kind = np.array([code[e.kind] for e in chain])
+    kind = np.array([KIND_CODE[e.kind] for e in chain])
     cols = np.array([e.value for e in chain])
     sign = np.array([e.sign for e in chain])[:, None]
     a, b = session.lo[0, cols][:, None], session.hi[0, cols][:, None]
     vlo, vhi = np.where(sign > 0, a, -b), np.where(sign > 0, b, -a)
     if session.reduction:
-        tl, th, xl, xh, yl, yh = (p[-1, 0] for p in _prefixes_reduced(kind, vlo, vhi))
+        tl, th, xl, xh, yl, yh = (p[-1, 0] for p in pose_prefixes(kind, vlo, vhi))
         mx, my = mean_value_translation(kind, vlo, vhi)
         xl, xh = max(xl, mx[0]), min(xh, mx[1])
         yl, yh = max(yl, my[0]), min(yh, my[1])
     else:
-        pre, _ = _transforms_plain_prefix(kind, vlo, vhi)
-        tl, th, xl, xh, yl, yh = pre
+        pre, _ = matrix_products(kind, vlo, vhi)   # θ, x, y: fields 0, 5, 6 of MATRIX_FIELDS
+        tl, th, xl, xh, yl, yh = (float(pre[i][-1, 0]) for i in (0, 1, 10, 11, 12, 13))
     return np.array([xl, yl, tl]), np.array([xh, yh, th])
 
 
@@ -65,13 +91,32 @@ def mean_value_translation(kind, vlo, vhi):
     translation of ``E_{i+1} ⋯ E_{m-1}`` (the nested suffix). The product of
     intervals counts every angle once per later term, the mean value form once in
     all: it is much tighter on a long chain of small errors. Rounded outward.
+
+    Parameters
+    ----------
+    kind : ndarray of int, shape ``(m,)``
+        The kind codes of the chain (:data:`~cuik.kinematics.se2.KIND_CODE`).
+    vlo, vhi : ndarray, shape ``(m, 1)``
+        The parameter ranges of its elements.
+
+    Returns
+    -------
+    (xlo, xhi), (ylo, yhi) : tuple of float pairs
+
+    Examples
+    --------
+    >>> from cuik.kinematics.se2 import RZ, TX
+    >>> v = np.array([[1.0], [0.5], [2.0]])
+    >>> (xl, xh), (yl, yh) = mean_value_translation(np.array([TX, RZ, TX]), v - 0.01, v + 0.01)
+    >>> bool(xl < 1 + 2 * np.cos(0.5) < xh and yl < 2 * np.sin(0.5) < yh and xh - xl < 0.1)
+    True
     """
     c = 0.5 * (vlo + vhi)
     dlo, dhi = iv.sub(vlo, vhi, c, c)
-    P = _prefixes_reduced(kind, c, c)
+    P = pose_prefixes(kind, c, c)
     fx, fy = (P[2][-1], P[3][-1]), (P[4][-1], P[5][-1])
-    (tl, th, *_), (_, _, sxl, sxh, syl, syh) = _transforms_reduced(kind, vlo, vhi)
-    is_x, is_y = (kind == 0)[:, None], (kind == 1)[:, None]
+    (tl, th, *_), (_, _, sxl, sxh, syl, syh) = pose_products(kind, vlo, vhi)
+    is_x, is_y = (kind == TX)[:, None], (kind == TY)[:, None]
     cl, ch = iv.cos(tl[:-1], th[:-1])
     sl, sh = iv.sin(tl[:-1], th[:-1])
     # R(Φ_{i+1}) s_{i+1}, turned by 90°: (-y, x)
@@ -85,14 +130,9 @@ def mean_value_translation(kind, vlo, vhi):
     out = []
     for gl, gh, f in ((gxl, gxh, fx), (gyl, gyh, fy)):
         tlo, thi = iv.mul(gl, gh, dlo, dhi)
-        slo, shi = _cumsum_out(tlo, thi)
+        slo, shi = prefix_sums(tlo, thi)
         out.append(iv.add(f[0], f[1], slo[-1], shi[-1]))
     return (float(out[0][0][0]), float(out[0][1][0])), (float(out[1][0][0]), float(out[1][1][0]))
-
-
-def _transforms_plain_prefix(kind, vlo, vhi):
-    pre, suf = _transforms_plain(kind, vlo, vhi)
-    return tuple(float(pre[i][-1, 0]) for i in (0, 1, 10, 11, 12, 13)), None
 
 
 def _weight(session: SlamSession, rec: LinkRecord) -> float:
@@ -103,7 +143,11 @@ def _weight(session: SlamSession, rec: LinkRecord) -> float:
 
 
 def map_graph(session: SlamSession) -> nx.MultiGraph:
-    """The accepted links as an undirected multigraph weighted by their error."""
+    """The accepted links as an undirected multigraph weighted by their error.
+
+    An edge holds its :class:`~slam.online.LinkRecord` (``rec``) and its weight
+    ``w_x + w_y + w_θ·max(1, |t|)`` (the link's widths and its length).
+    """
     g = nx.MultiGraph()
     g.add_node(pose_frame(1))
     for rec in session.links:
@@ -160,9 +204,22 @@ def _move(box: Box, rec_box: Box, forward: bool) -> Box:
 def enclosures(session: SlamSession, *, sweeps: int = 2, tree: bool = True) -> dict[str, Box]:
     """Boxes ``(lo, hi)`` of ``(x, y, θ)`` for every frame reached from pose 1.
 
-    Keys are frame names (:func:`~slam.online.pose_frame`,
-    :func:`~slam.online.landmark_frame`). θ is shifted so that its centre lies
-    in (-π, π]; the true angle lies in the box modulo 2π.
+    Parameters
+    ----------
+    session : SlamSession
+        The run (not changed).
+    sweeps : int
+        Passes that intersect every frame with its neighbours' boxes moved along
+        their links (with the reductions only).
+    tree : bool
+        Intersect the path of least error with the path in the expansion tree.
+
+    Returns
+    -------
+    dict of str to (ndarray, ndarray)
+        Keys are frame names (:func:`~slam.online.pose_frame`,
+        :func:`~slam.online.landmark_frame`). θ is shifted so that its centre
+        lies in (-π, π]; the true angle lies in the box modulo 2π.
 
     Notes
     -----
@@ -202,8 +259,29 @@ def report(session: SlamSession, *, tight: bool = False,
            **options) -> tuple[list[tuple[str, Box]], list[tuple[str, Box]]]:
     """``(poses, landmarks)``: lists of ``(name, box)`` in the scenario's names.
 
-    ``tight`` narrows the boxes further by CID on the frames' poses
-    (:func:`slam.tight.tight_enclosures`; seconds on the lobby, for small maps)."""
+    Parameters
+    ----------
+    session : SlamSession
+        The run.
+    tight : bool
+        Narrow the boxes further by CID on the frames' poses
+        (:func:`slam.tight.tight_enclosures`; seconds on the lobby, for small maps).
+    **options
+        Those of :func:`enclosures`.
+
+    Returns
+    -------
+    poses, landmarks : list of (str, (ndarray, ndarray))
+        Poses by step number (``"1"``, ``"2"``…), landmarks in the order they
+        were first seen; a box is the ``lo, hi`` of ``(x, y, θ)``.
+
+    Examples
+    --------
+    >>> from slam.simulate import lobby
+    >>> poses, landmarks = report(SlamSession.run(lobby(1)))
+    >>> [name for name, _ in poses], len(landmarks)
+    (['1', '2', '3', '4', '5', '6', '7', '8'], 8)
+    """
     boxes = enclosures(session, **options)
     if tight:
         from .tight import tight_enclosures
@@ -221,7 +299,14 @@ def report(session: SlamSession, *, tight: bool = False,
 
 
 def contains(box: Box, truth, tol: float = 0.0) -> bool:
-    """True when the true ``(x, y, θ)`` lies in the box (θ modulo 2π)."""
+    """True when the true ``(x, y, θ)`` lies in the box (θ modulo 2π), up to ``tol``.
+
+    Examples
+    --------
+    >>> box = (np.array([0.0, 0.0, 3.0]), np.array([1.0, 1.0, 3.5]))
+    >>> contains(box, (0.5, 0.5, 3.2 - 2 * math.pi)), contains(box, (2.0, 0.5, 3.2))
+    (True, False)
+    """
     lo, hi = box
     x, y, t = truth
     if not (lo[0] - tol <= x <= hi[0] + tol and lo[1] - tol <= y <= hi[1] + tol):

@@ -2,7 +2,8 @@
 
 Prints, for each configuration, the largest pose error and the error at pose 8
 (the error of a pose being the larger of its x and y box widths), and draws the
-pictures next to which ``docs/slam.md`` sets the paper's figures.
+pictures next to which ``docs/slam.md`` sets the paper's figures. Nothing runs
+at import: the work is in :func:`main`.
 """
 
 from __future__ import annotations
@@ -20,8 +21,14 @@ def _err(poses):
     return [max(hi[0] - lo[0], hi[1] - lo[1]) for _, (lo, hi) in poses]
 
 
-def configurations():
-    """name -> the ``cuik slam`` flags of that configuration (the paper's section IV)."""
+def configurations() -> dict[str, list[str]]:
+    """The configurations of the paper's section IV: name -> its ``cuik slam`` flags.
+
+    Examples
+    --------
+    >>> configurations()["closed loop alone"]
+    ['--only', 'door2']
+    """
     return {
         "odometry, plain": ["--no-landmarks", "--no-reduction"],
         "odometry, reduced": ["--no-landmarks"],
@@ -32,7 +39,19 @@ def configurations():
 
 
 def run(scenario, flags):
-    """The session of ``cuik slam SCENARIO FLAGS`` (the command's own code path)."""
+    """The session of ``cuik slam SCENARIO FLAGS`` (the command's own code path).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        What to run, every step.
+    flags : list of str
+        The SLAM flags (:func:`slam.cli.slam_parser`).
+
+    Returns
+    -------
+    SlamSession
+    """
     session = session_from_args(slam_parser().parse_args(flags), scenario)
     for st in scenario.steps:
         session.add_step(st, noise=scenario.odometry_noise)
@@ -40,6 +59,10 @@ def run(scenario, flags):
 
 
 def main(argv=None) -> int:
+    """``python -m slam.figures [OUTDIR [SEED]]``: print the errors, draw the four figures.
+
+    ``OUTDIR`` defaults to ``docs/img`` and ``SEED`` (of the lobby) to 1.
+    """
     argv = sys.argv[1:] if argv is None else argv
     out = Path(argv[0]) if argv else Path("docs/img")
     seed = int(argv[1]) if len(argv) > 1 else 1

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cuik.kinematics import add_loops
 from cuik.app.models import Model
+from cuik.kinematics import add_loops
 
 from .online import SlamSession
 from .scenario import parse_scenario

@@ -4,7 +4,7 @@ Each step adds the new pose with its odometry link ``Tx(x) Ty(y) Rz(θ)`` (three
 store variables with the measured ranges) and one link per landmark observation.
 The expansion tree (:class:`cuik.kinematics.KinematicGraph`) grows breadth-first
 with the robot; every link outside it closes a cycle, which becomes a
-:class:`cuik.kinematics.planar.PlanarLoop` in the :class:`cuik.core.store.ConstraintStore`.
+:class:`cuik.kinematics.planar_loop.PlanarLoop` in the :class:`cuik.core.store.ConstraintStore`.
 Only the new cycles go on the propagation agenda, but the propagation goes on
 through shared links, so information flows back to old poses and landmarks.
 There is no bisection.
@@ -23,10 +23,10 @@ from typing import Callable
 import numpy as np
 
 from cuik.core import interval as iv
-from cuik.kinematics import KinematicGraph, link
-from cuik.kinematics.planar import PlanarLoop
 from cuik.core.propagate import Propagator
 from cuik.core.store import ConstraintStore
+from cuik.kinematics import KinematicGraph, link
+from cuik.kinematics.planar_loop import PlanarLoop
 
 from .scenario import Scenario, Step
 

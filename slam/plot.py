@@ -1,37 +1,53 @@
 """Pictures of pose and landmark enclosures, as the paper's figures draw them.
 
 Robot poses are red rectangles (their x-y boxes), landmarks blue ones, the truth
-a black dot; a second run can be drawn dashed over the first (solid). matplotlib
-is imported only when a picture is drawn.
+a black dot; a second run can be drawn dashed over the first (solid). Drawing
+goes through :mod:`cuik.app.plotting`, so matplotlib is imported only when a
+picture is drawn.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from cuik.core.errors import CuikInputError
+from cuik.app.plotting import check_image_path, pyplot, save_figure
+
+#: the line style of the first, second and third run drawn
+STYLES = ("-", "--", ":")
+#: resolution of a .png picture, dots per inch
+DPI = 110
 
 
 def draw(runs, file: str | Path, *, truth=None, title: str = "", labels=None) -> None:
-    """Draw one or two ``(poses, landmarks)`` reports (solid, then dashed) to ``file``.
+    """Draw one or more ``(poses, landmarks)`` reports (solid, dashed, dotted) to ``file``.
 
-    ``truth`` is a :class:`~slam.scenario.Truth` (dots) or None.
+    Parameters
+    ----------
+    runs : sequence of (poses, landmarks)
+        Reports of :func:`slam.enclosure.report`: lists of ``(name, (lo, hi))``.
+    file : str or Path
+        A ``.png`` or ``.svg`` path.
+    truth : Truth, optional
+        A :class:`~slam.scenario.Truth` (drawn as dots), or None.
+    title : str
+        The picture's title.
+    labels : sequence of str, optional
+        A name for every run, set in the title after its line style.
+
+    Raises
+    ------
+    CuikInputError
+        For a path that is not ``.png``/``.svg``, whose directory does not exist
+        or that cannot be written (without a flag: the command line adds it).
     """
-    file = Path(file)
-    if file.suffix.lower() not in (".png", ".svg"):
-        raise CuikInputError(f"a plot is a .png or .svg file, got {file.name!r}", field="--plot")
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Rectangle
-
-    fig, ax = plt.subplots(figsize=(6.4, 6.4))
-    styles = ["-", "--", ":"]
+    check_image_path(file)
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 6.4), dpi=DPI)
     for r, (poses, lms) in enumerate(runs):
         for items, colour in ((poses, "red"), (lms, "blue")):
             for name, (lo, hi) in items:
-                ax.add_patch(Rectangle((lo[0], lo[1]), hi[0] - lo[0], hi[1] - lo[1], fill=False,
-                                       edgecolor=colour, linestyle=styles[r % 3], linewidth=1.0))
+                ax.add_patch(plt.Rectangle((lo[0], lo[1]), hi[0] - lo[0], hi[1] - lo[1], fill=False,
+                                           edgecolor=colour, linestyle=STYLES[r % 3], linewidth=1.0))
                 if r == 0:
                     ax.annotate(name, (hi[0], hi[1]), fontsize=7, color=colour)
     if truth is not None:
@@ -47,9 +63,8 @@ def draw(runs, file: str | Path, *, truth=None, title: str = "", labels=None) ->
     ax.set_ylabel("y (m)")
     if labels:
         ax.set_title(title + ("\n" if title else "") + "  ".join(
-            f"{s} {l}" for s, l in zip(["solid:", "dashed:", "dotted:"], labels)), fontsize=9)
+            f"{style} {label}" for style, label in zip(["solid:", "dashed:", "dotted:"], labels)), fontsize=9)
     elif title:
         ax.set_title(title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(file, dpi=110)
-    plt.close(fig)
+    save_figure(fig, file)

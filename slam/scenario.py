@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from cuik.core.errors import ModelError
 from cuik.app.models import check_fields, read_toml, vector
+from cuik.core.errors import ModelError
 
 Triple = tuple[float, float, float]
 

@@ -22,11 +22,35 @@ from __future__ import annotations
 
 from typing import Callable, Iterable, Sequence
 
-from cuik.core.errors import CuikInputError
-
 from .scenario import Scenario
 
 DEFAULT_CLOSURE_GAP = 2
+
+
+class SelectionError(ValueError):
+    """A selection of observations that does not fit the scenario.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong, in one line.
+    argument : str
+        The keyword argument of :func:`left_out` at fault: ``"drop"``, ``"only"``
+        or ``"closure_gap"`` (the command line puts its own flag on the message).
+
+    Examples
+    --------
+    >>> from slam.simulate import lobby
+    >>> try:
+    ...     left_out(lobby(1), only=["atlantis"])
+    ... except SelectionError as exc:
+    ...     print(exc.argument, "-", exc)
+    only - no landmark 'atlantis' is observed in the scenario
+    """
+
+    def __init__(self, message: str, argument: str):
+        super().__init__(message)
+        self.argument = argument
 
 
 def parse_drop(text: str) -> tuple[int, str]:
@@ -48,8 +72,30 @@ def left_out(scenario: Scenario, *, drop: Iterable[tuple[int, str]] = (),
              closure_gap: int = DEFAULT_CLOSURE_GAP) -> set[tuple[int, str]]:
     """The ``(step, landmark)`` observations of ``scenario`` that a run leaves out.
 
-    Raises :class:`~cuik.core.errors.CuikInputError` for a ``drop`` that names no
-    observation of the scenario, or an ``only`` landmark it never observes.
+    Parameters
+    ----------
+    scenario : Scenario
+        The run's scenario.
+    drop : iterable of (int, str)
+        ``(step, landmark)`` observations to leave out.
+    only : sequence of str, optional
+        Keep the observations of these landmarks only.
+    no_closure : bool
+        Leave out the re-observations of a landmark whose previous kept
+        observation is more than ``closure_gap`` steps earlier.
+    closure_gap : int
+        See ``no_closure`` (at least 1).
+
+    Returns
+    -------
+    set of (int, str)
+
+    Raises
+    ------
+    SelectionError
+        For a ``drop`` that names no observation of the scenario, an ``only``
+        landmark it never observes, or a ``closure_gap`` below 1; its
+        ``argument`` names the keyword at fault.
 
     Examples
     --------
@@ -65,16 +111,16 @@ def left_out(scenario: Scenario, *, drop: Iterable[tuple[int, str]] = (),
     if only is not None:
         for lm in only:
             if lm not in names:
-                raise CuikInputError(f"no landmark {lm!r} is observed in the scenario", field="--only")
+                raise SelectionError(f"no landmark {lm!r} is observed in the scenario", "only")
         out |= {(k, lm) for k, lm in made if lm not in set(only)}
     for k, lm in drop:
         if (k, lm) not in made:
-            raise CuikInputError(f"step {k} has no observation of {lm!r}", field="--drop")
+            raise SelectionError(f"step {k} has no observation of {lm!r}", "drop")
         out.add((k, lm))
     if no_closure:
         if closure_gap < 1:
-            raise CuikInputError(f"the closure gap is a positive number of steps, got {closure_gap}",
-                                 field="--closure-gap")
+            raise SelectionError(f"the closure gap is a positive number of steps, got {closure_gap}",
+                                 "closure_gap")
         last: dict[str, int] = {}
         for k, lm in made:
             if (k, lm) in out:
@@ -87,7 +133,10 @@ def left_out(scenario: Scenario, *, drop: Iterable[tuple[int, str]] = (),
 
 
 def observation_filter(scenario: Scenario, **options) -> Callable[[int, str], bool] | None:
-    """``use(step, landmark)`` for :class:`~slam.online.SlamSession` (None: keep all)."""
+    """``use(step, landmark)`` for :class:`~slam.online.SlamSession` (None: keep all).
+
+    ``options`` are those of :func:`left_out` (which raises :class:`SelectionError`).
+    """
     gone = left_out(scenario, **options)
     if not gone:
         return None

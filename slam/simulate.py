@@ -28,6 +28,7 @@ from typing import Callable
 import numpy as np
 
 from cuik.core.errors import CuikInputError
+from cuik.kinematics import wrap_angle
 
 from .scenario import Observation, Scenario, Step, Truth
 
@@ -49,17 +50,7 @@ def invert(a: Pose) -> Pose:
 def relative(a: Pose, b: Pose) -> Pose:
     """``a⁻¹ · b``: the frame ``b`` seen from ``a``, angle wrapped to (-π, π]."""
     r = compose(invert(a), b)
-    return (r[0], r[1], wrap(r[2]))
-
-
-def wrap(t: float) -> float:
-    """The angle ``t`` in (-π, π]."""
-    t = math.fmod(t, 2 * math.pi)
-    if t <= -math.pi:
-        t += 2 * math.pi
-    elif t > math.pi:
-        t -= 2 * math.pi
-    return t
+    return (r[0], r[1], wrap_angle(r[2]))
 
 
 def _noisy(rng: np.random.Generator, value: Pose, bound) -> tuple[float, float, float]:
@@ -87,7 +78,7 @@ def build(name: str, poses: list[Pose], landmarks: dict[str, Pose], visible: lis
 def _closest(poses, landmarks, count: int, radius: float) -> list[list[str]]:
     out = []
     for p in poses:
-        d = sorted((math.hypot(l[0] - p[0], l[1] - p[1]), n) for n, l in landmarks.items())
+        d = sorted((math.hypot(q[0] - p[0], q[1] - p[1]), n) for n, q in landmarks.items())
         out.append([n for dist, n in d[:count] if dist <= radius])
     return out
 
@@ -110,7 +101,7 @@ def lobby(seed: int = 1) -> Scenario:
     poses = []
     for k in range(8):
         a = math.radians(-67.5 + 45.0 * k)
-        poses.append((10.0 * math.cos(a), 10.0 * math.sin(a), wrap(a + math.pi / 2)))
+        poses.append((10.0 * math.cos(a), 10.0 * math.sin(a), wrap_angle(a + math.pi / 2)))
     visible = _closest(poses, LOBBY_LANDMARKS, 2, 12.0)
     if "door2" not in visible[0] or "door2" not in visible[7]:
         raise AssertionError("the lobby layout must let poses 1 and 8 see door2")
@@ -123,13 +114,13 @@ def eight(seed: int = 1) -> Scenario:
     rng = np.random.default_rng(seed + 10_000)
     r, per = 8.0, 12
     poses = []
-    for lap in range(2):
+    for _lap in range(2):
         for k in range(per):  # left circle, counter-clockwise, centre (-r, 0)
             a = 2 * math.pi * k / per
-            poses.append((-r + r * math.cos(a), r * math.sin(a), wrap(a + math.pi / 2)))
+            poses.append((-r + r * math.cos(a), r * math.sin(a), wrap_angle(a + math.pi / 2)))
         for k in range(per):  # right circle, clockwise, centre (r, 0)
             a = math.pi - 2 * math.pi * k / per
-            poses.append((r + r * math.cos(a), r * math.sin(a), wrap(a - math.pi / 2)))
+            poses.append((r + r * math.cos(a), r * math.sin(a), wrap_angle(a - math.pi / 2)))
     landmarks = {}
     for i, (cx, cy) in enumerate([(-r, 0.0), (r, 0.0)]):
         for j in range(7):
@@ -171,7 +162,7 @@ def city(seed: int = 1, steps: int = 1000, blocks: int = 8) -> Scenario:
         for s in range(1, per_edge + 1):
             x = node[0] * size + dirs[heading][0] * stride * s
             y = node[1] * size + dirs[heading][1] * stride * s
-            poses.append((x, y, wrap(th)))
+            poses.append((x, y, wrap_angle(th)))
             if len(poses) >= steps:
                 break
         node = (node[0] + dirs[heading][0], node[1] + dirs[heading][1])

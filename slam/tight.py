@@ -11,10 +11,11 @@ reached from pose 1, starting from the enclosures of
 box is the intersection over every path and the links are contracted by the
 frames in return. Propagation alone leaves the boxes as they are (they are
 already a fixpoint of the sweeps); what helps is constructive interval
-disjunction on the pose variables: cut one variable into ``slices`` slices,
-propagate every slice (one batch), keep the hull of what remains. Every true
-configuration lies in one slice and survives its propagation, so the hull holds
-it: a contraction, not a bisection (nothing is branched on).
+disjunction on the pose variables (the engine's :class:`cuik.core.cid.CIDShaving`):
+cut one variable into ``slices`` slices, propagate every slice (one batch, from
+the contractors that read that variable), keep the hull of what remains. Every
+true configuration lies in one slice and survives its propagation, so the hull
+holds it: a contraction, not a bisection (nothing is branched on).
 
 Cost: ``3·frames·slices`` propagations of the whole network; seconds on the
 lobby, too slow for a long drive (an option for small maps).
@@ -24,9 +25,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from cuik.kinematics import Elementary
-from cuik.kinematics.planar import PlanarLoop
+from cuik.core.cid import CIDShaving
 from cuik.core.propagate import Propagator
+from cuik.kinematics import Elementary
+from cuik.kinematics.planar_loop import PlanarLoop
 
 from .online import SlamSession, pose_frame
 
@@ -44,8 +46,25 @@ def _pose_chain(frame: str, col: dict, inverse: bool = False):
 
 def tight_enclosures(session: SlamSession, boxes: dict, *, slices: int = SLICES,
                      rounds: int = ROUNDS) -> dict:
-    """The boxes ``{frame: (lo, hi)}`` of :func:`~slam.enclosure.enclosures`, narrowed
-    by CID on the pose network (see the module docstring). The session is not changed."""
+    """The boxes of :func:`~slam.enclosure.enclosures`, narrowed by CID on the pose network.
+
+    Parameters
+    ----------
+    session : SlamSession
+        The run (not changed).
+    boxes : dict of str to (ndarray, ndarray)
+        ``{frame: (lo, hi)}`` of ``(x, y, θ)``, as :func:`~slam.enclosure.enclosures` gives.
+    slices : int
+        Slices per pose variable.
+    rounds : int
+        CID rounds over all the pose variables (each followed by a propagation).
+
+    Returns
+    -------
+    dict of str to (ndarray, ndarray)
+        The same frames, every box a subset of the one given (the boxes given
+        where the network proves nothing, which a consistent session never does).
+    """
     root = pose_frame(1)
     n = session.n
     frames = [f for f in boxes if f != root]
@@ -66,24 +85,13 @@ def tight_enclosures(session: SlamSession, boxes: dict, *, slices: int = SLICES,
     lo, hi = prop.run(lo.copy(), hi.copy())
     if np.any(lo > hi):      # cannot happen on a consistent session; keep the boxes
         return boxes
-    pose_cols = np.arange(n, lo.shape[1])
-    frac = np.arange(slices + 1) / slices
+    # per pose variable: its slices propagated from the agenda of its readers (the
+    # rest of the network is already a fixpoint), the hull of the alive slices kept
+    shaving = CIDShaving(prop, slices, columns=range(n, lo.shape[1]), use_agenda=True)
     for _ in range(rounds):
-        nlo, nhi = lo.copy(), hi.copy()
-        for j in pose_cols.tolist():
-            w = hi[0, j] - lo[0, j]
-            if not (np.isfinite(w) and w > 0):
-                continue
-            cuts = lo[0, j] + frac * w
-            cuts[0], cuts[-1] = lo[0, j], hi[0, j]
-            slo, shi = np.repeat(lo, slices, 0), np.repeat(hi, slices, 0)
-            slo[:, j], shi[:, j] = cuts[:-1], cuts[1:]
-            flo, fhi = prop.run(slo, shi, agenda=prop.readers.get(j, []))
-            alive = ~np.any(flo > fhi, axis=1)
-            if not alive.any():   # cannot happen either: the truth is in some slice
-                return boxes
-            nlo[0] = np.maximum(nlo[0], flo[alive].min(axis=0))
-            nhi[0] = np.minimum(nhi[0], fhi[alive].max(axis=0))
+        nlo, nhi = shaving.contract(lo, hi)
+        if np.any(nlo > nhi):   # every slice of a variable died: cannot happen either
+            return boxes
         lo, hi = prop.run(nlo, nhi)
     out = dict(boxes)
     for f in frames:

@@ -127,8 +127,14 @@ _INV_PI = 1.0 / math.pi
 _INV_TWO_PI = 0.5 / math.pi
 
 
-def _fix(lo, hi):
-    """Replace NaN bounds produced by ``inf - inf`` or ``0 * inf`` by the sound ±inf."""
+def fix_nan(lo, hi):
+    """Replace NaN bounds produced by ``inf - inf`` or ``0 * inf`` by the sound ±inf.
+
+    Examples
+    --------
+    >>> fix_nan(np.array([np.nan, 1.0]), np.array([2.0, np.nan]))
+    (array([-inf,   1.]), array([ 2., inf]))
+    """
     return _fmax(lo, -INF), _fmin(hi, INF)
 
 
@@ -354,6 +360,25 @@ def _may_hold(ulo, uhi, shift):
     ulo = ulo - (np.abs(ulo) * _REL_PERIOD + _ABS_PERIOD)
     uhi = uhi + (np.abs(uhi) * _REL_PERIOD + _ABS_PERIOD)
     return np.floor(uhi) >= np.ceil(ulo)
+
+
+def may_hold_angle(lo, hi, offset):
+    """True where ``[lo, hi]`` may hold ``offset + 2kπ`` for an integer k.
+
+    ``offset`` is a float or float array known to a few ulps (an ``atan2``, a sum
+    with π); the test is :func:`_may_hold` on ``(x - offset)/2π``, whose margins
+    cover those errors, so any doubt answers True. NaN and ±∞ bounds answer True.
+
+    Examples
+    --------
+    >>> may_hold_angle(np.array([6.0, 1.0]), np.array([6.5, 2.0]), 0.0)
+    array([ True, False])
+    """
+    with quiet():
+        ulo = np.multiply(np.subtract(lo, offset), _INV_TWO_PI)
+        uhi = np.multiply(np.subtract(hi, offset), _INV_TWO_PI)
+        out = _may_hold(ulo, uhi, 0.0)
+    return out | ~(np.isfinite(lo) & np.isfinite(hi))
 
 
 def _trig_round(a, b):

@@ -4,10 +4,13 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from cuik.kinematics import Elementary as E, inverse
-from cuik.kinematics.planar import PlanarLoop, arg_box, intersect_mod_2pi, mcos_nsin
+from cuik.kinematics import Elementary as E
+from cuik.kinematics import inverse
+from cuik.kinematics.planar_loop import PlanarLoop
+from cuik.kinematics.se2 import arg_box, intersect_mod_2pi, mcos_nsin
 
 
 def compose(a, b):
@@ -139,3 +142,34 @@ def test_intersect_mod_2pi_and_arg_box():
     assert lo > hi
     a, b, known = arg_box(np.array(-2.0), np.array(-1.0), np.array(-0.5), np.array(0.5))
     assert known and a <= math.atan2(0.5, -1.0) <= b and (b - a) < 1.0
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10 ** 6), m=st.integers(1, 9), scale=st.floats(0.0, 0.3))
+def test_chain_products_enclose_every_point(seed, m, scale):
+    """The prefix and suffix products of se2, in both arithmetics, hold the numeric
+    products ``E_0 ⋯ E_{k-1}`` and ``E_k ⋯ E_{n-1}`` of points of the parameter box."""
+    from cuik.kinematics.se2 import matrix_products, pose_products
+    rng = np.random.default_rng(seed)
+    kind = rng.integers(0, 3, size=m)
+    mid = rng.uniform(-4, 4, size=(m, 1))
+    vlo, vhi = mid - scale, mid + scale
+    (pp, ps), (mp, ms) = pose_products(kind, vlo, vhi), matrix_products(kind, vlo, vhi)
+    for _ in range(20):
+        v = rng.uniform(vlo, vhi)[:, 0]
+        elems = [(0.0, v[k], 0.0) if kind[k] == 0 else (0.0, 0.0, v[k]) if kind[k] == 1 else (v[k], 0.0, 0.0)
+                 for k in range(m)]
+        for k in range(m + 1):
+            pre, suf = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+            for e in elems[:k]:
+                pre = compose(pre, e)
+            for e in elems[k:]:
+                suf = compose(suf, e)
+            for (t, x, y), pose, mat in ((pre, pp, mp), (suf, ps, ms)):
+                tol = 1e-9
+                assert pose[0][k, 0] - tol <= t <= pose[1][k, 0] + tol
+                assert pose[2][k, 0] - tol <= x <= pose[3][k, 0] + tol
+                assert pose[4][k, 0] - tol <= y <= pose[5][k, 0] + tol
+                assert mat[0][k, 0] - tol <= t <= mat[1][k, 0] + tol
+                assert mat[10][k, 0] - tol <= x <= mat[11][k, 0] + tol
+                assert mat[12][k, 0] - tol <= y <= mat[13][k, 0] + tol

@@ -1,7 +1,8 @@
 """The slam and simulate commands."""
 
 import json
-from pathlib import Path
+
+import pytest
 
 from cuik.__main__ import main
 from slam.scenario import read_scenario
@@ -80,6 +81,24 @@ def test_slam_variant_flags_bad_input(tmp_path, capsys):
         assert main(["slam", str(out), *argv]) == 2, argv
         err = capsys.readouterr().err.strip()
         assert err and "Traceback" not in err, argv
+        flag = [a for a in argv if a.startswith("--")][-1]
+        assert flag in err and len(err.splitlines()) == 1, argv
+
+
+def test_the_library_names_no_flag(tmp_path):
+    """slam.select and slam.plot raise neutral errors; the command puts the flag on them."""
+    from cuik.core.errors import CuikInputError
+    from slam.plot import draw
+    from slam.select import SelectionError, left_out
+    sc = lobby(1)
+    for options, argument in (({"drop": [(3, "door2")]}, "drop"), ({"only": ["atlantis"]}, "only"),
+                              ({"no_closure": True, "closure_gap": 0}, "closure_gap")):
+        with pytest.raises(SelectionError) as err:
+            left_out(sc, **options)
+        assert err.value.argument == argument and "--" not in str(err.value)
+    with pytest.raises(CuikInputError) as err:
+        draw([([], [])], tmp_path / "p.gif")
+    assert err.value.field is None and "--" not in str(err.value)
 
 
 def test_figures_use_the_command_flags():

@@ -5,7 +5,8 @@ import copy
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from slam.enclosure import contains, report
 from slam.online import SlamSession
@@ -90,6 +91,7 @@ def test_false_association_is_rejected_and_the_run_goes_on(seed):
 
 def test_cli_reports_the_rejection(tmp_path, capsys):
     import json
+
     from cuik.__main__ import main
     from slam.scenario import to_toml
     bad, _ = false_association(lobby(4))
