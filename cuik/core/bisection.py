@@ -56,7 +56,8 @@ def bisect(lo, hi, jac, epsilon, free=(), w0=None):
     at :data:`SPLIT` of its width; both halves share the cut, so no point is lost.
     Returns the ``2B`` children (right halves first)."""
     scores = bisection_scores(lo, hi, jac, w0)
-    # a variable at resolution is never split while another is wider than epsilon
+    # a variable at resolution (``epsilon``: a float, or one per box and variable)
+    # is never split while another is wider
     scores = np.where((hi - lo) > epsilon, scores, -np.inf)
     scores[:, list(free)] = -np.inf
     var = np.argmax(scores, axis=1)

@@ -202,6 +202,24 @@ def solve(store: ConstraintStore, *, initial=None, progress=None, **options) -> 
     return Solver(store, SolverOptions(**options)).solve(initial=initial, progress=progress)
 
 
+#: a variable's width is at resolution below this many ulps of its values: a box that
+#: thin cannot be split in two distinct halves, whatever epsilon asks
+RESOLUTION_ULPS = 4
+
+
+def _resolution(lo, hi, epsilon):
+    """The width under which a variable is not split: ``max(ε, RESOLUTION_ULPS·ulp(|x|))``.
+
+    Examples
+    --------
+    >>> bool(_resolution(np.array([1e8]), np.array([1e8 + 1]), 1e-12)[0] == 4 * np.spacing(1e8 + 1))
+    True
+    """
+    with np.errstate(invalid="ignore", over="ignore"):
+        ulp = np.spacing(np.maximum(np.abs(lo), np.abs(hi)))
+    return np.maximum(epsilon, RESOLUTION_ULPS * np.nan_to_num(ulp, nan=0.0, posinf=0.0))
+
+
 class _BoxStack:
     """The boxes waiting to be processed, newest first (depth-first keeps it small)."""
 
@@ -318,13 +336,17 @@ class _Run:
             jac = (jac[0][alive], jac[1][alive])
         if not len(lo):
             return
-        small = np.all((hi - lo)[:, self.constrained] <= opts.epsilon, axis=1)
-        done = small | (not opts.bisect)
+        cols = self.constrained
+        small = np.all((hi - lo)[:, cols] <= _resolution(lo[:, cols], hi[:, cols], opts.epsilon), axis=1)
+        # a certified box holds exactly one solution, already tightened by Newton to
+        # the rounding level: it is final whatever epsilon (splitting it further
+        # would only leave pieces too thin to prove empty, a cluster each)
+        done = small | certified | (not opts.bisect)
         rest = ~done
         children = None
         if rest.any():
             children = bisect(lo[rest], hi[rest], None if jac is None else (jac[0][rest], jac[1][rest]),
-                              opts.epsilon, self.free, self.w0)
+                              _resolution(lo[rest], hi[rest], opts.epsilon), self.free, self.w0)
         # commit only once nothing can raise any more (an interrupt re-pushes the batch)
         if done.any():
             self.sol_lo.extend(lo[done])
