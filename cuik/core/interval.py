@@ -667,14 +667,35 @@ def bwd_sin(zlo, zhi, xlo, xhi):
 
 
 def bwd_tan(zlo, zhi, xlo, xhi):
-    """z = tan x: on a branch free of poles, ``x ← x ∩ (atan[z] + kπ)``."""
+    """z = tan x: ``x ← x ∩ ∪_k (atan[z] + kπ)``.
+
+    On a branch free of poles, one k. A box narrower than 3 that may hold a pole
+    meets at most two branches: the hull of its parts on the four branches around
+    its middle (the pole itself is no solution: a box around a pole whose values
+    near the pole miss ``z`` is proved empty). Wider boxes are left as they are.
+    """
     xlo, xhi, zlo, zhi = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (xlo, xhi, zlo, zhi)))
     with quiet():
         pole = _tan_pole(xlo, xhi)
-        k = np.round(np.where(pole, 0.0, 0.5 * (xlo + xhi)) / PI[0])
         alo = _down_k(np.arctan(zlo)) - TRIG_ABS
         ahi = _up_k(np.arctan(zhi)) + TRIG_ABS
+        k = np.round(np.where(pole, 0.0, 0.5 * (xlo + xhi)) / PI[0])
         slo, shi = _mul(k, k, PI[0], PI[1])
         clo, chi = _add(alo, ahi, slo, shi)
-    lo, hi = intersect(xlo, xhi, clo, chi)
-    return np.where(pole, xlo, lo), np.where(pole, xhi, hi)
+        lo, hi = intersect(xlo, xhi, clo, chi)
+        # around a pole: the branches kc - 1 … kc + 2, kc the branch left of the middle's pole
+        narrow = pole & (xhi - xlo < 3.0) & np.isfinite(xlo) & np.isfinite(xhi)
+        plo, phi = np.full(xlo.shape, INF), np.full(xlo.shape, -INF)
+        if np.any(narrow):
+            kc = np.floor(np.where(narrow, 0.5 * (xlo + xhi), 0.0) / PI[0] - 0.5) + 1.0
+            for j in (-1.0, 0.0, 1.0, 2.0):
+                kj = kc + j - 1.0
+                slo, shi = _mul(kj, kj, PI[0], PI[1])
+                blo, bhi = _add(alo, ahi, slo, shi)
+                qlo, qhi = _maximum(xlo, blo), _minimum(xhi, bhi)
+                hit = qlo <= qhi
+                plo = _where(hit, _minimum(plo, qlo), plo)
+                phi = _where(hit, _maximum(phi, qhi), phi)
+    lo = _where(pole, _where(narrow, plo, xlo), lo)
+    hi = _where(pole, _where(narrow, phi, xhi), hi)
+    return lo, hi

@@ -589,3 +589,25 @@ def test_trig_projection_contracts():
     assert abs(lo[0] - math.asin(0.99)) < 1e-12 and abs(hi[0] - (math.pi - math.asin(0.99))) < 1e-12
     lo, hi = iv.bwd_cos(A(-1.0), A(-0.99), A(-10.0), A(-5.0))
     assert lo[0] < -3 * math.pi + 0.2 and hi[0] < -3 * math.pi + 0.2 and lo[0] > -3 * math.pi - 0.2
+
+
+@SETTINGS
+@given(k=st.integers(-50, 50), left=st.floats(0, 1.4), right=st.floats(0, 1.4), t=st.floats(0, 1),
+       d=st.floats(0, 10))
+def test_bwd_tan_around_a_pole_keeps_every_preimage(k, left, right, t, d):
+    # a box around the pole π/2 + kπ, a point in it, and z around tan(point):
+    # the point must stay (computed in 2300-bit arithmetic, far from any pole)
+    pole = (k + 0.5) * math.pi
+    lo, hi = pole - left, pole + right
+    x = lo + t * (hi - lo)
+    exact = mpmath.tan(mpf(x))
+    assume(abs(exact) < 1e12)
+    zlo, zhi = float(exact) - d - 1e-9 * (1 + abs(float(exact))), float(exact) + d + 1e-9 * (1 + abs(float(exact)))
+    nlo, nhi = iv.bwd_tan(A(zlo), A(zhi), A(lo), A(hi))
+    assert nlo[0] <= x <= nhi[0], (lo, hi, x, zlo, zhi, nlo, nhi)
+
+
+def test_bwd_tan_empties_a_thin_box_around_a_pole():
+    pole = 2.5 * math.pi
+    lo, hi = iv.bwd_tan(A(1.0), A(1.0), A(pole - 1e-3), A(pole + 1e-3))
+    assert lo[0] > hi[0]

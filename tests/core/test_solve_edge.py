@@ -71,3 +71,15 @@ def test_epsilon_below_the_float_spacing_ends_with_one_cluster():
     assert len(result.solutions) == 2
     for c, s in zip(result.solutions, (-1, 1)):
         assert c.certified and c.contains([s * math.sqrt(y0 + 1), y0])
+
+
+def test_the_poles_of_tan_are_not_solutions():
+    # tan x = 1 on [-10, 10]: x = π/4 + kπ for k = -3 … 2, six roots; the boxes
+    # around the poles π/2 + kπ are proved empty, not kept as uncertified clusters
+    store = ConstraintStore()
+    store.add_variable("x", -10, 10)
+    store.add_equation("tan(x) = 1")
+    result = solve(store)
+    assert len(result.solutions) == 6 and all(c.certified for c in result.solutions)
+    for c, k in zip(result.solutions, range(-3, 3)):
+        assert c.contains([math.pi / 4 + k * math.pi])
