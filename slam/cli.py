@@ -34,7 +34,11 @@ def configure_slam_parser(parser: argparse.ArgumentParser) -> None:
                         help="plain interval arithmetic, without the paper's overestimation reductions")
     parser.add_argument("--tight", action="store_true",
                         help="narrow the final boxes by CID on the frames' poses (slow: small maps only)")
-    parser.add_argument("--steps", type=_positive_int, metavar="K", help="the first K steps only")
+    parser.add_argument("--steps", type=_positive_int, metavar="K",
+                        help="the first K steps only (of a pose graph: its first K poses)")
+    parser.add_argument("--sigma", type=_positive_float, metavar="K", default=None,
+                        help="a pose graph's bounds: ±K standard deviations per component (default 3); "
+                             "the boxes hold every configuration whose errors lie inside them")
     parser.add_argument("--plot", metavar="FILE", help="draw the boxes (.png or .svg)")
     parser.add_argument("--drop", action="append", default=[], type=_drop, metavar="STEP:LANDMARK",
                         help="leave out the observation of LANDMARK at step STEP (repeatable)")
@@ -46,6 +50,17 @@ def configure_slam_parser(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--closure-gap", type=_positive_int, metavar="K", default=None,
                         help="steps between two observations of a landmark that still make a local "
                              "cycle (default 2; with --no-closure)")
+
+
+def _positive_float(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return v
 
 
 def _drop(text: str) -> tuple[int, str]:
@@ -75,19 +90,21 @@ def session_from_args(args, scenario):
         the scenario (:class:`~slam.select.SelectionError`).
     """
     from .online import SlamSession
-    from .select import DEFAULT_CLOSURE_GAP, SelectionError, observation_filter
+    from .select import DEFAULT_CLOSURE_GAP, SelectionError, closure_filter, observation_filter
     gap = getattr(args, "closure_gap", None)
     if gap is not None and not getattr(args, "no_closure", False):
         raise CuikInputError("--closure-gap goes with --no-closure", field="--closure-gap")
     try:
+        gap = DEFAULT_CLOSURE_GAP if gap is None else gap
+        no_closure = getattr(args, "no_closure", False)
         use = observation_filter(scenario, drop=getattr(args, "drop", None) or (),
-                                 only=getattr(args, "only", None),
-                                 no_closure=getattr(args, "no_closure", False),
-                                 closure_gap=DEFAULT_CLOSURE_GAP if gap is None else gap)
+                                 only=getattr(args, "only", None), no_closure=no_closure, closure_gap=gap)
+        use_closure = closure_filter(scenario, no_closure=no_closure, closure_gap=gap)
     except SelectionError as exc:
         raise CuikInputError(str(exc), field=SELECTION_FLAGS[exc.argument]) from None
     return SlamSession(name=scenario.name, reduction=not args.no_reduction,
-                       landmarks=not args.no_landmarks, odometry_noise=scenario.odometry_noise, use=use)
+                       landmarks=not args.no_landmarks, odometry_noise=scenario.odometry_noise, use=use,
+                       use_closure=use_closure)
 
 
 def slam_parser() -> argparse.ArgumentParser:
@@ -103,6 +120,11 @@ def configure_simulate_parser(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("preset", help=f"one of: {', '.join(PRESETS)}")
     parser.add_argument("--seed", type=_seed, default=1, help="seed of the measurement errors (default 1)")
     parser.add_argument("--out", metavar="FILE", help="write the scenario here (default: stdout)")
+    parser.add_argument("--sensor", choices=("pose", "point", "bearing_range"), default="pose",
+                        help="what a landmark observation measures: its frame (default), its position, "
+                             "or its bearing and range")
+    parser.add_argument("--closures", action="store_true",
+                        help="eight only: pose-to-pose loop closures on the second lap")
 
 
 def _seed(text: str) -> int:
@@ -120,9 +142,32 @@ def _interval(lo, hi, i):
     return [float(lo[i]), float(hi[i])]
 
 
-def _entry(name, box):
+def _entry(name, box, ident=None):
     lo, hi = box
-    return {"name": name, "x": _interval(lo, hi, 0), "y": _interval(lo, hi, 1), "theta": _interval(lo, hi, 2)}
+    out = {"name": name}
+    if ident is not None:
+        out["id"] = ident
+    out.update({"x": _interval(lo, hi, 0), "y": _interval(lo, hi, 1), "theta": _interval(lo, hi, 2)})
+    return out
+
+
+def read_input(path, *, sigma=None, steps=None):
+    """The scenario of ``cuik slam PATH``: a TOML scenario or a pose graph, by content.
+
+    Raises
+    ------
+    CuikInputError
+        On ``--sigma`` with a TOML scenario (which gives its own bounds), and
+        every fault of the file (:class:`~cuik.core.errors.ModelError`).
+    """
+    from .datasets import DEFAULT_SIGMA, is_pose_graph, read_pose_graph
+    from .scenario import read_scenario
+    if is_pose_graph(path):
+        return read_pose_graph(path, sigma=DEFAULT_SIGMA if sigma is None else sigma, max_poses=steps)
+    if sigma is not None:
+        raise CuikInputError("goes with a pose graph (g2o, TORO, GTSAM): a scenario gives its own bounds",
+                             field="--sigma")
+    return read_scenario(path)
 
 
 def _row(name, box, truth):
@@ -138,10 +183,9 @@ def _row(name, box, truth):
 def run_slam(args) -> int:
     """Run a scenario step by step and print (or ``--json``) every enclosure."""
     from .enclosure import report
-    from .scenario import read_scenario
     if args.plot:  # before the work, not after
         _on_flag("--plot", check_image_path, args.plot)
-    scenario = read_scenario(args.model)
+    scenario = read_input(args.model, sigma=getattr(args, "sigma", None), steps=args.steps)
     t0 = time.perf_counter()
     session = session_from_args(args, scenario)
     todo = scenario.steps[: args.steps or len(scenario.steps)]
@@ -161,9 +205,10 @@ def run_slam(args) -> int:
     poses, lms = report(session, tight=getattr(args, "tight", False))
     seconds = time.perf_counter() - t0
     truth = scenario.truth
+    ids = scenario.pose_ids
     if args.json:
         doc = {"scenario": scenario.name, "steps": session.steps,
-               "poses": [_entry(n, b) for n, b in poses],
+               "poses": [_entry(n, b, ids[int(n) - 1] if ids else None) for n, b in poses],
                "landmarks": [_entry(n, b) for n, b in lms],
                "rejected": session.rejected,
                "stats": {"cycles": session.cycles, "seconds": round(seconds, 6),
@@ -177,11 +222,12 @@ def run_slam(args) -> int:
         head = f"{'frame':>12} {'x':>10} {'y':>10} {'theta':>9}   {'half-widths':<31} truth inside"
         print(head)
         for n, b in poses:
-            print(_row(n, b, truth.poses[int(n) - 1] if truth else None))
+            print(_row(ids[int(n) - 1] if ids else n, b, truth.poses[int(n) - 1] if truth else None))
         for n, b in lms:
             print(_row(n, b, truth.landmarks.get(n) if truth else None))
         for r in session.rejected:
-            print(f"rejected: step {r['step']}, landmark {r['landmark']}: {r['reason']}")
+            what = f"closure to pose {r['closure']}" if r.get("closure") else f"landmark {r['landmark']}"
+            print(f"rejected: step {r['step']}, {what}: {r['reason']}")
         if status == EXIT_LIMIT:
             why = "interrupted" if interrupted else "stopped by --timeout"
             print(f"{why} after {session.steps} of {len(todo)} steps")
@@ -201,7 +247,12 @@ def run_simulate(args) -> int:
     """Write the scenario of a preset with ground truth."""
     from .scenario import to_toml
     from .simulate import simulate
-    text = to_toml(simulate(args.preset, args.seed))
+    options = {"sensor": args.sensor} if getattr(args, "sensor", "pose") != "pose" else {}
+    if getattr(args, "closures", False):
+        if args.preset != "eight":
+            raise CuikInputError("pose-to-pose closures are simulated on the eight preset only", field="--closures")
+        options["closures"] = True
+    text = to_toml(simulate(args.preset, args.seed, **options))
     if args.out:
         try:
             Path(args.out).write_text(text, encoding="utf-8")

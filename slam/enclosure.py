@@ -18,9 +18,10 @@ import networkx as nx
 import numpy as np
 
 from cuik.core import interval as iv
-from cuik.kinematics import Elementary, inverse
+from cuik.kinematics import FULL_CIRCLE, Elementary, inverse
 from cuik.kinematics.se2 import (
     KIND_CODE,
+    RZ,
     TX,
     TY,
     intersect_mod_2pi,
@@ -38,7 +39,7 @@ Box = tuple[np.ndarray, np.ndarray]  # lo, hi of (x, y, θ)
 
 
 def _link_chain(rec: LinkRecord, forward: bool):
-    e = (Elementary("Tx", rec.cols[0]), Elementary("Ty", rec.cols[1]), Elementary("Rz", rec.cols[2]))
+    e = tuple(Elementary(k, c) for k, c in zip(rec.kinds, rec.cols))
     return e if forward else inverse(e)
 
 
@@ -135,6 +136,134 @@ def mean_value_translation(kind, vlo, vhi):
     return (float(out[0][0][0]), float(out[0][1][0])), (float(out[1][0][0]), float(out[1][1][0]))
 
 
+#: paths whose products are computed together (one numpy call per element row)
+BATCH = 512
+
+
+def _prefixes_batched(kind, vlo, vhi):
+    """:func:`~cuik.kinematics.se2.pose_prefixes` for chains whose kinds differ
+    per column: ``kind``, ``vlo``, ``vhi`` of shape ``(n, B)``."""
+    is_r, is_x, is_y = kind == RZ, kind == TX, kind == TY
+    z = np.zeros_like(vlo)
+    tlo, thi = prefix_sums(np.where(is_r, vlo, z), np.where(is_r, vhi, z))
+    clo, chi = iv.cos(tlo[:-1], thi[:-1])
+    slo, shi = iv.sin(tlo[:-1], thi[:-1])
+    vc = iv.mul(vlo, vhi, clo, chi)
+    vs = iv.mul(vlo, vhi, slo, shi)
+    nvs = iv.neg(*vs)
+    xlo, xhi = prefix_sums(np.where(is_x, vc[0], np.where(is_y, nvs[0], z)),
+                           np.where(is_x, vc[1], np.where(is_y, nvs[1], z)))
+    ylo, yhi = prefix_sums(np.where(is_x, vs[0], np.where(is_y, vc[0], z)),
+                           np.where(is_x, vs[1], np.where(is_y, vc[1], z)))
+    return tlo, thi, xlo, xhi, ylo, yhi
+
+
+def _suffix_translations_batched(kind, vlo, vhi):
+    """The translations of the suffix products ``E_k ⋯ E_{n-1}`` (rows k = 0..n) of
+    chains whose kinds differ per column, by the sequential scan of
+    :func:`~cuik.kinematics.se2.pose_suffixes` run on all columns at once."""
+    n, B = vlo.shape
+    xlo, xhi = np.zeros((n + 1, B)), np.zeros((n + 1, B))
+    ylo, yhi = np.zeros((n + 1, B)), np.zeros((n + 1, B))
+    for k in range(n - 1, -1, -1):
+        a, b = vlo[k], vhi[k]
+        r, x, y = kind[k] == RZ, kind[k] == TX, kind[k] == TY
+        nx = (xlo[k + 1], xhi[k + 1])
+        ny = (ylo[k + 1], yhi[k + 1])
+        if x.any():
+            ax = iv.add(a, b, *nx)
+            nx = (np.where(x, ax[0], nx[0]), np.where(x, ax[1], nx[1]))
+        if y.any():
+            ay = iv.add(a, b, *ny)
+            ny = (np.where(y, ay[0], ny[0]), np.where(y, ay[1], ny[1]))
+        if r.any():
+            rxl, rxh, ryl, ryh = rotate(a, b, xlo[k + 1], xhi[k + 1], ylo[k + 1], yhi[k + 1])
+            nx = (np.where(r, rxl, nx[0]), np.where(r, rxh, nx[1]))
+            ny = (np.where(r, ryl, ny[0]), np.where(r, ryh, ny[1]))
+        xlo[k], xhi[k] = nx
+        ylo[k], yhi[k] = ny
+    return xlo, xhi, ylo, yhi
+
+
+def _path_boxes_batched(kind, vlo, vhi):
+    """The interval product of each column's chain, its translation intersected with
+    the mean value form (:func:`mean_value_translation`, for all columns at once).
+
+    Returns
+    -------
+    lo, hi : ndarray, shape ``(B, 3)``
+    """
+    tl, th, xl, xh, yl, yh = _prefixes_batched(kind, vlo, vhi)
+    c = 0.5 * (vlo + vhi)
+    dlo, dhi = iv.sub(vlo, vhi, c, c)
+    P = _prefixes_batched(kind, c, c)
+    sxl, sxh, syl, syh = _suffix_translations_batched(kind, vlo, vhi)
+    is_x, is_y = kind == TX, kind == TY
+    cl, ch = iv.cos(tl[:-1], th[:-1])
+    sl, sh = iv.sin(tl[:-1], th[:-1])
+    rxl, rxh, ryl, ryh = rotate(tl[1:], th[1:], sxl[1:], sxh[1:], syl[1:], syh[1:])
+    nsl, nsh = iv.neg(sl, sh)
+    nryl, nryh = iv.neg(ryl, ryh)
+    gxl = np.where(is_x, cl, np.where(is_y, nsl, nryl))
+    gxh = np.where(is_x, ch, np.where(is_y, nsh, nryh))
+    gyl = np.where(is_x, sl, np.where(is_y, cl, rxl))
+    gyh = np.where(is_x, sh, np.where(is_y, ch, rxh))
+    mv = []
+    for gl, gh, f in ((gxl, gxh, (P[2][-1], P[3][-1])), (gyl, gyh, (P[4][-1], P[5][-1]))):
+        tlo, thi = iv.mul(gl, gh, dlo, dhi)
+        slo, shi = prefix_sums(tlo, thi)
+        mv.append(iv.add(f[0], f[1], slo[-1], shi[-1]))
+    lo = np.stack([np.maximum(xl[-1], mv[0][0]), np.maximum(yl[-1], mv[1][0]), tl[-1]], axis=1)
+    hi = np.stack([np.minimum(xh[-1], mv[0][1]), np.minimum(yh[-1], mv[1][1]), th[-1]], axis=1)
+    return lo, hi
+
+
+def path_products(session: SlamSession, paths: list[list[tuple[LinkRecord, bool]]]) -> list[Box]:
+    """:func:`path_product` of many paths, computed together.
+
+    With the reductions, the paths are sorted by length and cut into batches of
+    :data:`BATCH`; a shorter chain is padded in front with ``Tx(0)`` (the
+    identity, which changes no product), so one numpy call per element row
+    serves every path of a batch. The boxes are those of :func:`path_product`
+    (up to the rounding of the padded sums, outward). Without the reductions,
+    one :func:`path_product` per path.
+    """
+    if not session.reduction:
+        return [path_product(session, steps) for steps in paths]
+    out: list[Box | None] = [None] * len(paths)
+    chains = []
+    for steps in paths:
+        chain = [e for rec, fw in steps for e in _link_chain(rec, fw)]
+        chains.append(chain)
+    order = sorted(range(len(paths)), key=lambda i: len(chains[i]))
+    lo_box, hi_box = session.lo[0], session.hi[0]
+    for start in range(0, len(order), BATCH):
+        idx = [i for i in order[start:start + BATCH]]
+        empty = [i for i in idx if not chains[i]]
+        for i in empty:
+            out[i] = (np.zeros(3), np.zeros(3))
+        idx = [i for i in idx if chains[i]]
+        if not idx:
+            continue
+        n = max(len(chains[i]) for i in idx)
+        kind = np.full((n, len(idx)), TX)
+        vlo = np.zeros((n, len(idx)))
+        vhi = np.zeros((n, len(idx)))
+        for j, i in enumerate(idx):
+            ch = chains[i]
+            m = len(ch)
+            cols = np.array([e.value for e in ch])
+            sign = np.array([e.sign for e in ch])
+            a, b = lo_box[cols], hi_box[cols]
+            kind[n - m:, j] = [KIND_CODE[e.kind] for e in ch]
+            vlo[n - m:, j] = np.where(sign > 0, a, -b)
+            vhi[n - m:, j] = np.where(sign > 0, b, -a)
+        lo, hi = _path_boxes_batched(kind, vlo, vhi)
+        for j, i in enumerate(idx):
+            out[i] = (lo[j].copy(), hi[j].copy())
+    return out
+
+
 def _weight(session: SlamSession, rec: LinkRecord) -> float:
     lo, hi = session.link_box(rec)
     w = hi - lo
@@ -224,25 +353,36 @@ def enclosures(session: SlamSession, *, sweeps: int = 2, tree: bool = True) -> d
     Notes
     -----
     Cost: one Dijkstra over the map (``O(E log V)``) and one product per frame
-    along its path (``O(depth)``), plus ``sweeps`` passes over the links.
+    along its path (``O(depth)``), plus ``sweeps`` passes over the links. The
+    products of all frames are computed in batches (:func:`path_products`), so
+    the numpy calls number ``O(depth)`` per batch of paths, not per frame.
     """
     g = map_graph(session)
     root = pose_frame(1)
     dist, paths = nx.single_source_dijkstra(g, root, weight="weight")
     by_edge = {r.edge: r for r in session.links}
     boxes: dict[str, Box] = {}
+    first: dict[str, int] = {}
+    second: list[tuple[str, int]] = []
+    todo: list[list[tuple[LinkRecord, bool]]] = []
     for frame, nodes in paths.items():
         steps = []
         for a, b in zip(nodes[:-1], nodes[1:]):
             data = min(g.get_edge_data(a, b).values(), key=lambda d: d["weight"])
             rec = data["rec"]
             steps.append((rec, rec.source == a))
-        box = path_product(session, steps)
+        first[frame] = len(todo)
+        todo.append(steps)
         if tree and frame in session.graph.depth:
             ts = _tree_steps(session, frame, by_edge)
             if ts is not None and ts != steps:
-                box = _intersect(box, path_product(session, ts))
-        boxes[frame] = box
+                second.append((frame, len(todo)))
+                todo.append(ts)
+    products = path_products(session, todo)   # every path at once (batched)
+    for frame, i in first.items():
+        boxes[frame] = products[i]
+    for frame, i in second:
+        boxes[frame] = _intersect(boxes[frame], products[i])
     if session.reduction:
         for _ in range(sweeps):
             for rec in session.links:
@@ -273,7 +413,8 @@ def report(session: SlamSession, *, tight: bool = False,
     -------
     poses, landmarks : list of (str, (ndarray, ndarray))
         Poses by step number (``"1"``, ``"2"``…), landmarks in the order they
-        were first seen; a box is the ``lo, hi`` of ``(x, y, θ)``.
+        were first seen; a box is the ``lo, hi`` of ``(x, y, θ)``. A point
+        landmark has no heading: its θ is the whole circle (:data:`FULL_CIRCLE`).
 
     Examples
     --------
@@ -294,22 +435,30 @@ def report(session: SlamSession, *, tight: bool = False,
             seen.append(rec.landmark)
     for name in seen:
         if landmark_frame(name) in boxes:
-            lms.append((name, boxes[landmark_frame(name)]))
+            lo, hi = boxes[landmark_frame(name)]
+            if name in session.point_landmarks:
+                lo, hi = lo.copy(), hi.copy()
+                lo[2], hi[2] = FULL_CIRCLE
+            lms.append((name, (lo, hi)))
     return poses, lms
 
 
 def contains(box: Box, truth, tol: float = 0.0) -> bool:
-    """True when the true ``(x, y, θ)`` lies in the box (θ modulo 2π), up to ``tol``.
+    """True when the true ``(x, y, θ)`` lies in the box (θ modulo 2π), up to ``tol``;
+    a truth ``(x, y)`` (a point) is checked in x and y only.
 
     Examples
     --------
     >>> box = (np.array([0.0, 0.0, 3.0]), np.array([1.0, 1.0, 3.5]))
-    >>> contains(box, (0.5, 0.5, 3.2 - 2 * math.pi)), contains(box, (2.0, 0.5, 3.2))
-    (True, False)
+    >>> contains(box, (0.5, 0.5, 3.2 - 2 * math.pi)), contains(box, (2.0, 0.5, 3.2)), contains(box, (0.5, 0.5))
+    (True, False, True)
     """
     lo, hi = box
-    x, y, t = truth
+    x, y = truth[0], truth[1]
     if not (lo[0] - tol <= x <= hi[0] + tol and lo[1] - tol <= y <= hi[1] + tol):
         return False
+    if len(truth) == 2:
+        return True
+    t = truth[2]
     k = round((0.5 * (lo[2] + hi[2]) - t) / (2 * math.pi))
     return any(lo[2] - tol <= t + j * 2 * math.pi <= hi[2] + tol for j in (k - 1, k, k + 1))

@@ -17,7 +17,8 @@ def _configure_slam(parser):
 
     from .cli import configure_slam_parser
 
-    parser.add_argument("model", metavar="SCENARIO", help="the scenario file (TOML)")
+    parser.add_argument("model", metavar="SCENARIO",
+                        help="a scenario (TOML) or a pose graph (2-D g2o, TORO, GTSAM text), read by content")
     add_solving_flags(parser)
     configure_slam_parser(parser)
 

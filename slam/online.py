@@ -9,6 +9,25 @@ Only the new cycles go on the propagation agenda, but the propagation goes on
 through shared links, so information flows back to old poses and landmarks.
 There is no bisection.
 
+The links (:func:`link_elements`):
+
+* odometry, a pose-to-pose closure and a ``pose`` observation:
+  ``Tx(x) Ty(y) Rz(θ)``, three variables with the measured ranges;
+* a ``point`` observation: ``Tx(x) Ty(y) Rz(φ)`` and a ``bearing_range`` one:
+  ``Rz(β) Tx(r) Rz(φ)``, where ``φ`` is free (the whole circle): a point
+  landmark has no heading. Its frame takes the heading of the link that
+  first hangs it in the tree, which therefore has no ``Rz(φ)`` (a choice of
+  gauge: every configuration of the poses and points is still represented);
+  every later sighting carries its own free ``φ``, which its loop contracts
+  to the heading of the landmark's frame seen from the new pose (the
+  relative heading of the two poses, less the bearing), and nothing else:
+  the landmark carries no heading of its own from one pose to another.
+
+A closure between the new pose and an earlier one closes a cycle exactly as
+the observation of a known landmark does (and is rejected the same way when
+it empties the box). A step without odometry hangs its pose from its first
+closure.
+
 An observation whose cycle empties the box is inconsistent with the map (a false
 data association, the paper's section V): it is withdrawn, reported, and the run
 goes on with the box it had before.
@@ -25,10 +44,11 @@ import numpy as np
 from cuik.core import interval as iv
 from cuik.core.propagate import Propagator
 from cuik.core.store import ConstraintStore
-from cuik.kinematics import KinematicGraph, link
+from cuik.kinematics import FULL_CIRCLE, KinematicGraph, link
 from cuik.kinematics.planar_loop import PlanarLoop
+from cuik.kinematics.se2 import KIND_CODE, pose_prefixes
 
-from .scenario import Scenario, Step
+from .scenario import POINT_KINDS, Closure, Observation, Scenario, Step
 
 REASON = "inconsistent with the map"
 
@@ -43,16 +63,55 @@ def landmark_frame(name: str) -> str:
     return "@" + name
 
 
+def link_elements(kind: str, value, noise, *, hanging: bool = False) -> list[tuple[str, str, float, float]]:
+    """The elements of a link: ``(transform, component, value, half-width)``.
+
+    ``kind`` is ``"pose"`` (odometry, closures and pose observations), ``"point"``
+    or ``"bearing_range"`` (see the module docstring); ``hanging`` drops the
+    free ``Rz(φ)`` of a point link (the link that hangs the landmark in the
+    tree fixes its gauge). A half-width of ``None`` is the whole circle.
+
+    Examples
+    --------
+    >>> [e[:2] for e in link_elements("bearing_range", (0.5, 4.0), (0.01, 0.1))]
+    [('Rz', 'b'), ('Tx', 'r'), ('Rz', 'f')]
+    >>> [e[:2] for e in link_elements("point", (1.0, 2.0), (0.1, 0.1), hanging=True)]
+    [('Tx', 'x'), ('Ty', 'y')]
+    """
+    if kind == "pose":
+        return [("Tx", "x", value[0], noise[0]), ("Ty", "y", value[1], noise[1]), ("Rz", "t", value[2], noise[2])]
+    if kind == "point":
+        out = [("Tx", "x", value[0], noise[0]), ("Ty", "y", value[1], noise[1])]
+    elif kind == "bearing_range":
+        out = [("Rz", "b", value[0], noise[0]), ("Tx", "r", value[1], noise[1])]
+    else:
+        raise ValueError(f"unknown observation kind {kind!r}")
+    return out if hanging else out + [("Rz", "f", 0.0, None)]
+
+
 @dataclass
 class LinkRecord:
-    """A link of the map: ``source -> target``, its three store columns (x, y, θ)."""
+    """A link of the map: ``source -> target``, the kinds of its elementary
+    transforms and their store columns (for odometry, closures and pose
+    observations: ``Tx Ty Rz`` in the columns of x, y, θ).
+
+    ``closure`` is the other pose of a pose-to-pose closure (its step number),
+    ``kind`` the kind of the link (:func:`link_elements`)."""
 
     source: str
     target: str
-    cols: tuple[int, int, int]
+    cols: tuple[int, ...]
     step: int
     landmark: str | None
     edge: int
+    kinds: tuple[str, ...] = ("Tx", "Ty", "Rz")
+    kind: str = "pose"
+    closure: int | None = None
+
+    @property
+    def is_pose_form(self) -> bool:
+        """True when the link is ``Tx(x) Ty(y) Rz(θ)``: its box is its pose box."""
+        return self.kinds == ("Tx", "Ty", "Rz")
 
 
 @dataclass
@@ -68,6 +127,10 @@ class SlamSession:
     use : callable, optional
         ``use(step, landmark) -> bool`` keeps an observation (default: all);
         ``None`` landmarks at all with ``landmarks=False``.
+    use_closure : callable, optional
+        ``use_closure(step, other) -> bool`` keeps the closure between the pose
+        of ``step`` and pose ``other`` (default: all); the link that hangs a
+        pose without odometry is always kept.
     landmarks : bool
         False: odometry only.
     odometry_noise : triple
@@ -88,6 +151,7 @@ class SlamSession:
     name: str = ""
     reduction: bool = True
     use: Callable[[int, str], bool] | None = None
+    use_closure: Callable[[int, int], bool] | None = None
     landmarks: bool = True
     reparent: bool = True
     odometry_noise: tuple = (0.25, 0.25, 0.0872664626)
@@ -99,6 +163,7 @@ class SlamSession:
     steps: int = 0
     cycles: int = 0
     step_seconds: list[float] = field(default_factory=list)
+    point_landmarks: set[str] = field(default_factory=set)
 
     def __post_init__(self):
         self.store.name = self.name
@@ -115,33 +180,53 @@ class SlamSession:
     def hi(self) -> np.ndarray:
         return self._hi[:, : self.n]
 
-    def _add_vars(self, prefix: str, value, noise) -> tuple[int, int, int]:
+    def _add_vars(self, prefix: str, elements) -> tuple[int, ...]:
         cols = []
-        for comp, v, e in zip(("x", "y", "t"), value, noise):
+        for _, comp, v, e in elements:
             if self.n == self._lo.shape[1]:
                 self._lo = np.concatenate([self._lo, np.zeros_like(self._lo)], axis=1)
                 self._hi = np.concatenate([self._hi, np.zeros_like(self._hi)], axis=1)
-            lo, hi = float(v) - float(e), float(v) + float(e)
-            lo, hi = float(np.nextafter(lo, -np.inf)), float(np.nextafter(hi, np.inf))
+            if e is None:
+                lo, hi = FULL_CIRCLE
+            else:
+                lo, hi = float(v) - float(e), float(v) + float(e)
+                lo, hi = float(np.nextafter(lo, -np.inf)), float(np.nextafter(hi, np.inf))
             self.store.add_variable(f"{prefix}.{comp}", lo, hi)
             self._lo[0, self.n], self._hi[0, self.n] = lo, hi
             cols.append(self.n)
             self.n += 1
         return tuple(cols)
 
+    def _declared(self, name: str) -> bool:
+        try:
+            self.store.index(name)
+        except KeyError:
+            return False
+        return True
+
     def _drop_vars(self, count: int = 3) -> None:
         self.store.remove_last_variables(count)
         self.n -= count
 
     def _add_link(self, source: str, target: str, prefix: str, value, noise, step: int,
-                  landmark: str | None):
-        cols = self._add_vars(prefix, value, noise)
+                  landmark: str | None, kind: str = "pose", closure: int | None = None):
+        hanging = kind in POINT_KINDS and target not in self.graph.depth
+        elements = link_elements(kind, value, noise, hanging=hanging)
+        base, j = prefix, 1
+        while self._declared(f"{prefix}.{elements[0][1]}"):   # the same link twice in a step
+            j += 1
+            prefix = f"{base}#{j}"
+        cols = self._add_vars(prefix, elements)
         names = [self.store.variables[c].name for c in cols]
-        chain = link(("Tx", names[0]), ("Ty", names[1]), ("Rz", names[2]))
+        chain = link(*((e[0], nm) for e, nm in zip(elements, names)))
         eid = len(self.graph.edges)
         closed = self.graph.add_link(source, target, chain, name=prefix)
-        rec = LinkRecord(source, target, cols, step, landmark, eid)
+        rec = LinkRecord(source, target, cols, step, landmark, eid, tuple(e[0] for e in elements), kind, closure)
         return rec, closed
+
+    def _withdraw(self, rec: LinkRecord) -> None:
+        self.graph.remove_last_link()   # the edge and the cycle it closed
+        self._drop_vars(len(rec.cols))
 
     # -- steps -----------------------------------------------------------------------
     def add_step(self, step: Step, noise=None) -> None:
@@ -149,41 +234,77 @@ class SlamSession:
         with iv.quiet():  # numpy's warnings off once for the step
             self._add_step(step, noise)
 
+    def _closure_link(self, k: int, c: Closure, hang: bool = False):
+        here, there = pose_frame(k), pose_frame(c.other)
+        src, dst = (here, there) if c.outgoing else (there, here)
+        return self._add_link(src, dst, f"loop{k}.{c.other}" + ("r" if c.outgoing else ""), c.pose, c.noise,
+                              k, None, closure=c.other)
+
+    def _observe(self, k: int, o: Observation):
+        return self._add_link(pose_frame(k), landmark_frame(o.landmark), f"obs{k}.{o.landmark}", o.pose,
+                              o.noise, k, o.landmark, kind=o.kind)
+
+    def _closing(self, rec: LinkRecord, closed, what: dict) -> bool:
+        """Close the cycle of ``rec``: keep it, or withdraw and report it."""
+        if self._close(closed):
+            self.links.append(rec)
+            return True
+        self.rejected.append({**what, "reason": REASON})
+        self._withdraw(rec)
+        return False
+
     def _add_step(self, step: Step, noise=None) -> None:
         t0 = time.perf_counter()
         self.steps += 1
         k = self.steps
         pose = pose_frame(k)
+        closures = [c for c in step.closures if 1 <= c.other < k]
+        if len(closures) != len(step.closures):
+            raise ValueError(f"step {k} has a closure to a pose that is not earlier")
         if k > 1:
-            if step.odometry is None:
-                raise ValueError(f"step {k} has no odometry")
-            rec, _ = self._add_link(pose_frame(k - 1), pose, f"odo{k}", step.odometry,
-                                    step.odometry_noise or noise or self.odometry_noise, k, None)
-            self.links.append(rec)
+            if step.odometry is not None:
+                rec, _ = self._add_link(pose_frame(k - 1), pose, f"odo{k}", step.odometry,
+                                        step.odometry_noise or noise or self.odometry_noise, k, None)
+                self.links.append(rec)
+            elif closures:
+                rec, _ = self._closure_link(k, closures[0])   # hangs the pose: no cycle
+                self.links.append(rec)
+                closures = closures[1:]
+            else:
+                raise ValueError(f"step {k} has no odometry and no closure to an earlier pose")
+        accepted = []
+        for c in closures:
+            if self.use_closure is not None and not self.use_closure(k, c.other):
+                continue
+            rec, closed = self._closure_link(k, c)
+            if self._closing(rec, closed, {"step": k, "landmark": None, "closure": c.other}):
+                accepted.append(rec)
         known, new = [], []
         for o in step.observations if self.landmarks else ():
             if self.use is not None and not self.use(k, o.landmark):
                 continue
             (known if landmark_frame(o.landmark) in self.graph.depth else new).append(o)
-        accepted = []
         for o in known:
-            rec, closed = self._add_link(pose, landmark_frame(o.landmark), f"obs{k}.{o.landmark}",
-                                         o.pose, o.noise, k, o.landmark)
-            if self._close(closed):
-                self.links.append(rec)
+            rec, closed = self._observe(k, o)
+            if self._closing(rec, closed, {"step": k, "landmark": o.landmark}):
                 accepted.append(rec)
-            else:
-                self.rejected.append({"step": k, "landmark": o.landmark, "reason": REASON})
-                self.graph.remove_last_link()   # the edge and the cycle it closed
-                self._drop_vars()
         if self.reparent and accepted:
-            best = min(accepted, key=lambda r: self.graph.depth[r.target])
-            if self.graph.depth[best.target] + 1 < self.graph.depth[pose]:
-                self.graph.reparent(pose, best.target, best.edge)
+            ends = [r.target if r.source == pose else r.source for r in accepted]
+            best, end = min(zip(accepted, ends), key=lambda re: self.graph.depth[re[1]])
+            if self.graph.depth[end] + 1 < self.graph.depth[pose]:
+                self.graph.reparent(pose, end, best.edge)
+        again = []
         for o in new:
-            rec, _ = self._add_link(pose, landmark_frame(o.landmark), f"obs{k}.{o.landmark}",
-                                    o.pose, o.noise, k, o.landmark)
+            if landmark_frame(o.landmark) in self.graph.depth:   # seen twice from this pose
+                again.append(o)
+                continue
+            rec, _ = self._observe(k, o)
             self.links.append(rec)
+            if o.kind in POINT_KINDS:
+                self.point_landmarks.add(o.landmark)
+        for o in again:
+            rec, closed = self._observe(k, o)
+            self._closing(rec, closed, {"step": k, "landmark": o.landmark})
         self.step_seconds.append(time.perf_counter() - t0)
 
     def _close(self, closed) -> bool:
@@ -219,6 +340,12 @@ class SlamSession:
         return s
 
     def link_box(self, rec: LinkRecord) -> tuple[np.ndarray, np.ndarray]:
-        """The contracted ``(x, y, θ)`` ranges of a link."""
+        """The contracted ``(x, y, θ)`` ranges of a link: its variables for a
+        ``Tx Ty Rz`` link, else an enclosure of the pose its chain makes."""
         c = list(rec.cols)
-        return self.lo[0, c].copy(), self.hi[0, c].copy()
+        lo, hi = self.lo[0, c].copy(), self.hi[0, c].copy()
+        if rec.is_pose_form:
+            return lo, hi
+        kind = np.array([KIND_CODE[k] for k in rec.kinds])
+        tl, th, xl, xh, yl, yh = (float(p[-1, 0]) for p in pose_prefixes(kind, lo[:, None], hi[:, None]))
+        return np.array([xl, yl, tl]), np.array([xh, yh, th])

@@ -15,7 +15,8 @@ loop alone (Fig. 4) with door2 only. ``cuik slam`` selects them with
   measured against the last kept one).
 
 The three compose: ``--only`` first, then ``--drop``, then ``--no-closure`` on
-what is left.
+what is left. ``--no-closure`` also leaves out the pose-to-pose closures of a
+pose graph between poses more than K steps apart (:func:`closure_filter`).
 """
 
 from __future__ import annotations
@@ -141,3 +142,28 @@ def observation_filter(scenario: Scenario, **options) -> Callable[[int, str], bo
     if not gone:
         return None
     return lambda k, lm: (k, lm) not in gone
+
+
+def closure_filter(scenario: Scenario, *, no_closure: bool = False,
+                   closure_gap: int = DEFAULT_CLOSURE_GAP) -> Callable[[int, int], bool] | None:
+    """``use_closure(step, other)`` for :class:`~slam.online.SlamSession` (None: keep all).
+
+    With ``no_closure``, a closure between the pose of ``step`` and pose
+    ``other`` more than ``closure_gap`` steps apart is left out (it closes a
+    loop of the path); the closure that hangs a pose without odometry is kept
+    by the session whatever this says.
+
+    Examples
+    --------
+    >>> from slam.scenario import Closure, Step
+    >>> sc = Scenario("s", (0.1,) * 3, (0.1,) * 3, [Step(None, None)] + [Step((1.0, 0.0, 0.0), None)] * 4)
+    >>> sc.steps[4] = Step((1.0, 0.0, 0.0), None, closures=[Closure(1, (-4.0, 0.0, 0.0), (0.1,) * 3)])
+    >>> use = closure_filter(sc, no_closure=True)
+    >>> use(5, 1), use(5, 4)
+    (False, True)
+    """
+    if not no_closure:
+        return None
+    if closure_gap < 1:
+        raise SelectionError(f"the closure gap is a positive number of steps, got {closure_gap}", "closure_gap")
+    return lambda k, other: k - other <= closure_gap

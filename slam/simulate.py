@@ -3,6 +3,12 @@
 Every preset draws the measurement errors uniformly inside their bounds, so the
 truth satisfies every link: a rigorous solver must keep it in every box.
 
+Every preset takes ``sensor``: ``"pose"`` (the default: the landmark's frame,
+``x, y, θ``), ``"point"`` (its position ``x, y`` only, with the x and y bounds
+of the observation noise) or ``"bearing_range"`` (the paper's sensor: bearing
+with the θ bound, range with the x bound); with a point sensor the truth of a
+landmark is its position ``(x, y)``.
+
 Presets
 -------
 ``lobby``
@@ -13,7 +19,10 @@ Presets
     loop closes when pose 8 sees ``door2`` again.
 ``eight``
     A figure of eight (two circles of 8 m radius) driven twice: 48 steps, four
-    loop closures, landmarks scattered around both circles.
+    loop closures, landmarks scattered around both circles. With
+    ``closures=True``, every pose of the second lap also measures its relative
+    pose to the same place on the first lap (a pose-to-pose loop closure,
+    with the odometry's bounds).
 ``city``
     A random drive through a grid of 20 m blocks, 2 m per step, landmarks at
     the corners and middles of the blocks; 1,000 steps by default, with many
@@ -30,7 +39,7 @@ import numpy as np
 from cuik.core.errors import CuikInputError
 from cuik.kinematics import wrap_angle
 
-from .scenario import Observation, Scenario, Step, Truth
+from .scenario import Closure, Observation, Scenario, Step, Truth
 
 Pose = tuple[float, float, float]  # (x, y, theta) in the world
 
@@ -58,21 +67,56 @@ def _noisy(rng: np.random.Generator, value: Pose, bound) -> tuple[float, float, 
     return (value[0] + float(u[0]), value[1] + float(u[1]), value[2] + float(u[2]))
 
 
+SENSORS = ("pose", "point", "bearing_range")
+
+
+def _sense(rng, rel: Pose, observation_noise, sensor: str) -> tuple[tuple, tuple]:
+    """A measurement of the landmark frame ``rel`` (in the robot's frame) and its bounds."""
+    if sensor == "pose":
+        return _noisy(rng, rel, observation_noise), tuple(observation_noise)
+    if sensor == "point":
+        bound = (observation_noise[0], observation_noise[1])
+        m = _noisy(rng, (rel[0], rel[1], 0.0), (*bound, 0.0))
+        return (m[0], m[1]), bound
+    if sensor == "bearing_range":
+        bound = (observation_noise[2], observation_noise[0])
+        m = _noisy(rng, (math.atan2(rel[1], rel[0]), math.hypot(rel[0], rel[1]), 0.0), (*bound, 0.0))
+        return (m[0], m[1]), bound
+    raise CuikInputError(f"unknown sensor {sensor!r}; sensors: {', '.join(SENSORS)}")
+
+
 def build(name: str, poses: list[Pose], landmarks: dict[str, Pose], visible: list[list[str]],
-          odometry_noise, observation_noise, seed: int) -> Scenario:
-    """A scenario from true world poses, landmark frames and what each pose sees."""
+          odometry_noise, observation_noise, seed: int, *, sensor: str = "pose",
+          closures: dict[int, int] | None = None) -> Scenario:
+    """A scenario from true world poses, landmark frames and what each pose sees.
+
+    ``closures`` maps a step (from 0) to an earlier one it measures its
+    relative pose to (with the odometry's bounds).
+    """
     rng = np.random.default_rng(seed)
     steps = []
+    kind = "pose" if sensor == "pose" else sensor
     for k, pose in enumerate(poses):
         odo = None if k == 0 else _noisy(rng, relative(poses[k - 1], pose), odometry_noise)
-        obs = [Observation(lm, _noisy(rng, relative(pose, landmarks[lm]), observation_noise),
-                           tuple(observation_noise)) for lm in visible[k]]
-        steps.append(Step(odo, None, obs))
+        obs = []
+        for lm in visible[k]:
+            m, bound = _sense(rng, relative(pose, landmarks[lm]), observation_noise, sensor)
+            obs.append(Observation(lm, m, bound, kind))
+        cl = []
+        if closures and k in closures:
+            j = closures[k]
+            cl.append(Closure(j + 1, _noisy(rng, relative(poses[j], pose), odometry_noise), tuple(odometry_noise)))
+        steps.append(Step(odo, None, obs, cl))
     ref = poses[0]
     seen = {lm for v in visible for lm in v}
     truth = Truth([relative(ref, p) for p in poses],
-                  {lm: relative(ref, landmarks[lm]) for lm in landmarks if lm in seen})
-    return Scenario(name, tuple(odometry_noise), tuple(observation_noise), steps, truth)
+                  {lm: relative(ref, landmarks[lm])[: 3 if sensor == "pose" else 2]
+                   for lm in landmarks if lm in seen})
+    sc = Scenario(name, tuple(odometry_noise), tuple(observation_noise), steps, truth)
+    if sensor != "pose":
+        sc.point_noise = (observation_noise[0], observation_noise[1])
+        sc.bearing_range_noise = (observation_noise[2], observation_noise[0])
+    return sc
 
 
 def _closest(poses, landmarks, count: int, radius: float) -> list[list[str]]:
@@ -96,7 +140,7 @@ LOBBY_LANDMARKS: dict[str, Pose] = {
 }
 
 
-def lobby(seed: int = 1) -> Scenario:
+def lobby(seed: int = 1, sensor: str = "pose") -> Scenario:
     """The paper's lobby test (see the module docstring)."""
     poses = []
     for k in range(8):
@@ -106,10 +150,10 @@ def lobby(seed: int = 1) -> Scenario:
     if "door2" not in visible[0] or "door2" not in visible[7]:
         raise AssertionError("the lobby layout must let poses 1 and 8 see door2")
     return build("lobby", poses, LOBBY_LANDMARKS, visible,
-                 (0.25, 0.25, math.radians(5.0)), (0.025, 0.025, math.radians(0.5)), seed)
+                 (0.25, 0.25, math.radians(5.0)), (0.025, 0.025, math.radians(0.5)), seed, sensor=sensor)
 
 
-def eight(seed: int = 1) -> Scenario:
+def eight(seed: int = 1, sensor: str = "pose", closures: bool = False) -> Scenario:
     """A figure of eight driven twice (see the module docstring)."""
     rng = np.random.default_rng(seed + 10_000)
     r, per = 8.0, 12
@@ -130,10 +174,11 @@ def eight(seed: int = 1) -> Scenario:
                                               float(rng.uniform(-math.pi, math.pi)))
     visible = _closest(poses, landmarks, 3, 7.0)
     return build("eight", poses, landmarks, visible,
-                 (0.15, 0.15, math.radians(3.0)), (0.02, 0.02, math.radians(0.5)), seed)
+                 (0.15, 0.15, math.radians(3.0)), (0.02, 0.02, math.radians(0.5)), seed, sensor=sensor,
+                 closures={k: k - 2 * per for k in range(2 * per, 4 * per)} if closures else None)
 
 
-def city(seed: int = 1, steps: int = 1000, blocks: int = 8) -> Scenario:
+def city(seed: int = 1, steps: int = 1000, blocks: int = 8, sensor: str = "pose") -> Scenario:
     """A random drive through a grid of blocks (see the module docstring)."""
     rng = np.random.default_rng(seed + 20_000)
     size, stride = 20.0, 2.0
@@ -168,7 +213,7 @@ def city(seed: int = 1, steps: int = 1000, blocks: int = 8) -> Scenario:
         node = (node[0] + dirs[heading][0], node[1] + dirs[heading][1])
     visible = _closest(poses, landmarks, 3, 9.0)
     return build("city", poses, landmarks, visible,
-                 (0.1, 0.1, math.radians(2.0)), (0.02, 0.02, math.radians(0.5)), seed)
+                 (0.1, 0.1, math.radians(2.0)), (0.02, 0.02, math.radians(0.5)), seed, sensor=sensor)
 
 
 PRESETS: dict[str, Callable[..., Scenario]] = {"lobby": lobby, "eight": eight, "city": city}

@@ -76,8 +76,7 @@ def tight_enclosures(session: SlamSession, boxes: dict, *, slices: int = SLICES,
     for rec in session.links:
         if rec.source not in col or rec.target not in col:
             continue
-        L = [Elementary("Tx", str(rec.cols[0])), Elementary("Ty", str(rec.cols[1])),
-             Elementary("Rz", str(rec.cols[2]))]
+        L = [Elementary(k, str(c)) for k, c in zip(rec.kinds, rec.cols)]
         chain = (([] if rec.source == root else _pose_chain(rec.source, _names(col)))
                  + L + ([] if rec.target == root else _pose_chain(rec.target, _names(col), True)))
         loops.append(PlanarLoop(chain, int, name=f"pose link {rec.source}->{rec.target}"))
