@@ -11,8 +11,10 @@ Each reader turns a model file into a kinematic graph
 - :mod:`mechanisms.plot` draws assembly modes and configuration curves;
 - :mod:`mechanisms.model` wraps a mechanism into a :class:`cuik.app.models.Model`
   (its store, described and drawn in joint terms);
+- :mod:`mechanisms.values` reads their numbers: lengths (bounded), angles
+  (reduced modulo 2π), angle ranges and pose tolerances;
 - :mod:`mechanisms.frontend` registers the two kinds with the application.
 
 Imports run one way: ``linkage``, ``urdf`` -> ``model`` -> ``plot`` ->
-``mechanism``.
+``mechanism``, and ``linkage``, ``urdf`` -> ``values``.
 """

@@ -20,13 +20,14 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
-from cuik.app.models import Model, check_fields, interval, number, short, vector
+from cuik.app.models import Model, check_fields, interval, short, vector
 from cuik.core.errors import ModelError
 from cuik.core.store import ConstraintStore
 from cuik.kinematics import FULL_CIRCLE, KinematicGraph, Link, add_loops, link
 
 from .mechanism import Joint, Mechanism
 from .model import to_model
+from .values import angle, angle_range, length, length_range
 
 TOP_FIELDS = {"kind", "name", "ground", "bodies", "joints", "solve", "description"}
 JOINT_FIELDS = {
@@ -186,27 +187,42 @@ def _joint_points(joint: dict, where: str, *, file: Path) -> tuple[list[float], 
     points = joint.get("points", [[0.0, 0.0], [0.0, 0.0]])
     if not isinstance(points, list) or len(points) != 2:
         raise ModelError("expected two points [[xA, yA], [xB, yB]]", file=str(file), field=f"{where}.points")
-    pa = vector(points[0], 2, file=file, field=f"{where}.points[0]")
-    pb = vector(points[1], 2, file=file, field=f"{where}.points[1]")
-    return pa, pb
+    return tuple(_point(p, file=file, field=f"{where}.points[{i}]") for i, p in enumerate(points))
+
+
+def _point(value: Any, *, file: Path, field: str) -> list[float]:
+    """A point ``[x, y]`` of two :func:`~mechanisms.values.length` s."""
+    if not isinstance(value, list) or len(value) != 2:
+        raise ModelError(f"expected 2 numbers, got {short(value)}", file=str(file), field=field)
+    return [length(v, file=file, field=f"{field}[{i}]") for i, v in enumerate(value)]
 
 
 def _revolute_link(mech: Mechanism, joint: dict, jname: str, where: str, pa, pb, *, file: Path) -> Link:
-    """``Trans(pA) · Rz(θ) · Trans(-pB)``: θ the fixed ``angle``, or an unknown over ``range``."""
+    """``Trans(pA) · Rz(θ) · Trans(-pB)``: θ the fixed ``angle``, or an unknown over ``range``.
+
+    A fixed angle of more than a turn is reduced modulo 2π (``Rz(θ)`` becomes
+    ``Rz(hi) Rz(lo)``, :func:`~mechanisms.values.reduce_angle`); a range is
+    :func:`~mechanisms.values.angle_range` of the one given (the full circle
+    when it spans a turn or more).
+    """
     if "angle" in joint and "range" in joint:
         raise ModelError("give either a fixed 'angle' or a 'range', not both", file=str(file), field=f"{where}.range")
     if "angle" in joint:
-        theta: Any = number(joint["angle"], file=file, field=f"{where}.angle")
+        rotation = [("Rz", a) for a in angle(joint["angle"], file=file, field=f"{where}.angle")]
     else:
-        lo, hi = interval(joint.get("range", list(FULL_CIRCLE)), file=file, field=f"{where}.range")
+        lo, hi = angle_range(*interval(joint.get("range", list(FULL_CIRCLE)), file=file, field=f"{where}.range"))
         mech.store.add_variable(jname, lo, hi, periodic=True)
         mech.joints.append(Joint(jname, "angle", lo, hi))
-        theta = jname
-    return link(("Tx", pa[0]), ("Ty", pa[1]), ("Rz", theta), ("Tx", -pb[0]), ("Ty", -pb[1]))
+        rotation = [("Rz", jname)]
+    return link(("Tx", pa[0]), ("Ty", pa[1]), *rotation, ("Tx", -pb[0]), ("Ty", -pb[1]))
 
 
 def _prismatic_link(mech: Mechanism, joint: dict, jname: str, where: str, pa, pb, *, file: Path) -> Link:
-    """``Trans(pA) · Rz(α) Tx(d) Rz(angle - α) · Trans(-pB)``: d the fixed ``offset``, or an unknown."""
+    """``Trans(pA) · Rz(α) Tx(d) Rz(angle - α) · Trans(-pB)``: d the fixed ``offset``, or an unknown.
+
+    ``Rz(angle - α)`` is written ``Rz(angle) Rz(-α)`` (no rounding of the
+    difference), the angle reduced modulo 2π as a revolute joint's.
+    """
     f = str(file)
     if "axis" not in joint:
         raise ModelError("missing field 'axis'", file=f, field=f"{where}.axis")
@@ -214,18 +230,18 @@ def _prismatic_link(mech: Mechanism, joint: dict, jname: str, where: str, pa, pb
     if math.hypot(*ax) == 0.0:
         raise ModelError("the axis is the zero vector", file=f, field=f"{where}.axis")
     alpha = math.atan2(ax[1], ax[0])
-    angle = number(joint.get("angle", 0.0), file=file, field=f"{where}.angle")
+    turn = [("Rz", a) for a in angle(joint.get("angle", 0.0), file=file, field=f"{where}.angle")]
     if ("range" in joint) == ("offset" in joint):
         raise ModelError("give exactly one of 'range' (unknown displacement) or 'offset' (fixed)",
                          file=f, field=f"{where}.range")
     if "offset" in joint:
-        d: Any = number(joint["offset"], file=file, field=f"{where}.offset")
+        d: Any = length(joint["offset"], file=file, field=f"{where}.offset")
     else:
-        lo, hi = interval(joint["range"], file=file, field=f"{where}.range")
+        lo, hi = length_range(joint["range"], file=file, field=f"{where}.range")
         mech.store.add_variable(jname, lo, hi)
         mech.joints.append(Joint(jname, "length", lo, hi))
         d = jname
-    return link(("Tx", pa[0]), ("Ty", pa[1]), ("Rz", alpha), ("Tx", d), ("Rz", angle - alpha),
+    return link(("Tx", pa[0]), ("Ty", pa[1]), ("Rz", alpha), ("Tx", d), *turn, ("Rz", -alpha),
                 ("Tx", -pb[0]), ("Ty", -pb[1]))
 
 

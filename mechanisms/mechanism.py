@@ -21,12 +21,17 @@ from cuik.kinematics import KinematicGraph, chain_transform, inverse, is_planar,
 
 @dataclass
 class Joint:
-    """A joint's unknown: ``kind`` is ``"angle"`` (radians) or ``"length"``."""
+    """A joint's unknown: ``kind`` is ``"angle"`` (radians) or ``"length"``.
+
+    ``slack`` marks the unknowns of a pose target's tolerance (how far the link
+    may be from the target), which are no joint of the mechanism.
+    """
 
     name: str
     kind: str
     lo: float
     hi: float
+    slack: bool = False
 
 
 @dataclass
@@ -57,8 +62,9 @@ class Mechanism:
 
     @property
     def dof(self) -> int:
-        """Unknowns minus primary equations: 0 for a mechanism with isolated assembly modes."""
-        return len(self.store.variables) - len(self.store.primary_equations())
+        """Joint unknowns (not the slacks of a tolerance) minus primary equations: 0 for a
+        mechanism with isolated assembly modes, negative for an over-determined one."""
+        return sum(not j.slack for j in self.joints) - len(self.store.primary_equations())
 
     def values(self, x: Sequence[float]) -> dict[str, float]:
         """The configuration ``x`` (one value per unknown) by joint name."""
@@ -106,18 +112,18 @@ class Mechanism:
         """Text lines: every solution as joint values by joint name.
 
         An angle is shown as the midpoint of its interval wrapped to ``(-π, π]``,
-        with the half-width of the interval.
+        with the half-width of the interval (both computed without overflow).
         """
         lines = []
         if not self.joints:
             return ["no unknowns: every joint is fixed"]
         for k, cluster in enumerate(result.solutions, 1):
             flag = "certified" if cluster.certified else "not certified"
-            mid = (np.asarray(cluster.lo) + np.asarray(cluster.hi)) / 2
-            half = (np.asarray(cluster.hi) - np.asarray(cluster.lo)) / 2
+            lo, hi = np.asarray(cluster.lo, dtype=float), np.asarray(cluster.hi, dtype=float)
+            mid, half = lo / 2 + hi / 2, hi / 2 - lo / 2
             parts = []
             for j, m, h in zip(self.joints, mid, half):
-                v = wrap_angle(m) if j.kind == "angle" else m
+                v = wrap_angle(m) if j.kind == "angle" and np.isfinite(m) else m
                 parts.append(f"{j.name} = {v:.9g} ± {h:.2g}")
             lines.append(f"solution {k} ({cluster.boxes} boxes, {flag}): " + ", ".join(parts))
         if not result.solutions:

@@ -53,7 +53,7 @@ class Elementary:
         """The signed parameter as a sympy expression (a symbol or a number)."""
         if self.is_variable:
             return self.sign * symbols[self.value]
-        return sp.Float(self.sign * float(self.value)) if self.value != 0 else sp.Integer(0)
+        return sp.Float(self.sign * float(self.value), FOLD_DPS) if self.value != 0 else sp.Integer(0)
 
 
 Link = tuple[Elementary, ...]

@@ -245,3 +245,11 @@ def rpr3_joint_angles(t, psi, base, platform, rho):
 def rpy_matrix(xyz, rpy) -> np.ndarray:
     """The 4×4 pose ``Trans(xyz) · Rz(y) Ry(p) Rx(r)``."""
     return trans(*xyz) @ rot("z", rpy[2]) @ rot("y", rpy[1]) @ rot("x", rpy[0])
+
+
+def matrix_to_rpy(m) -> tuple[list[float], list[float]]:
+    """``xyz, rpy`` of a 4×4 pose ``Trans(xyz) · Rz(y) Ry(p) Rx(r)`` (away from pitch ±π/2)."""
+    r = np.asarray(m, float)[:3, :3]
+    pitch = math.asin(max(-1.0, min(1.0, -r[2, 0])))
+    return ([float(v) for v in np.asarray(m, float)[:3, 3]],
+            [math.atan2(r[2, 1], r[2, 2]), pitch, math.atan2(r[1, 0], r[0, 0])])

@@ -5,7 +5,7 @@ import tomllib
 import numpy as np
 
 from tests.helpers import mechanism_reference as ref
-from tests.helpers.mechanisms import MODELS, check_modes, midpoint, solved
+from tests.helpers.mechanisms import MODELS, check_modes, in_cluster, midpoint, solved
 
 
 def test_planar_3r_ik_two_solutions():
@@ -81,3 +81,17 @@ def test_general_axis_and_prismatic(tmp_path):
     slide = ref.trans(0.5, 0, 0) @ ref.trans(0, d / np.sqrt(2), d / np.sqrt(2))
     expect = ref.rpy_matrix([0.1, 0.2, 0.3], [0.3, -0.2, 0.5]) @ rot @ slide
     assert np.allclose(mech.frames([q, d])["l2"], expect, atol=1e-12)
+
+
+def test_puma_two_joints_over_determined_float_target():
+    """The float pose of q with joints 3-6 held at q is solved by q's joint1, joint2, and only by them."""
+    data = tomllib.loads((MODELS / "robots/puma560-two-joints.toml").read_text())
+    q = [1.525, 1.54] + [data["fixed"][f"joint{i}"] for i in range(3, 7)]
+    pose = data["closures"][0]
+    assert np.abs(ref.rpy_matrix(pose["xyz"], pose["rpy"]) - ref.puma_fk(q)).max() < 1e-15
+    model, mech, result = solved("robots/puma560-two-joints.toml")
+    assert model.store.names[:2] == ["joint1", "joint2"]
+    assert mech.dof == 2 - 6  # two joints against a spatial pose: the slacks are no degrees of freedom
+    assert len(result.solutions) == 1
+    assert in_cluster(result.solutions[0], q[:2] + [0.0] * 6, [j.kind for j in mech.joints])
+    assert mech.loop_residual(midpoint(result.solutions[0])) < 1e-9
