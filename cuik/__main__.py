@@ -1,8 +1,31 @@
-"""``python -m cuik`` and the ``cuik`` console script."""
+"""``python -m cuik`` and the ``cuik`` console script.
+
+A Ctrl-C while the command's modules are still being imported ends it as an
+interrupted run (exit 3), not with a traceback; once the output is written, a
+late Ctrl-C no longer changes the exit status.
+"""
 
 import sys
 
-from cuik.app.cli import main
+
+def main(argv=None) -> int:
+    """Run the ``cuik`` command; returns its exit status."""
+    try:
+        from cuik.app.cli import main as run
+    except KeyboardInterrupt:
+        print("cuik: interrupted", file=sys.stderr)
+        return 3
+    return run(argv)
+
+
+def script() -> None:
+    """The console script: :func:`main`, then exit with its status."""
+    status = main()
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # output written: the exit status is the command's
+    sys.exit(status)
+
 
 if __name__ == "__main__":
-    sys.exit(main())
+    script()

@@ -3,8 +3,10 @@
 :mod:`slam.frontend` registers them with the application layer, which adds the
 common flags (``--json``, ``--epsilon``, ``--no-bisect``, ``--max-boxes``,
 ``--timeout``).
-SLAM never bisects, so ``--epsilon``, ``--no-bisect`` and ``--max-boxes`` change
-nothing; ``--timeout`` stops between steps (exit 3, the boxes of the steps done).
+SLAM never bisects, so ``--epsilon``, ``--no-bisect``, ``--max-boxes`` and ``--shave``
+are refused (:func:`refuse_solver_flags`, exit 2); ``--timeout`` bounds the whole
+command, from the process start to the output (exit 3, the boxes of the steps done,
+see :func:`run_slam`).
 
 This is the command layer: the library (:mod:`slam.select`, :mod:`slam.plot`)
 raises errors that name no flag, and the functions here put the flag on them.
@@ -20,7 +22,6 @@ from pathlib import Path
 
 from cuik.app.arguments import positive_int as _positive_int
 from cuik.app.exit_codes import EXIT_LIMIT, EXIT_OK
-from cuik.app.plotting import check_image_path
 from cuik.core.errors import CuikInputError
 
 #: the flag of every keyword argument of :func:`slam.select.left_out`
@@ -114,10 +115,14 @@ def slam_parser() -> argparse.ArgumentParser:
     return p
 
 
+#: the names of :data:`slam.simulate.PRESETS`, here so that building the parser
+#: (``cuik --help``) does not import the simulator (and sympy through it)
+PRESET_NAMES = ("lobby", "eight", "city")
+
+
 def configure_simulate_parser(parser: argparse.ArgumentParser) -> None:
-    """The arguments of ``cuik simulate``."""
-    from .simulate import PRESETS
-    parser.add_argument("preset", help=f"one of: {', '.join(PRESETS)}")
+    """The arguments of ``cuik simulate`` (cheap: imports nothing of the simulator)."""
+    parser.add_argument("preset", help=f"one of: {', '.join(PRESET_NAMES)}")
     parser.add_argument("--seed", type=_seed, default=1, help="seed of the measurement errors (default 1)")
     parser.add_argument("--out", metavar="FILE", help="write the scenario here (default: stdout)")
     parser.add_argument("--sensor", choices=("pose", "point", "bearing_range"), default="pose",
@@ -180,66 +185,141 @@ def _row(name, box, truth):
             f"±{h[2]:<8.5f} {inside}")
 
 
+#: the flags every solving command has that a SLAM run has no use for (it never bisects)
+NOT_FOR_SLAM = {"epsilon": "--epsilon", "no_bisect": "--no-bisect", "max_boxes": "--max-boxes",
+                "shave": "--shave"}
+
+
+def refuse_solver_flags(args) -> None:
+    """Refuse the bisection flags on ``cuik slam``, which never bisects.
+
+    Raises
+    ------
+    CuikInputError
+        Naming the first such flag given.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> refuse_solver_flags(argparse.Namespace(epsilon=None, no_bisect=False))
+    >>> try:
+    ...     refuse_solver_flags(argparse.Namespace(epsilon=1e-3))
+    ... except CuikInputError as exc:
+    ...     print(exc.field)
+    --epsilon
+    """
+    for dest, flag in NOT_FOR_SLAM.items():
+        value = getattr(args, dest, None)
+        if value is not None and value is not False:
+            raise CuikInputError("does not apply to `cuik slam`: SLAM never bisects (it contracts the box step "
+                                 "by step); the limit of a run is --timeout or --steps", field=flag)
+
+
+def command_start() -> float:
+    """The :func:`time.perf_counter` time at which this process started, so that
+    ``--timeout`` counts the interpreter's start-up and the imports too (Linux:
+    ``/proc/self/stat``); elsewhere, now."""
+    now = time.perf_counter()
+    try:
+        import os
+        with open("/proc/self/stat", encoding="ascii") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        start = int(fields[19]) / os.sysconf("SC_CLK_TCK")          # since boot
+        with open("/proc/uptime", encoding="ascii") as f:
+            uptime = float(f.read().split()[0])
+        age = uptime - start
+    except (OSError, ValueError, IndexError, AttributeError):
+        return now
+    return now - age if 0.0 <= age < 60.0 else now
+
+
 def run_slam(args) -> int:
-    """Run a scenario step by step and print (or ``--json``) every enclosure."""
-    from .enclosure import report
+    """Run a scenario step by step and print (or ``--json``) every enclosure.
+
+    ``--timeout T`` bounds the whole command: the steps stop at T (counted from
+    the process start), the final enclosures are stopped at T too (the cheap
+    tree-path boxes of :func:`slam.enclosure.tree_enclosures` are reported for
+    what was not done), and the output follows. Ctrl-C at any moment after the
+    scenario is read gives the same: exit 3, every box made so far, sound.
+    """
+    from .enclosure import report_within, sigint_held
+    t0 = command_start()
+    refuse_solver_flags(args)
     if args.plot:  # before the work, not after
+        from cuik.app.plotting import check_image_path
         _on_flag("--plot", check_image_path, args.plot)
     scenario = read_input(args.model, sigma=getattr(args, "sigma", None), steps=args.steps)
-    t0 = time.perf_counter()
     session = session_from_args(args, scenario)
+    if args.steps and args.steps > len(scenario.steps):
+        what = "poses" if scenario.pose_ids else "steps"
+        print(f"cuik: note: --steps {args.steps}: {args.model} has only {len(scenario.steps)} {what}; "
+              f"running all of them", file=sys.stderr)
     todo = scenario.steps[: args.steps or len(scenario.steps)]
-    status = EXIT_OK
     timeout = getattr(args, "timeout", None)
-    interrupted = False
+    deadline = None if timeout is None else t0 + timeout
+    stop = None
     try:
         for st in todo:
-            if timeout is not None and time.perf_counter() - t0 > timeout:
-                status = EXIT_LIMIT
+            if deadline is not None and time.perf_counter() > deadline:
+                stop = "timeout"
                 break
             session.add_step(st, noise=scenario.odometry_noise)
     except KeyboardInterrupt:
         # Ctrl-C: every contraction done so far was sound, so the boxes of the
         # steps processed are still enclosures; report them rather than lose them
-        status, interrupted = EXIT_LIMIT, True
-    poses, lms = report(session, tight=getattr(args, "tight", False))
+        stop = "interrupted"
+    done = session.completed_steps   # a step cut short by Ctrl-C is not reported
+    poses, lms, late = report_within(session, deadline=deadline, full=stop is None,
+                                     tight=getattr(args, "tight", False), steps=done)
+    stop = stop or late
+    status = EXIT_OK if stop is None else EXIT_LIMIT
     seconds = time.perf_counter() - t0
     truth = scenario.truth
     ids = scenario.pose_ids
     if args.json:
-        doc = {"scenario": scenario.name, "steps": session.steps,
+        doc = {"scenario": scenario.name, "steps": done,
                "poses": [_entry(n, b, ids[int(n) - 1] if ids else None) for n, b in poses],
                "landmarks": [_entry(n, b) for n, b in lms],
                "rejected": session.rejected,
                "stats": {"cycles": session.cycles, "seconds": round(seconds, 6),
                          "contractions": session.prop.steps, "reduction": not args.no_reduction,
-                         "landmarks": not args.no_landmarks, "complete": status == EXIT_OK}}
-        print(json.dumps(doc))
+                         "landmarks": not args.no_landmarks, "complete": status == EXIT_OK,
+                         "stopped": stop}}
+        lines = [json.dumps(doc)]
     else:
-        print(f"scenario {scenario.name}: {session.steps} steps, {session.cycles} cycles, "
-              f"{'reduced' if not args.no_reduction else 'plain'} arithmetic, "
-              f"{'with' if not args.no_landmarks else 'without'} landmarks, {seconds:.3f} s")
-        head = f"{'frame':>12} {'x':>10} {'y':>10} {'theta':>9}   {'half-widths':<31} truth inside"
-        print(head)
+        lines = [f"scenario {scenario.name}: {done} steps, {session.cycles} cycles, "
+                 f"{'reduced' if not args.no_reduction else 'plain'} arithmetic, "
+                 f"{'with' if not args.no_landmarks else 'without'} landmarks, {seconds:.3f} s",
+                 f"{'frame':>12} {'x':>10} {'y':>10} {'theta':>9}   {'half-widths':<31} truth inside"]
         for n, b in poses:
-            print(_row(ids[int(n) - 1] if ids else n, b, truth.poses[int(n) - 1] if truth else None))
+            lines.append(_row(ids[int(n) - 1] if ids else n, b, truth.poses[int(n) - 1] if truth else None))
         for n, b in lms:
-            print(_row(n, b, truth.landmarks.get(n) if truth else None))
+            lines.append(_row(n, b, truth.landmarks.get(n) if truth else None))
         for r in session.rejected:
             what = f"closure to pose {r['closure']}" if r.get("closure") else f"landmark {r['landmark']}"
-            print(f"rejected: step {r['step']}, {what}: {r['reason']}")
-        if status == EXIT_LIMIT:
-            why = "interrupted" if interrupted else "stopped by --timeout"
-            print(f"{why} after {session.steps} of {len(todo)} steps")
+            lines.append(f"rejected: step {r['step']}, {what}: {r['reason']}")
+        if stop is not None:
+            why = "interrupted" if stop == "interrupted" else "stopped by --timeout"
+            where = (f"after {done} of {len(todo)} steps" if done < len(todo)
+                     else "in the final enclosures (the tree-path boxes reported where they were not done)")
+            lines.append(f"{why} {where}")
+    with sigint_held() as held:   # the whole document, or nothing: never half of it
+        sys.stdout.write("\n".join(lines) + "\n")
+        sys.stdout.flush()
+    if held.interrupted:
+        status = EXIT_LIMIT
     if args.plot:
+        if status == EXIT_LIMIT:   # the limit bounds the whole command: no drawing after it
+            print(f"cuik: note: --plot {args.plot} not drawn: the run was stopped", file=sys.stderr)
+            return status
         from .plot import draw
         sub = truth
         if truth is not None:
             from .scenario import Truth
             seen = {n for n, _ in lms}
-            sub = Truth(truth.poses[: session.steps], {k: v for k, v in truth.landmarks.items() if k in seen})
+            sub = Truth(truth.poses[:done], {k: v for k, v in truth.landmarks.items() if k in seen})
         _on_flag("--plot", draw, [(poses, lms)], args.plot, truth=sub,
-                 title=f"{scenario.name}: {session.steps} steps")
+                 title=f"{scenario.name}: {done} steps")
     return status
 
 

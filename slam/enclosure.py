@@ -13,6 +13,7 @@ links.
 from __future__ import annotations
 
 import math
+import time
 
 import networkx as nx
 import numpy as np
@@ -36,6 +37,11 @@ from cuik.kinematics.se2 import (
 from .online import LinkRecord, SlamSession, landmark_frame, pose_frame
 
 Box = tuple[np.ndarray, np.ndarray]  # lo, hi of (x, y, θ)
+
+
+def _past(deadline: float | None) -> bool:
+    """True when the :func:`time.perf_counter` time ``deadline`` has passed."""
+    return deadline is not None and time.perf_counter() > deadline
 
 
 def _link_chain(rec: LinkRecord, forward: bool):
@@ -218,7 +224,8 @@ def _path_boxes_batched(kind, vlo, vhi):
     return lo, hi
 
 
-def path_products(session: SlamSession, paths: list[list[tuple[LinkRecord, bool]]]) -> list[Box]:
+def path_products(session: SlamSession, paths: list[list[tuple[LinkRecord, bool]]], *,
+                  deadline: float | None = None) -> list[Box | None]:
     """:func:`path_product` of many paths, computed together.
 
     With the reductions, the paths are sorted by length and cut into batches of
@@ -227,9 +234,24 @@ def path_products(session: SlamSession, paths: list[list[tuple[LinkRecord, bool]
     serves every path of a batch. The boxes are those of :func:`path_product`
     (up to the rounding of the padded sums, outward). Without the reductions,
     one :func:`path_product` per path.
+
+    Parameters
+    ----------
+    session : SlamSession
+        Its box gives the links' ranges.
+    paths : list of list of (LinkRecord, bool)
+        The paths, as :func:`path_product` takes them.
+    deadline : float, optional
+        A :func:`time.perf_counter` time: no batch (or, without the reductions,
+        no path) is started after it, and the paths not computed are ``None``.
     """
     if not session.reduction:
-        return [path_product(session, steps) for steps in paths]
+        out0: list[Box | None] = [None] * len(paths)
+        for i, steps in enumerate(paths):
+            if _past(deadline):
+                break
+            out0[i] = path_product(session, steps)
+        return out0
     out: list[Box | None] = [None] * len(paths)
     chains = []
     for steps in paths:
@@ -238,6 +260,8 @@ def path_products(session: SlamSession, paths: list[list[tuple[LinkRecord, bool]
     order = sorted(range(len(paths)), key=lambda i: len(chains[i]))
     lo_box, hi_box = session.lo[0], session.hi[0]
     for start in range(0, len(order), BATCH):
+        if _past(deadline):
+            break
         idx = [i for i in order[start:start + BATCH]]
         empty = [i for i in idx if not chains[i]]
         for i in empty:
@@ -330,6 +354,104 @@ def _move(box: Box, rec_box: Box, forward: bool) -> Box:
     return (np.array([x[0][0], y[0][0], t[0][0]]), np.array([x[1][0], y[1][0], t[1][0]]))
 
 
+def _move_batch(plo, phi, llo, lhi, forward):
+    """:func:`_move` of many boxes at once: rows of ``(x, y, θ)``, ``forward`` a bool array."""
+    px, qx, py, qy, pt, qt = plo[:, 0], phi[:, 0], plo[:, 1], phi[:, 1], plo[:, 2], phi[:, 2]
+    lx, mx, ly, my, lt, mt = llo[:, 0], lhi[:, 0], llo[:, 1], lhi[:, 1], llo[:, 2], lhi[:, 2]
+    # forward: P·L (rotate L's translation by P's angle); backward: P·L⁻¹
+    t_f = iv.add(pt, qt, lt, mt)
+    t_b = iv.sub(pt, qt, lt, mt)
+    al, ah = np.where(forward, pt, t_b[0]), np.where(forward, qt, t_b[1])
+    rxl, rxh, ryl, ryh = rotate(al, ah, lx, mx, ly, my)
+    xf, yf = iv.add(px, qx, rxl, rxh), iv.add(py, qy, ryl, ryh)
+    xb, yb = iv.sub(px, qx, rxl, rxh), iv.sub(py, qy, ryl, ryh)
+    lo = np.stack([np.where(forward, xf[0], xb[0]), np.where(forward, yf[0], yb[0]),
+                   np.where(forward, t_f[0], t_b[0])], axis=1)
+    hi = np.stack([np.where(forward, xf[1], xb[1]), np.where(forward, yf[1], yb[1]),
+                   np.where(forward, t_f[1], t_b[1])], axis=1)
+    return lo, hi
+
+
+def _depths(parent: dict, root: str) -> dict[str, int]:
+    """Depths in the tree from the parent pointers alone (not the graph's ``depth``
+    table, which a Ctrl-C inside a re-hanging may leave half updated); a frame whose
+    chain does not reach the root is left out."""
+    depth = {root: 0}
+    for f in parent:
+        chain, x = [], f
+        while x not in depth and x is not None and len(chain) <= len(parent):
+            chain.append(x)
+            up = parent.get(x)
+            x = None if up is None else up[0]
+        if x is None or x not in depth:
+            continue
+        d = depth[x]
+        for y in reversed(chain):
+            d += 1
+            depth[y] = d
+    return depth
+
+
+def tree_enclosures(session: SlamSession) -> dict[str, Box]:
+    """The cheap enclosures: every frame of the expansion tree is its parent's box
+    moved along its tree link (``P·L`` or ``P·L⁻¹``), level by level.
+
+    This is the interval product along the tree path, in the pose form, without
+    the mean value form, the path of least error or the sweeps of
+    :func:`enclosures`: wider boxes, but still rigorous ones, in ``O(frames)``
+    numpy work (one batch per depth). ``cuik slam`` reports them when a limit
+    or Ctrl-C stops the final enclosures.
+
+    Parameters
+    ----------
+    session : SlamSession
+        The run (not changed).
+
+    Returns
+    -------
+    dict of str to (ndarray, ndarray)
+        As :func:`enclosures` (θ centred in (-π, π]); a frame whose tree link
+        is not an accepted link (a step cut short by Ctrl-C) is left out, and
+        so is everything below it.
+
+    Examples
+    --------
+    >>> from slam.simulate import lobby
+    >>> s = SlamSession.run(lobby(1))
+    >>> cheap, full = tree_enclosures(s), enclosures(s)
+    >>> sorted(cheap) == sorted(full)
+    True
+    >>> all(bool(np.all(cheap[f][0] <= full[f][0] + 1e-9)) for f in full if not f.startswith("lm"))
+    True
+    """
+    graph = session.graph
+    root = graph.root
+    by_edge = {r.edge: r for r in session.links}
+    levels: dict[int, list[str]] = {}
+    for f, d in _depths(graph.parent, root).items():
+        if f != root:
+            levels.setdefault(d, []).append(f)
+    boxes: dict[str, Box] = {root: (np.zeros(3), np.zeros(3))}
+    for d in sorted(levels):
+        rows = []
+        for f in levels[d]:
+            up = graph.parent.get(f)
+            if up is None or up[0] not in boxes or up[1] not in by_edge:
+                continue
+            rows.append((f, up[0], by_edge[up[1]]))
+        if not rows:
+            continue
+        plo = np.array([boxes[p][0] for _, p, _ in rows])
+        phi = np.array([boxes[p][1] for _, p, _ in rows])
+        lbs = [session.link_box(rec) for _, _, rec in rows]
+        llo, lhi = np.array([b[0] for b in lbs]), np.array([b[1] for b in lbs])
+        forward = np.array([rec.source == p for _, p, rec in rows])
+        lo, hi = _move_batch(plo, phi, llo, lhi, forward)
+        for j, (f, _, _) in enumerate(rows):
+            boxes[f] = (lo[j], hi[j])
+    return {f: _centre_angle(*b) for f, b in boxes.items()}
+
+
 def enclosures(session: SlamSession, *, sweeps: int = 2, tree: bool = True) -> dict[str, Box]:
     """Boxes ``(lo, hi)`` of ``(x, y, θ)`` for every frame reached from pose 1.
 
@@ -356,6 +478,37 @@ def enclosures(session: SlamSession, *, sweeps: int = 2, tree: bool = True) -> d
     along its path (``O(depth)``), plus ``sweeps`` passes over the links. The
     products of all frames are computed in batches (:func:`path_products`), so
     the numpy calls number ``O(depth)`` per batch of paths, not per frame.
+    :func:`bounded_enclosures` is the same under a deadline.
+    """
+    return bounded_enclosures(session, sweeps=sweeps, tree=tree)[0]
+
+
+def bounded_enclosures(session: SlamSession, *, sweeps: int = 2, tree: bool = True,
+                       deadline: float | None = None,
+                       base: dict[str, Box] | None = None) -> tuple[dict[str, Box], bool]:
+    """:func:`enclosures`, stopped at a deadline with what is sound so far.
+
+    Parameters
+    ----------
+    session : SlamSession
+        The run (not changed).
+    sweeps, tree
+        As :func:`enclosures`.
+    deadline : float, optional
+        A :func:`time.perf_counter` time, checked between batches of paths and
+        every few hundred links of a sweep.
+    base : dict, optional
+        Boxes already known (:func:`tree_enclosures`): a frame whose paths
+        were not computed in time keeps its box here.
+
+    Returns
+    -------
+    boxes : dict
+        As :func:`enclosures`; when stopped, each frame has the intersection of
+        the products computed (every one an enclosure) or else its box in
+        ``base``, and the sweeps done so far (each one sound) are kept.
+    complete : bool
+        False when the deadline stopped the work.
     """
     g = map_graph(session)
     root = pose_frame(1)
@@ -378,21 +531,52 @@ def enclosures(session: SlamSession, *, sweeps: int = 2, tree: bool = True) -> d
             if ts is not None and ts != steps:
                 second.append((frame, len(todo)))
                 todo.append(ts)
-    products = path_products(session, todo)   # every path at once (batched)
+    products = path_products(session, todo, deadline=deadline)   # every path at once (batched)
+    complete = all(p is not None for p in products)
     for frame, i in first.items():
-        boxes[frame] = products[i]
+        if products[i] is not None:
+            boxes[frame] = products[i]
     for frame, i in second:
-        boxes[frame] = _intersect(boxes[frame], products[i])
-    if session.reduction:
+        if products[i] is not None:
+            boxes[frame] = products[i] if frame not in boxes else _intersect(boxes[frame], products[i])
+    if not complete:
+        for frame, b in (base or {}).items():
+            boxes[frame] = b if frame not in boxes else _intersect(boxes[frame], b)
+    if session.reduction and complete:
         for _ in range(sweeps):
-            for rec in session.links:
+            for j, rec in enumerate(session.links):
+                if j % 256 == 0 and _past(deadline):
+                    complete = False
+                    break
                 if rec.source in boxes and rec.target in boxes:
                     lb = session.link_box(rec)
                     if rec.target != root:
                         boxes[rec.target] = _intersect(boxes[rec.target], _move(boxes[rec.source], lb, True))
                     if rec.source != root:
                         boxes[rec.source] = _intersect(boxes[rec.source], _move(boxes[rec.target], lb, False))
-    return {f: _centre_angle(*b) for f, b in boxes.items()}
+            if not complete:
+                break
+    return {f: _centre_angle(*b) for f, b in boxes.items()}, complete
+
+
+def _named(session: SlamSession, boxes: dict[str, Box], steps: int | None = None):
+    """``(poses, landmarks)`` of :func:`report` from frame boxes (the poses of the
+    first ``steps`` steps, default all)."""
+    last = session.steps if steps is None else steps
+    poses = [(str(k), boxes[pose_frame(k)]) for k in range(1, last + 1) if pose_frame(k) in boxes]
+    lms = []
+    seen = []
+    for rec in session.links:
+        if rec.landmark is not None and rec.landmark not in seen:
+            seen.append(rec.landmark)
+    for name in seen:
+        if landmark_frame(name) in boxes:
+            lo, hi = boxes[landmark_frame(name)]
+            if name in session.point_landmarks:
+                lo, hi = lo.copy(), hi.copy()
+                lo[2], hi[2] = FULL_CIRCLE
+            lms.append((name, (lo, hi)))
+    return poses, lms
 
 
 def report(session: SlamSession, *, tight: bool = False,
@@ -427,20 +611,113 @@ def report(session: SlamSession, *, tight: bool = False,
     if tight:
         from .tight import tight_enclosures
         boxes = tight_enclosures(session, boxes)
-    poses = [(str(k), boxes[pose_frame(k)]) for k in range(1, session.steps + 1) if pose_frame(k) in boxes]
-    lms = []
-    seen = []
-    for rec in session.links:
-        if rec.landmark is not None and rec.landmark not in seen:
-            seen.append(rec.landmark)
-    for name in seen:
-        if landmark_frame(name) in boxes:
-            lo, hi = boxes[landmark_frame(name)]
-            if name in session.point_landmarks:
-                lo, hi = lo.copy(), hi.copy()
-                lo[2], hi[2] = FULL_CIRCLE
-            lms.append((name, (lo, hi)))
-    return poses, lms
+    return _named(session, boxes)
+
+
+def report_within(session: SlamSession, *, deadline: float | None = None, full: bool = True,
+                  tight: bool = False, steps: int | None = None, **options):
+    """:func:`report` under a deadline and Ctrl-C: what is sound and done in time.
+
+    First the cheap :func:`tree_enclosures` (``O(frames)``, with Ctrl-C held
+    back until they are done), then, if ``full`` and time remains, the
+    enclosures of :func:`bounded_enclosures` and ``--tight``'s. A deadline or
+    a Ctrl-C in these later stages keeps what they had made sound so far (at
+    worst the cheap boxes).
+
+    Parameters
+    ----------
+    session : SlamSession
+        The run (not changed).
+    deadline : float, optional
+        A :func:`time.perf_counter` time.
+    full : bool
+        False: the cheap boxes only (the online run was already stopped).
+    tight : bool
+        As :func:`report`.
+    steps : int, optional
+        Report the poses of the first ``steps`` steps only (those completed,
+        :attr:`~slam.online.SlamSession.completed_steps`, when Ctrl-C cut a
+        step short); default all.
+    **options
+        Those of :func:`enclosures`.
+
+    Returns
+    -------
+    poses, landmarks
+        As :func:`report`.
+    stop : str or None
+        None (done), ``"timeout"`` or ``"interrupted"`` (the final enclosures
+        were cut short).
+
+    Examples
+    --------
+    >>> from slam.simulate import lobby
+    >>> s = SlamSession.run(lobby(1))
+    >>> poses, lms, stop = report_within(s, deadline=0.0)
+    >>> len(poses), len(lms), stop
+    (8, 8, 'timeout')
+    >>> report_within(s)[2] is None
+    True
+    """
+    with sigint_held() as held:
+        cheap = tree_enclosures(session)
+    boxes, stop = cheap, ("interrupted" if held.interrupted else None)
+    if not full or stop:
+        return (*_named(session, cheap, steps), stop)
+    try:
+        if _past(deadline):
+            stop = "timeout"
+        else:
+            full_boxes, complete = bounded_enclosures(session, deadline=deadline, base=cheap, **options)
+            boxes = full_boxes
+            if not complete:
+                stop = "timeout"
+            elif tight:
+                from .tight import tight_enclosures
+                boxes, done = tight_enclosures(session, boxes, deadline=deadline, with_status=True)
+                stop = None if done else "timeout"
+    except KeyboardInterrupt:
+        stop = "interrupted"
+    with sigint_held() as held:
+        out = _named(session, boxes, steps)
+    return (*out, "interrupted" if held.interrupted else stop)
+
+
+class sigint_held:
+    """A context that holds Ctrl-C (SIGINT) back while boxes are assembled or
+    written, so that they are never lost half-made; a SIGINT that came meanwhile
+    is consumed on exit and ``interrupted`` is True.
+
+    Where SIGINT cannot be blocked (not the main thread, no ``pthread_sigmask``)
+    it is a no-op and a Ctrl-C raises :class:`KeyboardInterrupt` as usual.
+
+    Examples
+    --------
+    >>> with sigint_held() as held:
+    ...     pass
+    >>> held.interrupted
+    False
+    """
+
+    def __init__(self):
+        self.interrupted = False
+        self._mask = None
+
+    def __enter__(self):
+        import signal
+        import threading
+        if hasattr(signal, "pthread_sigmask") and threading.current_thread() is threading.main_thread():
+            self._mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+        if self._mask is not None:
+            if signal.SIGINT in signal.sigpending():
+                signal.sigwait({signal.SIGINT})   # consume it while still blocked
+                self.interrupted = True
+            signal.pthread_sigmask(signal.SIG_SETMASK, self._mask)
+        return False
 
 
 def contains(box: Box, truth, tol: float = 0.0) -> bool:

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import argparse
+
 from cuik.app.registry import Command, ModelKind, Registry
 
 
@@ -15,11 +17,14 @@ def _load(path, data):
 def _configure_slam(parser):
     from cuik.app.arguments import add_solving_flags
 
-    from .cli import configure_slam_parser
+    from .cli import NOT_FOR_SLAM, configure_slam_parser
 
     parser.add_argument("model", metavar="SCENARIO",
                         help="a scenario (TOML) or a pose graph (2-D g2o, TORO, GTSAM text), read by content")
     add_solving_flags(parser)
+    for action in parser._actions:   # refused by `cuik slam` (it never bisects): not in its --help
+        if action.dest in NOT_FOR_SLAM:
+            action.help = argparse.SUPPRESS
     configure_slam_parser(parser)
 
 

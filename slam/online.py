@@ -229,6 +229,12 @@ class SlamSession:
         self._drop_vars(len(rec.cols))
 
     # -- steps -----------------------------------------------------------------------
+    @property
+    def completed_steps(self) -> int:
+        """The steps processed to their end: :attr:`steps` counts a step as soon as
+        it starts, so after a Ctrl-C inside a step this is one less."""
+        return len(self.step_seconds)
+
     def add_step(self, step: Step, noise=None) -> None:
         """Process one time slice (see the module docstring)."""
         with iv.quiet():  # numpy's warnings off once for the step

@@ -209,11 +209,44 @@ def check_landmark_kinds(steps: list[Step], fail) -> None:
                            f"a {o.kind} here: a point has no heading, a pose has one")
 
 
+#: the kinds of model that ``cuik solve`` runs (said when one is given to ``cuik slam``)
+SOLVE_KINDS = {"equations": "an equations model", "linkage": "a linkage", "urdf": "a URDF model"}
+
+
+def check_kind(data: dict, file: Path) -> None:
+    """A scenario has ``kind = "slam"``; another model is named as such, with the
+    command that runs it (checked before the fields, whose names then differ).
+
+    Raises
+    ------
+    ModelError
+        On field ``kind``.
+
+    Examples
+    --------
+    >>> try:
+    ...     check_kind({"kind": "linkage"}, Path("four-bar.toml"))
+    ... except ModelError as exc:
+    ...     print(exc.field, "|", exc.message.split(";")[0])
+    kind | not a SLAM scenario: this is a linkage (kind = "linkage")
+    """
+    kind = data.get("kind")
+    if kind == "slam":
+        return
+    if kind is None:
+        msg = 'missing field \'kind\' (a SLAM scenario has kind = "slam")'
+    elif kind in SOLVE_KINDS:
+        msg = (f'not a SLAM scenario: this is {SOLVE_KINDS[kind]} (kind = "{kind}"); '
+               f'run it with `cuik solve {file}` (a scenario has kind = "slam")')
+    else:
+        msg = f'kind must be "slam" for `cuik slam`, got {kind!r}'
+    raise ModelError(msg, file=str(file), field="kind")
+
+
 def parse_scenario(data: dict, file: Path) -> Scenario:
     """Build a :class:`Scenario` from parsed TOML; every fault is a :class:`ModelError`."""
+    check_kind(data, file)
     check_fields(data, {"kind", "name", "noise", "steps", "truth"}, file=file)
-    if data.get("kind") != "slam":
-        raise ModelError(f"kind must be 'slam', got {data.get('kind')!r}", file=str(file), field="kind")
     name = data.get("name", file.stem)
     if not isinstance(name, str):
         raise ModelError("expected a string", file=str(file), field="name")

@@ -23,6 +23,8 @@ lobby, too slow for a long drive (an option for small maps).
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from cuik.core.cid import CIDShaving
@@ -44,8 +46,25 @@ def _pose_chain(frame: str, col: dict, inverse: bool = False):
     return [e.inverse() for e in reversed(ch)] if inverse else ch
 
 
+class _OutOfTime(Exception):
+    """The deadline of :func:`tight_enclosures` passed inside a propagation."""
+
+
+class _Timed:
+    """A contractor that raises :class:`_OutOfTime` once a deadline has passed."""
+
+    def __init__(self, contractor, deadline: float):
+        self.contractor, self.deadline = contractor, deadline
+        self.variables = contractor.variables
+
+    def contract(self, lo, hi):
+        if time.perf_counter() > self.deadline:
+            raise _OutOfTime
+        return self.contractor.contract(lo, hi)
+
+
 def tight_enclosures(session: SlamSession, boxes: dict, *, slices: int = SLICES,
-                     rounds: int = ROUNDS) -> dict:
+                     rounds: int = ROUNDS, deadline: float | None = None, with_status: bool = False):
     """The boxes of :func:`~slam.enclosure.enclosures`, narrowed by CID on the pose network.
 
     Parameters
@@ -58,6 +77,10 @@ def tight_enclosures(session: SlamSession, boxes: dict, *, slices: int = SLICES,
         Slices per pose variable.
     rounds : int
         CID rounds over all the pose variables (each followed by a propagation).
+    deadline : float, optional
+        A :func:`time.perf_counter` time: past it, the boxes given are returned.
+    with_status : bool
+        Return ``(boxes, done)``, ``done`` False when the deadline stopped the work.
 
     Returns
     -------
@@ -65,6 +88,14 @@ def tight_enclosures(session: SlamSession, boxes: dict, *, slices: int = SLICES,
         The same frames, every box a subset of the one given (the boxes given
         where the network proves nothing, which a consistent session never does).
     """
+    try:
+        out, done = _tight(session, boxes, slices, rounds, deadline), True
+    except _OutOfTime:
+        out, done = boxes, False
+    return (out, done) if with_status else out
+
+
+def _tight(session, boxes, slices, rounds, deadline):
     root = pose_frame(1)
     n = session.n
     frames = [f for f in boxes if f != root]
@@ -80,6 +111,8 @@ def tight_enclosures(session: SlamSession, boxes: dict, *, slices: int = SLICES,
         chain = (([] if rec.source == root else _pose_chain(rec.source, _names(col)))
                  + L + ([] if rec.target == root else _pose_chain(rec.target, _names(col), True)))
         loops.append(PlanarLoop(chain, int, name=f"pose link {rec.source}->{rec.target}"))
+    if deadline is not None:
+        loops = [_Timed(c, deadline) for c in loops]
     prop = Propagator(loops, ratio=RATIO)
     lo, hi = prop.run(lo.copy(), hi.copy())
     if np.any(lo > hi):      # cannot happen on a consistent session; keep the boxes

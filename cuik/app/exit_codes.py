@@ -12,7 +12,10 @@
 
 from __future__ import annotations
 
-from cuik.core.result import Status
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the status enum pulls in numpy: not needed to start the command
+    from cuik.core.result import Status
 
 EXIT_OK = 0
 EXIT_INFEASIBLE = 1
@@ -21,14 +24,17 @@ EXIT_LIMIT = 3
 EXIT_INTERNAL = 4
 
 
-def exit_code(status: Status) -> int:
+def exit_code(status: "Status") -> int:
     """The exit status of a solve that ended with ``status``.
 
     Examples
     --------
+    >>> from cuik.core.result import Status
     >>> exit_code(Status.SOLVED), exit_code(Status.INFEASIBLE), exit_code(Status.TIME_LIMIT)
     (0, 1, 3)
     """
+    from cuik.core.result import Status
+
     if status.stopped:
         return EXIT_LIMIT
     return EXIT_INFEASIBLE if status is Status.INFEASIBLE else EXIT_OK
