@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from cuik.app.models import check_fields, read_toml, vector
+from cuik.app.models import check_fields, read_toml, short, vector
 from cuik.core.errors import ModelError
 
 Triple = tuple[float, float, float]
@@ -235,11 +235,11 @@ def check_kind(data: dict, file: Path) -> None:
         return
     if kind is None:
         msg = 'missing field \'kind\' (a SLAM scenario has kind = "slam")'
-    elif kind in SOLVE_KINDS:
+    elif isinstance(kind, str) and kind in SOLVE_KINDS:
         msg = (f'not a SLAM scenario: this is {SOLVE_KINDS[kind]} (kind = "{kind}"); '
                f'run it with `cuik solve {file}` (a scenario has kind = "slam")')
     else:
-        msg = f'kind must be "slam" for `cuik slam`, got {kind!r}'
+        msg = f'kind must be "slam" for `cuik slam`, got {short(kind)}'
     raise ModelError(msg, file=str(file), field="kind")
 
 

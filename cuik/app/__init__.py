@@ -9,6 +9,7 @@ their model kinds and commands in :mod:`cuik.app.registry`::
     models          the Model record, TOML reading, field checks
     loading         load_model: a file to a Model, by its kind
     equations_model the built-in ``equations`` kind
+    minibex         IBEX's Minibex files (``.bch``), the subset cuik reads
     report          text tables of results
     jsonio          the JSON documents
     exit_codes      the exit status table

@@ -28,16 +28,16 @@ def build_parser() -> ArgumentParser:
     sub.required = True
 
     p = sub.add_parser("solve", help="branch-and-prune on an equations, linkage or urdf model")
-    p.add_argument("model", help="the model file (TOML)")
+    p.add_argument("model", help="the model file (TOML, or Minibex .bch)")
     add_solving_flags(p)
     p.add_argument("--plot", metavar="FILE", help="draw the solutions (.png or .svg), where the model kind can")
 
     p = sub.add_parser("compare", help="the model without and with bisection, side by side")
-    p.add_argument("model", help="the model file (TOML)")
+    p.add_argument("model", help="the model file (TOML, or Minibex .bch)")
     add_solving_flags(p)
 
     p = sub.add_parser("equations", help="print the loop equations a model compiles to, and its unknowns")
-    p.add_argument("model", help="the model file (TOML)")
+    p.add_argument("model", help="the model file (TOML, or Minibex .bch)")
     p.add_argument("--json", action="store_true", help="as one JSON document")
 
     for command in registry().commands.values():
@@ -149,8 +149,8 @@ def cmd_equations(args) -> int:
         print(json.dumps({
             "model": model.name,
             "unknowns": [{"name": v.name, "range": [v.lo, v.hi]} for v in store.variables],
-            "equations": [{"name": e.name, "expr": str(e.expr), "primary": e.primary, "source": e.source}
-                          for e in store.equations],
+            "equations": [{"name": e.name, "expr": str(e.expr), "relation": e.relation, "primary": e.primary,
+                           "source": e.source} for e in store.equations],
         }))
     else:
         print(equations_listing(model))

@@ -12,7 +12,7 @@ from pathlib import Path
 import sympy as sp
 
 from cuik.core.errors import ExpressionError, ModelError
-from cuik.core.parse import parse_equation
+from cuik.core.parse import parse_constraint
 from cuik.core.store import ConstraintStore
 
 from .models import Model, check_fields, interval, solve_options
@@ -22,6 +22,9 @@ FIELDS = {"kind", "name", "equations", "variables", "solve"}
 
 def load(path: Path, data: dict) -> Model:
     """Compile an ``equations`` model (see docs/models.md) into a store.
+
+    Each entry of ``equations`` is an equation (``"lhs = rhs"``, or a bare
+    expression meaning ``= 0``) or an inequality (``"lhs <= rhs"``, ``"lhs >= rhs"``).
 
     Raises
     ------
@@ -50,14 +53,13 @@ def load(path: Path, data: dict) -> Model:
     for k, text in enumerate(equations):
         where = f"equations[{k}]"
         try:
-            expr = parse_equation(text, symbols)
+            expr, relation = parse_constraint(text, symbols)
         except ExpressionError as exc:
             raise ModelError(exc.message, file=file, field=where) from None
-        _check_finite(expr, text, file=file, field=where)
-        if not expr.free_symbols:
-            if expr == 0:
-                continue  # an identity such as "1 = 1"
-        store.add_equation(expr, name=where, source=str(text))
+        check_finite(expr, text, file=file, field=where)
+        if not expr.free_symbols and expr == 0 and relation == "=":
+            continue  # an identity such as "1 = 1"
+        store.add_equation(expr, name=where, source=str(text), relation=relation)
 
     def draw(result, file):
         from .plotting import plot_boxes
@@ -68,8 +70,16 @@ def load(path: Path, data: dict) -> Model:
                  solve_options=solve_options(data, file=path), plot=draw)
 
 
-def _check_finite(expr, text, *, file: str, field: str) -> None:
-    """Reject an equation whose constants are not finite doubles (``1/0``, ``x^1e400``)."""
+def check_finite(expr, text, *, file: str, field: str) -> None:
+    """Reject an equation whose constants are not finite doubles (``1/0``, ``x^1e400``).
+
+    Examples
+    --------
+    >>> check_finite(sp.Integer(1) / 0, "1/0", file="m.toml", field="equations[0]")
+    Traceback (most recent call last):
+    ...
+    cuik.core.errors.ModelError: m.toml: equations[0]: the equation '1/0' has an infinite or undefined constant
+    """
     if expr.has(sp.zoo, sp.oo, -sp.oo, sp.nan) or expr.atoms(sp.AccumBounds):
         raise ModelError(f"the equation {text!r} has an infinite or undefined constant", file=file, field=field)
     if expr.has(sp.I):

@@ -1,4 +1,8 @@
-"""Loading a model file with the loader its ``kind`` names in the registry."""
+"""Loading a model file with the loader its ``kind`` names in the registry.
+
+A Minibex file (IBEX's language, suffix ``.bch``) has no ``kind``: it is read by
+:mod:`cuik.app.minibex`.
+"""
 
 from __future__ import annotations
 
@@ -13,9 +17,15 @@ from .registry import registry
 def load_model(path: str | Path, *, solvable: bool = False) -> Model:
     """Read the model file at ``path`` and compile it with the loader of its kind.
 
-    With ``solvable``, only the kinds that ``cuik solve`` takes are accepted.
+    With ``solvable``, only the kinds that ``cuik solve`` takes are accepted. A
+    file whose name ends in ``.bch`` is Minibex (:func:`cuik.app.minibex.load`),
+    a system of equations and inequalities that ``cuik solve`` takes.
     """
     path = Path(path)
+    if path.suffix.lower() == ".bch":
+        from .minibex import load as load_minibex  # sympy is slow to import: only when needed
+
+        return load_minibex(path)
     data = read_toml(path)
     kind = data.get("kind")
     reg = registry()

@@ -10,7 +10,7 @@ from .jsonio import STOPPED_BY, status_field
 def _interval(lo: float, hi: float) -> str:
     if lo == hi:
         return f"{lo:.10g}"
-    mid, rad = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    mid, rad = 0.5 * lo + 0.5 * hi, 0.5 * hi - 0.5 * lo  # no overflow near the largest floats
     return f"{mid:.10g} ± {rad:.2g}"
 
 
@@ -83,17 +83,28 @@ def compare_table(model, runs: list[SolveResult]) -> str:
     return "\n".join(out)
 
 
+def _short_numbers(expr):
+    """``expr`` with its floats shown to double precision (the store keeps 40 digits,
+    the exact binary value of each constant: 0.7 is 0.69999999999999995559…)."""
+    import sympy as sp
+
+    return expr.xreplace({f: sp.Float(float(f), 15) for f in expr.atoms(sp.Float)})
+
+
 def equations_listing(model) -> str:
-    """The unknowns with their ranges, then every equation ``expr = 0``."""
+    """The unknowns with their ranges, then every equation ``expr = 0`` and inequality ``expr <= 0``."""
     store = model.store
-    out = [f"model {model.name} ({model.kind}): {len(store.variables)} unknowns, "
-           f"{len(store.equations)} equations ({len(store.primary_equations())} primary)", "", "unknowns:"]
+    inequalities = len(store.inequalities())
+    count = f"{len(store.equations) - inequalities} equations ({len(store.primary_equations())} primary)"
+    if inequalities:
+        count += f", {inequalities} inequalit{'y' if inequalities == 1 else 'ies'}"
+    out = [f"model {model.name} ({model.kind}): {len(store.variables)} unknowns, {count}", "", "unknowns:"]
     for v in store.variables:
         out.append(f"  {v.name} in [{v.lo:.10g}, {v.hi:.10g}]")
-    out += ["", "equations (expr = 0):"]
+    out += ["", "equations (expr = 0)" + (" and inequalities (expr <= 0):" if inequalities else ":")]
     for e in store.equations:
-        tag = "" if e.primary else "  [pruning only]"
-        out.append(f"  {e.name}: {e.expr} = 0{tag}")
+        tag = "" if e.primary or e.is_inequality else "  [pruning only]"
+        out.append(f"  {e.name}: {_short_numbers(e.expr)} {e.relation} 0{tag}")
     if store.contractors:
         out += ["", f"plus {len(store.contractors)} dedicated contractor(s)"]
     return "\n".join(out)

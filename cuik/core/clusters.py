@@ -168,7 +168,7 @@ def certify_hull(newton: Krawczyk, lo, hi):
 
 def make_clusters(sol_lo, sol_hi, sol_cert, newton: Krawczyk | None,
                   periodic: Sequence[Periodic] = (), *, groups: list[list[int]] | None = None,
-                  deadline: float | None = None) -> list[Cluster]:
+                  deadline: float | None = None, inequalities=None) -> list[Cluster]:
     """The clusters of the solution boxes, sorted by their lower corners.
 
     A cluster of one box already certified stays certified; any other is
@@ -176,7 +176,10 @@ def make_clusters(sol_lo, sol_hi, sol_cert, newton: Krawczyk | None,
     (only for square systems, where ``newton`` is given). ``groups`` are those of
     :func:`group_boxes` when already known; after ``deadline`` (a
     ``time.perf_counter()`` value) no new certification is tried: those clusters
-    are reported uncertified, which is always true to say.
+    are reported uncertified, which is always true to say. With ``inequalities``
+    (an :class:`~cuik.core.inequality.InequalityCheck`), a cluster certified for
+    the equations stays certified only if every inequality is proved on its
+    certified box.
     """
     if groups is None:
         groups = group_boxes(sol_lo, sol_hi, periodic)
@@ -194,6 +197,8 @@ def make_clusters(sol_lo, sol_hi, sol_cert, newton: Krawczyk | None,
                 certified = True
             elif deadline is None or time.perf_counter() <= deadline:
                 glo, ghi, certified = certify_hull(newton, glo, ghi)
+            if certified and inequalities is not None:  # the one root must satisfy them too
+                certified = bool(inequalities.holds(glo[None], ghi[None])[0])
         clusters.append(Cluster(glo, ghi, len(g), certified, members))
     clusters.sort(key=lambda c: tuple(c.lo))
     return clusters

@@ -12,6 +12,7 @@ import numpy as np
 import sympy as sp
 
 from . import interval as iv
+from . import kernel
 from .tape import Tape
 
 
@@ -30,13 +31,25 @@ class HC4Contractor:
         All store variables, in box order.
     name : str
         For messages.
+    targets : sequence of (lo, hi), optional
+        The interval each root is intersected with, one pair per expression:
+        ``(0, 0)`` for an equation ``f = 0`` (the default), ``(-inf, 0)`` for an
+        inequality ``f <= 0``.
     """
 
-    def __init__(self, expr: sp.Expr | Sequence[sp.Expr], symbols: Sequence[sp.Symbol], name: str = ""):
+    def __init__(self, expr: sp.Expr | Sequence[sp.Expr], symbols: Sequence[sp.Symbol], name: str = "",
+                 targets: Sequence[tuple[float, float]] | None = None):
         self.name = name
         self.exprs = list(expr) if isinstance(expr, (list, tuple)) else [expr]
         self.tape = Tape(self.exprs, symbols)
         self.variables = np.array(self.tape.used_vars, dtype=int)
+        # -- inequalities: per-root targets
+        self.targets = [(0.0, 0.0)] * len(self.exprs) if targets is None else \
+            [(float(a), float(b)) for a, b in targets]
+        if len(self.targets) != len(self.exprs):
+            raise ValueError(f"{len(self.targets)} targets for {len(self.exprs)} expressions")
+        self.equalities_only = all(t == (0.0, 0.0) for t in self.targets)
+        # -- end inequalities
 
     def __repr__(self) -> str:
         return f"HC4Contractor({self.name or self.exprs})"
@@ -46,15 +59,19 @@ class HC4Contractor:
 
         With several equations the tape is their common DAG (shared
         subexpressions evaluated once) and every root is intersected with 0.
+        On the compiled path (:mod:`cuik.core.kernel`) the whole pass is one call.
         """
+        prog = kernel.program(self.tape)
+        if prog is not None:
+            return kernel.contract(prog, lo, hi, None if self.equalities_only else self.targets)
         B = lo.shape[0]
         tape = self.tape
         L, H = tape.forward(lo, hi)
         empty = np.zeros(B, dtype=bool)
         if tape.forward_empty is not None:  # an array, or a scalar for constant subexpressions
             empty |= tape.forward_empty
-        for root in tape.outputs:
-            rl, rh = iv.intersect(L[root], H[root], 0.0, 0.0)
+        for root, (tlo, thi) in zip(tape.outputs, self.targets):  # each root ∩ its target
+            rl, rh = iv.intersect(L[root], H[root], tlo, thi)
             np.logical_or(empty, rl > rh, out=empty)
             if root < tape.nvars:  # the equation is a bare variable: x = 0
                 L[root], H[root] = np.maximum(L[root], rl), np.minimum(H[root], rh)

@@ -2,62 +2,135 @@
 
 A small recursive-descent parser over a fixed grammar::
 
-    equation := expr [ "=" expr ]
-    expr     := term { ("+" | "-") term }
-    term     := unary { ("*" | "/") unary }
-    unary    := ("-" | "+") unary | power
-    power    := atom [ ("^" | "**") unary ]          (right-associative)
-    atom     := number | name | name "(" expr ")" | "(" expr ")"
+    constraint := expr [ ("=" | "<=" | ">=") expr ]
+    expr       := term { ("+" | "-") term }
+    term       := unary { ("*" | "/") unary }
+    unary      := ("-" | "+") unary | power
+    power      := atom [ ("^" | "**") unary ]          (right-associative)
+    atom       := number | name | name "(" expr ")" | "(" expr ")"
+                | vector "(" index ")" | vector "[" index "]"
 
 Names are the declared variables, the constant ``pi`` and the functions
 ``sin cos tan sqrt exp log abs``. Anything else (an attribute, another call,
 ``__import__``) is an :class:`~cuik.core.errors.ExpressionError`. sympy's own
 ``sympify``/``parse_expr`` are never used on user text: they call ``eval``.
+
+The :class:`Parser` also serves the Minibex reader (:mod:`cuik.app.minibex`),
+which gives it more functions, vectors of variables (``x(1)`` counts from 1,
+``x[0]`` from 0, as in IBEX) and IBEX's left-associative ``^``. Sums and
+products are built n-ary (one ``sympy.Add`` of all the terms, not one per
+``+``), so that a sum of a thousand terms costs a thousand terms, not a
+million.
 """
 
 from __future__ import annotations
 
 import re
-from typing import Mapping
+from typing import Callable, Mapping, Sequence
 
 import sympy as sp
 
 from .errors import ExpressionError
 
-FUNCTIONS = {
+FUNCTIONS: dict[str, Callable] = {
     "sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "sqrt": sp.sqrt,
     "exp": sp.exp, "log": sp.log, "abs": sp.Abs,
 }
 CONSTANTS = {"pi": sp.pi}
 
+#: the relations a constraint can have once normalised: ``g = 0`` or ``g <= 0``
+RELATIONS = ("=", "<=")
+
 _TOKEN = re.compile(r"""
     (?P<number>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)
   | (?P<name>[A-Za-z_][A-Za-z_0-9]*)
-  | (?P<op>\*\*|[-+*/^()=,])
+  | (?P<op>\*\*|<=|>=|[-+*/^()\[\]=,;<>])
   | (?P<space>\s+)
   | (?P<bad>.)
 """, re.VERBOSE)
 
+#: the largest decimal exponent a number may have, and its most digits (``1e400`` is fine:
+#: above the doubles, it is enclosed by [max double, inf])
+MAX_EXPONENT = 1000
 
-def _tokens(text: str):
+_MINUS_ONE = sp.Integer(-1)
+
+
+def tokens(text: str) -> list[tuple[str, str, int]]:
+    """The tokens of ``text``: ``(kind, text, position)``, ending with an ``end`` token.
+
+    ``kind`` is ``number``, ``name``, ``op`` or ``end``; spaces are dropped.
+
+    Raises
+    ------
+    ExpressionError
+        On a character outside the grammar (its ``position`` attribute says where).
+
+    Examples
+    --------
+    >>> tokens("x <= 2")
+    [('name', 'x', 0), ('op', '<=', 2), ('number', '2', 5), ('end', '', 6)]
+    """
     out = []
     for m in _TOKEN.finditer(text):
         kind = m.lastgroup
         if kind == "space":
             continue
         if kind == "bad":
-            raise ExpressionError(f"unexpected character {m.group()!r} at column {m.start() + 1} in {text!r}")
+            exc = ExpressionError(f"unexpected character {m.group()!r} at column {m.start() + 1} in {text!r}")
+            exc.position = m.start()
+            exc.detail = f"unexpected character {m.group()!r}"
+            raise exc
         out.append((kind, m.group(), m.start()))
     out.append(("end", "", len(text)))
     return out
 
 
-class _Parser:
-    def __init__(self, text: str, symbols: Mapping[str, sp.Symbol]):
+class Parser:
+    """A recursive-descent parser of expressions over a list of tokens (see the module's grammar).
+
+    Parameters
+    ----------
+    text : str
+        The text the tokens come from (for messages).
+    symbols : mapping
+        Names that stand for an expression: the variables (and, for the Minibex
+        reader, its constants), by name.
+    functions : mapping, optional
+        The functions of one argument, by name (default :data:`FUNCTIONS`).
+    vectors : mapping, optional
+        Vectors of variables by name: ``name(i)`` is element ``i`` counted from 1,
+        ``name[i]`` element ``i`` counted from 0.
+    toks : list, optional
+        The tokens (default: :func:`tokens` of ``text``); the parser reads them
+        from ``start``.
+    right_power : bool
+        ``a^b^c`` is ``a^(b^c)`` (default) or, as in IBEX, ``(a^b)^c``.
+
+    Every error is an :class:`~cuik.core.errors.ExpressionError` whose ``position``
+    attribute is the offset in ``text`` of the token at fault and ``detail`` the
+    message without the position.
+
+    Examples
+    --------
+    >>> x = sp.Symbol("x")
+    >>> p = Parser("x(2) - 2^3^2", {}, vectors={"x": [sp.Symbol("a"), sp.Symbol("b")]})
+    >>> p.expr()
+    b - 512
+    """
+
+    def __init__(self, text: str, symbols: Mapping[str, sp.Expr], *,
+                 functions: Mapping[str, Callable] | None = None,
+                 vectors: Mapping[str, Sequence[sp.Expr]] | None = None,
+                 toks: list | None = None, start: int = 0, right_power: bool = True):
         self.text = text
         self.symbols = symbols
-        self.toks = _tokens(text)
-        self.i = 0
+        self.functions = FUNCTIONS if functions is None else functions
+        self.vectors = {} if vectors is None else vectors
+        self.toks = tokens(text) if toks is None else toks
+        self.i = start
+        self.right_power = right_power
+        self._numbers: dict[str, sp.Expr] = {}
 
     # helpers
     def peek(self):
@@ -70,86 +143,227 @@ class _Parser:
         self.i += 1
         return tok
 
-    def fail(self, what, tok):
-        found = "end of input" if tok[0] == "end" else repr(tok[1])
-        raise ExpressionError(f"{what}, found {found} at column {tok[2] + 1} in {self.text!r}")
+    def where(self, pos: int) -> str:
+        """How a message says where ``pos`` is."""
+        return f"at column {pos + 1} in {self.text!r}"
+
+    def fail(self, what, tok, found: bool = True):
+        """Raise the :class:`ExpressionError` ``what`` at the token ``tok`` (saying what was
+        found there, unless ``found`` is false)."""
+        detail = what
+        if found:
+            detail += ", found " + ("end of input" if tok[0] == "end" else repr(tok[1]))
+        exc = ExpressionError(f"{detail} {self.where(tok[2])}")
+        exc.position, exc.detail = tok[2], detail
+        raise exc
 
     # grammar
-    def equation(self):
-        lhs = self.expr()
-        if self.peek()[1] == "=":
-            self.take("=")
-            rhs = self.expr()
-            result = lhs - rhs
-        else:
-            result = lhs
+    def constraint(self) -> tuple[sp.Expr, str]:
+        """``lhs [rel rhs]`` up to the end of the tokens: ``(g, "=")`` or ``(g, "<=")``."""
+        value, relation = self.relation()
         if self.peek()[0] != "end":
             self.fail("expected an operator", self.peek())
-        return result
+        return value, relation
+
+    def relation(self) -> tuple[sp.Expr, str]:
+        """``lhs [rel rhs]``, stopping at the first token that cannot continue it."""
+        lhs = self.expr()
+        tok = self.peek()
+        op = tok[1] if tok[0] == "op" else ""
+        if op in ("<", ">"):
+            self.fail(f"a strict inequality {op!r} is not supported (write '{op}=')", tok, found=False)
+        if op not in ("=", "<=", ">="):
+            return lhs, "="
+        self.take()
+        rhs = self.expr()
+        nxt = self.peek()
+        if nxt[0] == "op" and nxt[1] in ("=", "<=", ">=", "<", ">"):
+            self.fail("one relation per constraint", nxt)
+        if op == ">=":
+            return rhs - lhs, "<="
+        return lhs - rhs, ("=" if op == "=" else "<=")
 
     def expr(self):
-        value = self.term()
-        while self.peek()[1] in ("+", "-"):
-            op = self.take()[1]
-            rhs = self.term()
-            value = value + rhs if op == "+" else value - rhs
-        return value
+        terms = [self.term()]
+        toks = self.toks
+        while True:
+            op = toks[self.i][1]
+            if op == "+":
+                self.i += 1
+                terms.append(self.term())
+            elif op == "-":
+                self.i += 1
+                terms.append(_negate(self.term()))
+            else:
+                break
+        return terms[0] if len(terms) == 1 else self.add(terms)
 
     def term(self):
-        value = self.unary()
-        while self.peek()[1] in ("*", "/"):
-            op = self.take()[1]
-            rhs = self.unary()
-            value = value * rhs if op == "*" else value / rhs
-        return value
+        factors = [self.unary()]
+        toks = self.toks
+        while True:
+            op = toks[self.i][1]
+            if op == "*":
+                self.i += 1
+                factors.append(self.unary())
+            elif op == "/":
+                self.i += 1
+                factors.append(sp.Pow(self.unary(), _MINUS_ONE))
+            else:
+                break
+        return factors[0] if len(factors) == 1 else self.mul(factors)
+
+    # how the nodes are built (sympy, evaluated: numbers folded exactly, terms collected)
+    def add(self, terms: list) -> sp.Expr:
+        return sp.Add(*terms)
+
+    def mul(self, factors: list) -> sp.Expr:
+        return sp.Mul(*factors)
 
     def unary(self):
-        if self.peek()[1] == "-":
+        op = self.peek()[1]
+        if op == "-":
             self.take()
-            return -self.unary()
-        if self.peek()[1] == "+":
+            return _negate(self.unary())
+        if op == "+":
             self.take()
             return self.unary()
         return self.power()
 
     def power(self):
         base = self.atom()
-        if self.peek()[1] in ("^", "**"):
+        while self.peek()[1] in ("^", "**"):
             tok = self.take()
-            exponent = self.unary()
-            if base.is_Rational and exponent.is_Rational and base not in (0, 1, -1):
-                # sympy computes a power of two numbers exactly: 2^(10^9) would never end
-                bits = max(int(base.p).bit_length(), int(base.q).bit_length())
-                if abs(exponent) * bits > 4096:
-                    self.fail("a power too large to compute", tok)
-            return base ** exponent
+            exponent = self.unary() if self.right_power else self._exponent()
+            base = self._pow(base, exponent, tok)
+            if self.right_power:
+                break
         return base
+
+    def _exponent(self):
+        """The exponent of a left-associative power: a signed atom."""
+        op = self.peek()[1]
+        if op in ("-", "+"):
+            self.take()
+            e = self._exponent()
+            return _negate(e) if op == "-" else e
+        return self.atom()
+
+    def _pow(self, base, exponent, tok):
+        if base.is_Rational and exponent.is_Rational and base not in (0, 1, -1):
+            # sympy computes a power of two numbers exactly: 2^(10^9) would never end
+            bits = max(int(base.p).bit_length(), int(base.q).bit_length())
+            if abs(exponent) * bits > 4096:
+                self.fail("a power too large to compute", tok)
+        return base ** exponent
+
+    def number(self, tok) -> sp.Expr:
+        """The exact value of a number token: ``"0.1"`` is the rational 1/10.
+
+        A decimal exponent beyond ``±MAX_EXPONENT`` is refused (far outside the doubles,
+        and ``1e4000000000`` would take sympy forever to write out exactly).
+        """
+        text = tok[1]
+        value = self._numbers.get(text)
+        if value is None:
+            low = text.lower()
+            if len(text) > MAX_EXPONENT or ("e" in low and abs(int(low.split("e")[1])) > MAX_EXPONENT):
+                self.fail(f"the number {text[:20]}{'...' if len(text) > 20 else ''} is out of range", tok,
+                          found=False)
+            value = sp.Rational(text) if ("." in text or "e" in low) else sp.Integer(text)
+            self._numbers[text] = value
+        return value
 
     def atom(self):
         kind, text, pos = tok = self.take()
         if kind == "number":
             # exact decimal: "0.1" is the rational 1/10, enclosed rigorously later
-            return sp.Rational(text) if ("." in text or "e" in text.lower()) else sp.Integer(text)
+            return self.number(tok)
         if text == "(":
             value = self.expr()
             self.take(")")
             return value
         if kind == "name":
-            if self.peek()[1] == "(":
-                if text not in FUNCTIONS:
-                    self.fail(f"unknown function {text!r}", tok)
+            nxt = self.peek()[1]
+            if text in self.vectors and nxt in ("(", "["):
+                return self.element(text, tok)
+            if nxt == "(":
+                if text not in self.functions:
+                    self.fail(self.unknown_function(text), tok, found=False)
                 self.take("(")
                 arg = self.expr()
                 self.take(")")
-                return FUNCTIONS[text](arg)
-            if text in self.symbols:
-                return self.symbols[text]
+                return self.functions[text](arg)
+            value = self.symbols.get(text)
+            if value is not None:
+                return value
             if text in CONSTANTS:
                 return CONSTANTS[text]
-            if text in FUNCTIONS:
-                self.fail(f"function {text!r} needs an argument", tok)
-            self.fail(f"unknown name {text!r}", tok)
+            if text in self.functions:
+                self.fail(f"function {text!r} needs an argument", tok, found=False)
+            if text in self.vectors:
+                self.fail(f"{text!r} is a vector: name one element, {text}(1)", tok, found=False)
+            self.fail(f"unknown name {text!r}", tok, found=False)
         self.fail("expected a number, a name or '('", tok)
+
+    def unknown_function(self, name: str) -> str:
+        """The message for a call of a function the grammar does not know."""
+        return f"unknown function {name!r}"
+
+    def element(self, name: str, tok):
+        """``name(i)`` (from 1) or ``name[i]`` (from 0): an element of a vector."""
+        close = ")" if self.take()[1] == "(" else "]"
+        at = self.peek()
+        index = self.expr()
+        self.take(close)
+        if not index.is_Integer:
+            self.fail("an index must be an integer constant", at)
+        elements = self.vectors[name]
+        k = int(index) - (1 if close == ")" else 0)
+        if not 0 <= k < len(elements):
+            first = 1 if close == ")" else 0
+            shown = str(int(index)) if abs(int(index)) < 10 ** 12 else "(a huge integer)"
+            self.fail(f"index {shown} out of range: {name} has {len(elements)} elements, "
+                      f"{name}{'(' if close == ')' else '['}{first}{close} to "
+                      f"{name}{'(' if close == ')' else '['}{len(elements) - 1 + first}{close}", at, found=False)
+        return elements[k]
+
+
+def _negate(e: sp.Expr) -> sp.Expr:
+    """``-e``: one ``Mul`` (sympy's own ``-e`` does the same, through more dispatch)."""
+    if e.is_Number:
+        return -e
+    return sp.Mul(_MINUS_ONE, e)
+
+
+def parse_constraint(text: str, symbols: Mapping[str, sp.Symbol]) -> tuple[sp.Expr, str]:
+    """Parse ``"lhs = rhs"``, ``"lhs <= rhs"`` or ``"lhs >= rhs"`` (or a bare expression, ``= 0``).
+
+    Returns ``(g, relation)``: ``g = lhs - rhs`` with relation ``"="`` or ``"<="``
+    (the constraint is ``g = 0`` or ``g <= 0``); ``lhs >= rhs`` gives
+    ``g = rhs - lhs`` and ``"<="``.
+
+    Raises
+    ------
+    ExpressionError
+        On any syntax error, unknown name or function, a strict inequality
+        (``<``, ``>``), or a chain of relations.
+
+    Examples
+    --------
+    >>> x, y = sp.symbols("x y")
+    >>> parse_constraint("x^2 + y^2 <= 4", {"x": x, "y": y})
+    (x**2 + y**2 - 4, '<=')
+    >>> parse_constraint("y >= x", {"x": x, "y": y})
+    (x - y, '<=')
+    >>> parse_constraint("x = 1", {"x": x})
+    (x - 1, '=')
+    """
+    if not isinstance(text, str):
+        raise ExpressionError(f"a constraint must be a string, got {text!r}")
+    if not text.strip():
+        raise ExpressionError("empty equation")
+    return Parser(text, symbols).constraint()
 
 
 def parse_equation(text: str, symbols: Mapping[str, sp.Symbol]) -> sp.Expr:
@@ -165,7 +379,8 @@ def parse_equation(text: str, symbols: Mapping[str, sp.Symbol]) -> sp.Expr:
     Raises
     ------
     ExpressionError
-        On any syntax error, unknown name or function.
+        On any syntax error, unknown name or function, or an inequality
+        (see :func:`parse_constraint` for those).
 
     Examples
     --------
@@ -177,4 +392,14 @@ def parse_equation(text: str, symbols: Mapping[str, sp.Symbol]) -> sp.Expr:
         raise ExpressionError(f"an equation must be a string, got {text!r}")
     if not text.strip():
         raise ExpressionError("empty equation")
-    return _Parser(text, symbols).equation()
+    parser = Parser(text, symbols)
+    lhs = parser.expr()
+    tok = parser.peek()
+    if tok[1] == "=":
+        parser.take()
+        lhs = lhs - parser.expr()
+    elif tok[1] in ("<=", ">=", "<", ">"):
+        parser.fail("an inequality where an equation is expected", tok)
+    if parser.peek()[0] != "end":
+        parser.fail("expected an operator", parser.peek())
+    return lhs

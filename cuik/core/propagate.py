@@ -52,23 +52,30 @@ class Propagator:
 
     @classmethod
     def from_store(cls, store: ConstraintStore, grouped: bool = False, **kwargs) -> "Propagator":
-        """HC4 contractors for the equations of the store, then its own contractors.
+        """HC4 contractors for the equations and inequalities of the store, then its own contractors.
 
         ``grouped`` compiles all equations into one HC4 contractor over their
-        common DAG, so that shared subexpressions are evaluated once per pass:
-        the better choice for small dense systems; one contractor per equation
-        is the better one for large sparse ones, where the agenda pays.
+        common DAG (and all inequalities into another), so that shared
+        subexpressions are evaluated once per pass: the better choice for small
+        dense systems; one contractor per constraint is the better one for large
+        sparse ones, where the agenda pays. An inequality ``g <= 0`` contracts
+        onto ``g ∈ [-inf, 0]``, an equation onto ``f ∈ [0, 0]``.
         """
         symbols = store.symbols
-        equations = [e for e in store.equations if e.expr.free_symbols]
-        if grouped and equations:
-            contractors = [HC4Contractor([e.expr for e in equations], symbols, "all equations")]
+        constraints = [e for e in store.equations if e.expr.free_symbols]
+        if grouped and constraints:
+            contractors = []
+            for part, label in (([e for e in constraints if not e.is_inequality], "all equations"),
+                                ([e for e in constraints if e.is_inequality], "all inequalities")):
+                if part:
+                    contractors.append(HC4Contractor([e.expr for e in part], symbols, label,
+                                                     targets=[e.target for e in part]))
         else:
-            contractors = [HC4Contractor(e.expr, symbols, e.name) for e in equations]
+            contractors = [HC4Contractor(e.expr, symbols, e.name, targets=[e.target]) for e in constraints]
         for e in store.equations:  # no unknowns: true (dropped) or a contradiction
             if not e.expr.free_symbols and store.variables:
                 lo, hi = enclose_number(sp.N(e.expr, 30)) if e.expr.is_number else (-1.0, 1.0)
-                if not lo <= 0.0 <= hi:
+                if not (lo <= 0.0 if e.is_inequality else lo <= 0.0 <= hi):
                     contractors.append(Contradiction(e.name))
         contractors += list(store.contractors)
         return cls(contractors, **kwargs)

@@ -27,6 +27,7 @@ from . import interval as iv
 from .bisection import bisect
 from .cid import CIDShaving
 from .clusters import group_boxes, make_clusters
+from .inequality import InequalityCheck
 from .newton import NEWTON, Krawczyk
 from .polish import polish
 from .propagate import Propagator
@@ -177,6 +178,10 @@ class Solver:
         return self._compile(("newton", method), lambda: NEWTON[method](
             [e.expr for e in self.store.primary_equations()], self.store.symbols))
 
+    def inequalities(self) -> InequalityCheck | None:
+        """The proof of the store's inequalities on a box (None without inequalities)."""
+        return self._compile(("inequalities",), lambda: InequalityCheck.from_store(self.store))
+
     # -- solving -------------------------------------------------------------------
     def solve(self, *, initial: tuple[np.ndarray, np.ndarray] | None = None,
               progress: Callable[[dict], None] | None = None) -> SolveResult:
@@ -274,6 +279,10 @@ class _Run:
         for c in self.prop.contractors:
             read.update(np.asarray(c.variables).tolist())
         self.constrained = np.array(sorted(read), dtype=int)
+        # inequalities: a box where they are proved needs only the other constraints' variables at epsilon
+        self.ineq = solver.inequalities()
+        self.eq_constrained = np.array(sorted({v for c in self.prop.contractors if not _inequality_only(c)
+                                               for v in np.asarray(c.variables).tolist()}), dtype=int)
         # an unknown that no constraint reads is free: its whole range is solution,
         # so it is never bisected and never held to epsilon
         self.free = [j for j in range(n) if j not in read]
@@ -338,6 +347,10 @@ class _Run:
             return
         cols = self.constrained
         small = np.all((hi - lo)[:, cols] <= _resolution(lo[:, cols], hi[:, cols], opts.epsilon), axis=1)
+        if self.ineq is not None:  # inequalities proved on a box ask for no more bisection there
+            ecols = self.eq_constrained
+            small |= (np.all((hi - lo)[:, ecols] <= _resolution(lo[:, ecols], hi[:, ecols], opts.epsilon), axis=1)
+                      & self.ineq.settled(lo, hi, opts.epsilon))
         # a certified box holds exactly one solution, already tightened by Newton to
         # the rounding level: it is final whatever epsilon (splitting it further
         # would only leave pieces too thin to prove empty, a cluster each)
@@ -461,12 +474,13 @@ class _Run:
         except KeyboardInterrupt:
             stopped, stats["interrupted"] = Status.INTERRUPTED, True
         try:
-            clusters = make_clusters(sol_lo, sol_hi, sol_cert, newton, periodic, groups=groups, deadline=deadline)
+            clusters = make_clusters(sol_lo, sol_hi, sol_cert, newton, periodic, groups=groups, deadline=deadline,
+                                     inequalities=self.ineq)
         except KeyboardInterrupt:
             stopped, stats["interrupted"] = Status.INTERRUPTED, True
             # no new certification: the boxes certified one by one keep their flag
             clusters = make_clusters(sol_lo, sol_hi, sol_cert, newton, periodic, groups=groups,
-                                     deadline=-np.inf)
+                                     deadline=-np.inf, inequalities=self.ineq)
         unfinished = self.stack.boxes() if stopped is not None else []
         stats["solution_boxes"] = len(sol_lo)
         stats["certified_boxes"] = int(np.sum(sol_cert)) if sol_cert else 0
@@ -479,3 +493,9 @@ class _Run:
             status = Status.INFEASIBLE
         return SolveResult(status, self.store.names, clusters, unfinished, stats,
                            self.options.bisect, self.options.epsilon)
+
+
+def _inequality_only(contractor) -> bool:
+    """True for an HC4 contractor whose every root is an inequality (its target is not [0, 0])."""
+    targets = getattr(contractor, "targets", None)
+    return bool(targets) and all(t != (0.0, 0.0) for t in targets)

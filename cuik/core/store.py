@@ -15,7 +15,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 import sympy as sp
 
-from .parse import parse_equation
+from .parse import RELATIONS, parse_constraint
 
 
 @runtime_checkable
@@ -49,22 +49,37 @@ class Variable:
 
 @dataclass
 class Equation:
-    """An equation ``expr = 0``.
+    """A constraint: the equation ``expr = 0`` or the inequality ``expr <= 0``.
 
-    ``primary`` equations form the square system handed to interval Newton
-    (when their count equals the number of unknowns); the others only prune (HC4).
-    ``source`` says where it came from, for messages and ``cuik equations``.
+    ``relation`` is ``"="`` or ``"<="`` (an inequality ``g >= 0`` is stored as
+    ``-g <= 0``). ``primary`` equations form the square system handed to
+    interval Newton (when their count equals the number of unknowns); the others
+    only prune (HC4). An inequality is never primary: it prunes, and a solution
+    is certified only where it is proved to hold. ``source`` says where it came
+    from, for messages and ``cuik equations``.
     """
 
     expr: sp.Expr
     name: str
     primary: bool = True
     source: str = ""
+    relation: str = "="
+
+    @property
+    def is_inequality(self) -> bool:
+        """True for ``expr <= 0``."""
+        return self.relation == "<="
+
+    @property
+    def target(self) -> tuple[float, float]:
+        """The interval ``expr`` must lie in: ``(0, 0)``, or ``(-inf, 0)`` for an inequality."""
+        return (-math.inf, 0.0) if self.relation == "<=" else (0.0, 0.0)
 
 
 @dataclass
 class ConstraintStore:
-    """Variables with domains, equations ``f(x) = 0`` and extra contractors.
+    """Variables with domains, equations ``f(x) = 0``, inequalities ``g(x) <= 0``
+    and extra contractors.
 
     Examples
     --------
@@ -72,8 +87,11 @@ class ConstraintStore:
     >>> x = store.add_variable("x", -2, 2)
     >>> store.add_equation(x**2 - 1)
     >>> store.add_equation("x^3 = x")
-    >>> store.names, [str(e.expr) for e in store.equations]
-    (['x'], ['x**2 - 1', 'x**3 - x'])
+    >>> store.add_equation("x >= 0")                 # an inequality, kept as -x <= 0
+    >>> [(str(e.expr), e.relation) for e in store.equations]
+    [('x**2 - 1', '='), ('x**3 - x', '='), ('-x', '<=')]
+    >>> len(store.primary_equations()), store.is_square()
+    (2, False)
     """
 
     variables: list[Variable] = field(default_factory=list)
@@ -139,38 +157,52 @@ class ConstraintStore:
 
     # -- constraints -----------------------------------------------------------
     def add_equation(self, expr: sp.Expr | str, *, name: str | None = None,
-                     primary: bool = True, source: str = "") -> None:
-        """Add the equation ``expr = 0``, or the equation written in ``expr`` when it is a string.
+                     primary: bool = True, source: str = "", relation: str = "=") -> None:
+        """Add the constraint ``expr = 0`` (or ``expr <= 0``, ``expr >= 0`` by ``relation``),
+        or the constraint written in ``expr`` when it is a string.
 
-        A string such as ``"x^2 + y^2 = 1"`` is read by the safe parser
-        (:func:`cuik.core.parse.parse_equation`, never ``eval``) over the store's variables.
+        A string such as ``"x^2 + y^2 = 1"`` or ``"x^2 + y^2 <= 4"`` is read by the
+        safe parser (:func:`cuik.core.parse.parse_constraint`, never ``eval``) over
+        the store's variables; its relation is the one written. ``>=`` is stored
+        as ``<=`` of the negated expression. An inequality is never primary.
 
         Raises
         ------
         ValueError
-            If ``expr`` uses a symbol that is not a store variable.
+            If ``expr`` uses a symbol that is not a store variable, or ``relation``
+            is not one of ``=``, ``<=``, ``>=``.
         ExpressionError
             If the string does not parse.
         """
         if isinstance(expr, str):
             source = source or expr
-            expr = parse_equation(expr, {v.name: v.symbol for v in self.variables})
+            expr, relation = parse_constraint(expr, {v.name: v.symbol for v in self.variables})
+        if relation == ">=":
+            expr, relation = -sp.sympify(expr), "<="
+        if relation not in RELATIONS:
+            raise ValueError(f"relation must be '=', '<=' or '>=', got {relation!r}")
         expr = sp.sympify(expr)
         index = self._index()
         unknown = [s for s in expr.free_symbols
                    if s.name not in index or self.variables[index[s.name]].symbol != s]
         if unknown:
             raise ValueError(f"equation uses unknown symbols {sorted(map(str, unknown))}")
-        self.equations.append(Equation(expr, name or f"e{len(self.equations) + 1}", primary, source))
+        self.equations.append(Equation(expr, name or f"e{len(self.equations) + 1}",
+                                       primary and relation == "=", source, relation))
 
     def add_contractor(self, contractor: Contractor) -> None:
         """Add a dedicated contractor (for instance a planar loop contractor)."""
         self.contractors.append(contractor)
 
     def primary_equations(self) -> list[Equation]:
-        return [e for e in self.equations if e.primary]
+        """The primary equalities: the system interval Newton works on."""
+        return [e for e in self.equations if e.primary and e.relation == "="]
+
+    def inequalities(self) -> list[Equation]:
+        """The inequalities ``expr <= 0``."""
+        return [e for e in self.equations if e.relation == "<="]
 
     def is_square(self) -> bool:
-        """True when the primary equations are as many as the unknowns."""
+        """True when the primary equations (equalities only) are as many as the unknowns."""
         return len(self.primary_equations()) == len(self.variables) > 0
 

@@ -26,6 +26,7 @@ import numpy as np
 import sympy as sp
 
 from . import interval as iv
+from . import kernel
 
 #: instruction names and their arity (``const`` and ``var`` are leaves)
 UNARY = ("neg", "sqr", "pow", "sqrt", "exp", "log", "sin", "cos", "tan", "abs", "scale")
@@ -222,7 +223,13 @@ class Tape:
         Returns two lists of arrays (or floats for constants) indexed by slot, and
         sets ``self.forward_empty``: True for boxes where some partial operation
         (``sqrt`` of negatives, division by ``[0, 0]``…) had an empty result.
+        On the compiled path (:mod:`cuik.core.kernel`) the two are arrays
+        ``(nslots, B)``, indexed by slot the same way, computed in one call.
         """
+        prog = kernel.program(self)
+        if prog is not None:
+            L, H, self.forward_empty = kernel.forward(prog, lo, hi)
+            return L, H
         L: list = [None] * self._nslots
         H: list = [None] * self._nslots
         for i in self.used_vars:  # only the variables read: a store may hold thousands

@@ -160,3 +160,65 @@ def test_equations_of_a_slam_scenario(capsys):
 def test_solve_refuses_a_slam_scenario(capsys):
     code, out, err = run(["solve", str(MODELS / "slam" / "lobby.toml")], capsys)
     assert code == 2 and "cuik slam" in err
+
+
+# -- Minibex files and inequalities --------------------------------------------------------
+
+X2 = (1 + math.sqrt(13)) / 2   # circle x² + y² = 4 meets y = x² - 1 at x = ±√X2, y = X2 - 1
+
+
+def test_solve_minibex_file(capsys):
+    code, out, _ = run(["solve", str(MODELS / "minibex" / "circle-parabola.bch"), "--json"], capsys)
+    doc = json.loads(out)
+    assert code == 0 and doc["model"] == "circle-parabola" and doc["variables"] == ["p(1)", "p(2)"]
+    assert len(doc["solutions"]) == 1 and doc["solutions"][0]["certified"] is True
+    assert in_some_box([math.sqrt(X2), X2 - 1], [s["box"] for s in doc["solutions"]])
+
+
+def test_equations_and_compare_of_a_minibex_file(capsys):
+    code, out, _ = run(["equations", str(MODELS / "minibex" / "circle-parabola.bch"), "--json"], capsys)
+    doc = json.loads(out)
+    assert code == 0 and [e["relation"] for e in doc["equations"]] == ["=", "=", "<="]
+    assert [e["primary"] for e in doc["equations"]] == [True, True, False]
+    assert doc["unknowns"][0] == {"name": "p(1)", "range": [-3.0, 3.0]}
+    code, out, _ = run(["equations", str(MODELS / "minibex" / "circle-parabola.bch")], capsys)
+    assert code == 0 and "-p(1) <= 0" in out and "1 inequality" in out
+    code, out, _ = run(["compare", str(MODELS / "minibex" / "circle-parabola.bch"), "--json"], capsys)
+    runs = json.loads(out)["runs"]
+    assert code == 0 and len(runs[0]["solutions"]) == 1 and len(runs[1]["solutions"]) == 1
+
+
+def test_unsupported_minibex_exit_2_one_line(tmp_path, capsys):
+    path = tmp_path / "loop.bch"
+    path.write_text("Variables\n  x[3] in [0, 1];\nConstraints\n  for i=1:3;\n    x(i) <= 1;\n  end\nend\n")
+    code, out, err = run(["solve", str(path)], capsys)
+    lines = err.strip().splitlines()
+    assert code == 2 and out == "" and len(lines) == 1
+    assert lines[0] == f"cuik: {path}: line 4: unsupported construct: a 'for' loop " \
+                       "(not in the Minibex subset cuik reads; see docs/minibex.md)"
+
+
+def test_solve_inequality_toml_model(capsys):
+    code, out, _ = run(["solve", str(MODELS / "equations" / "circle-parabola-right.toml"), "--json"], capsys)
+    doc = json.loads(out)
+    assert code == 0 and len(doc["solutions"]) == 1 and doc["solutions"][0]["certified"] is True
+    assert in_some_box([math.sqrt(X2), X2 - 1], [s["box"] for s in doc["solutions"]])
+    assert not in_some_box([-math.sqrt(X2), X2 - 1], [s["box"] for s in doc["solutions"]])
+
+
+@pytest.mark.parametrize("relation, kept", [(">=", 1), ("<=", -1)])
+def test_inequality_written_in_a_toml_model(relation, kept, tmp_path, capsys):
+    path = tmp_path / "half.toml"
+    path.write_text('kind = "equations"\nequations = ["x^2 + y^2 = 4", "y = x^2 - 1", '
+                    f'"x {relation} 0"]\n[variables]\nx = [-3, 3]\ny = [-3, 3]\n')
+    code, out, _ = run(["solve", str(path), "--json"], capsys)
+    doc = json.loads(out)
+    assert code == 0 and len(doc["solutions"]) == 1 and doc["solutions"][0]["certified"]
+    assert in_some_box([kept * math.sqrt(X2), X2 - 1], [s["box"] for s in doc["solutions"]])
+
+
+def test_strict_inequality_in_a_toml_model_exit_2(tmp_path, capsys):
+    path = tmp_path / "strict.toml"
+    path.write_text('kind = "equations"\nequations = ["x < 1"]\n[variables]\nx = [0, 2]\n')
+    code, out, err = run(["solve", str(path)], capsys)
+    assert code == 2 and "equations[0]" in err and "strict inequality" in err

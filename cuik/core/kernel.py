@@ -1,0 +1,359 @@
+"""The compiled tape interpreter: a tape as data, run by code compiled once.
+
+A :class:`~cuik.core.tape.Tape` costs one numpy call per instruction and per batch;
+on the solver's small batches (3–25 boxes) that is almost all dispatch. Here the
+tape becomes a :class:`Program` — arrays of opcodes, argument slots and constants —
+and three functions of :mod:`cuik.core.kernel_ops`, compiled by numba once for all
+models (and cached on disk), run any program over a batch of boxes in one call:
+
+=====================  ===================================================  ==========================
+entry point            computes                                             replaces (numpy path)
+=====================  ===================================================  ==========================
+:func:`forward`        every slot over the boxes                            :meth:`Tape.forward`
+:func:`backward`       the reverse projections (HC4-revise)                 :meth:`Tape.backward`
+:func:`contract`       forward, roots ``∩`` targets, backward, write-back   :meth:`HC4Contractor.contract`
+=====================  ===================================================  ==========================
+
+The program of a tape, on *compact* slots (the variables the tape reads first, then
+one slot per instruction)::
+
+    code[i] = (op, out, x, y)      op an opcode of kernel_ops.OPCODES; y = -1 if unary
+    ipar[i] = n                    the exponent of ``pow``
+    fpar[i] = (lo, hi)             the enclosure of ``const``; (c, c) for ``scale``
+
+Every operation of the tape is compiled (``const neg sqr pow sqrt exp log sin cos tan
+abs scale add sub mul div``); a tape with anything else (an instruction added to the
+tape later, an exponent beyond 64 bits) gets no program and stays on numpy.
+
+**Rigor.** The compiled operations are a line-by-line port of
+:mod:`cuik.core.interval`; results built from ``+ - · / √`` are bit-identical to the
+numpy path, and the transcendental functions carry a wider margin, so that their
+enclosures contain numpy's (see :mod:`cuik.core.kernel_ops`). ``tests/core/test_kernel.py``
+checks both on random expressions, random boxes and every pair of special values.
+
+**Backend.** ``CUIK_KERNEL=numpy`` keeps the numpy path; the default (``auto``) uses the
+compiled path when numba is installed (``pip install cuik[fast]``) and its cache
+directory is writable (numba writes next to the module, else in the user cache,
+``NUMBA_CACHE_DIR`` overrides), since compiling in every process would cost more than
+it saves; ``CUIK_KERNEL=numba`` compiles even without a cache. Without numba the
+functions of this module still work (plain Python, slowly): the dispatch in
+``tape.py`` and ``hc4.py`` then keeps to numpy.
+
+Examples
+--------
+>>> import sympy as sp
+>>> from cuik.core.tape import Tape
+>>> x, y = sp.symbols("x y")
+>>> p = Program.of(Tape([x * y - 6], [x, y]))
+>>> p.code.tolist()        # s2 = s0·s1, s3 = -6, s4 = s2 + s3 (compact slots: s0 = x, s1 = y)
+[[14, 2, 0, 1], [0, 3, -1, -1], [12, 4, 2, 3]]
+>>> lo, hi = contract(p, np.array([[2.0, 0.0]]), np.array([[3.0, 10.0]]))
+>>> float(lo[0, 1]), float(hi[0, 1])   # x·y = 6, x ∈ [2, 3]: y ∈ [2, 3] (rounded outward)
+(1.9999999999999996, 3.000000000000001)
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import warnings
+
+import numpy as np
+
+from . import interval as iv
+
+#: the environment variable choosing the backend: ``auto`` (default), ``numpy``, ``numba``
+ENV = "CUIK_KERNEL"
+BACKENDS = ("auto", "numpy", "numba")
+
+_state: dict = {"backend": None, "reason": ""}  # resolved on first use
+_NO_PROGRAM = object()  # a tape's cached "no program" (unsupported operation)
+
+
+class Unsupported(ValueError):
+    """A tape the compiled interpreter does not run (it stays on numpy)."""
+
+
+class Program:
+    """A tape encoded as arrays for the compiled interpreter.
+
+    Parameters
+    ----------
+    instructions : sequence of :class:`~cuik.core.tape.Instruction`
+        In order; slots ``0 … nvars-1`` are the variables.
+    nvars : int
+        The number of variables (box columns) of the tape's store.
+    outputs : sequence of int
+        The output slots.
+
+    Attributes
+    ----------
+    code : int64 array (m, 4)
+        ``(op, out, x, y)`` per instruction, on compact slots (``y = -1`` if unary).
+    ipar : int64 array (m,)
+        The exponent of ``pow`` (0 elsewhere).
+    fpar : float64 array (m, 2)
+        ``(lo, hi)`` of ``const``, ``(c, c)`` of ``scale`` (0 elsewhere).
+    var_cols : int64 array (u,)
+        The box column of each compact variable slot ``0 … u-1`` (the variables read).
+    full_index : int64 array (c,)
+        The tape slot of each compact slot.
+    is_const : bool array (c,)
+        The compact slots holding constants (never written by a binary projection).
+    outputs : int64 array
+        The output slots, compact.
+    nslots : int
+        The number of tape slots.
+    partial : bool
+        Whether some instruction (``sqrt log div pow``) can be empty on a non-empty argument.
+
+    Raises
+    ------
+    Unsupported
+        For an instruction the interpreter does not know.
+    """
+
+    def __init__(self, instructions, nvars: int, outputs):
+        from . import kernel_ops as ko
+
+        instructions = list(instructions)
+        used = sorted({a for ins in instructions for a in ins.args if a < nvars}
+                      | {o for o in outputs if o < nvars})
+        compact = {v: j for j, v in enumerate(used)}
+        for ins in instructions:
+            compact[ins.out] = len(compact)
+        m = len(instructions)
+        code = np.full((m, 4), -1, dtype=np.int64)
+        ipar = np.zeros(m, dtype=np.int64)
+        fpar = np.zeros((m, 2), dtype=np.float64)
+        const = np.zeros(len(compact), dtype=np.bool_)
+        partial = False
+        for i, ins in enumerate(instructions):
+            op = ko.OPCODES.get(ins.op)
+            arity = 0 if op == ko.CONST else (2 if op is not None and op >= ko.ADD else 1)
+            if op is None or len(ins.args) != arity:
+                raise Unsupported(f"instruction {ins}")
+            code[i, 0], code[i, 1] = op, compact[ins.out]
+            for k, a in enumerate(ins.args):
+                code[i, 2 + k] = compact[a]
+            if op == ko.CONST:
+                fpar[i] = [float(ins.const[0]), float(ins.const[1])]
+                const[compact[ins.out]] = True
+            elif op == ko.SCALE:
+                fpar[i] = float(ins.const)
+            elif op == ko.POW:
+                n = int(ins.const)
+                if abs(n) >= 2 ** 62:
+                    raise Unsupported(f"exponent {n}")
+                ipar[i] = n
+            partial |= ins.op in ("sqrt", "log", "div", "pow")
+        self.code, self.ipar, self.fpar, self.is_const = code, ipar, fpar, const
+        self.var_cols = np.array(used, dtype=np.int64)
+        self.full_index = np.array(sorted(compact, key=compact.get), dtype=np.int64)
+        self.outputs = np.array([compact[o] for o in outputs], dtype=np.int64)
+        self.nslots = max([nvars] + [ins.out + 1 for ins in instructions])
+        self.partial = partial
+        self._targets: dict = {}
+
+    def targets(self, targets=None) -> np.ndarray:
+        """The targets of the outputs as a float array ``(len(outputs), 2)`` (kept per value).
+
+        ``None``: every output ``= 0``.
+        """
+        key = None if targets is None else tuple((float(a), float(b)) for a, b in targets)
+        t = self._targets.get(key)
+        if t is None:
+            t = np.zeros((len(self.outputs), 2)) if key is None else np.array(key, dtype=np.float64).reshape(-1, 2)
+            if t.shape != (len(self.outputs), 2):
+                raise ValueError(f"{len(t)} targets for {len(self.outputs)} outputs")
+            self._targets[key] = t
+        return t
+
+    @classmethod
+    def of(cls, tape) -> Program:
+        """The program of a :class:`~cuik.core.tape.Tape`."""
+        return cls(tape.instructions, tape.nvars, tape.outputs)
+
+
+# -- backend ---------------------------------------------------------------------------
+
+def check_constants() -> list[str]:
+    """The constants of :mod:`cuik.core.kernel_ops` that disagree with :mod:`cuik.core.interval`.
+
+    ``kernel_ops`` holds them as literals (a compiled global is frozen in numba's
+    cache); an empty list means the compiled margins are still those documented there:
+    ``KERNEL_ULPS = 2·TRANS_ULPS + 1``, ``REL_ROOT = 2·_REL_ROOT``, the rest equal.
+    """
+    from . import kernel_ops as ko
+
+    pairs = {
+        "TRANS_ULPS": (ko.TRANS_ULPS, iv.TRANS_ULPS),
+        "KERNEL_ULPS": (ko.KERNEL_ULPS, 2 * iv.TRANS_ULPS + 1),
+        "REL_K": (ko.REL_K, (2 * iv.TRANS_ULPS + 2) * 2.0 ** -52),
+        "TINY_K": (ko.TINY_K, (2 * iv.TRANS_ULPS + 1) * 2.0 ** -1074),
+        "TRIG_ABS": (ko.TRIG_ABS, iv.TRIG_ABS),
+        "REL_ROOT": (ko.REL_ROOT, 2 * iv._REL_ROOT),
+        "REL_PERIOD": (ko.REL_PERIOD, iv._REL_PERIOD),
+        "ABS_PERIOD": (ko.ABS_PERIOD, iv._ABS_PERIOD),
+        "PI": ((ko.PI_LO, ko.PI_HI), iv.PI),
+        "TWO_PI": ((ko.TWO_PI_LO, ko.TWO_PI_HI), iv.TWO_PI),
+        "HALF_PI": ((ko.HALF_PI_LO, ko.HALF_PI_HI), iv.HALF_PI),
+        "FOUR_PI": ((ko.FOUR_PI_LO, ko.FOUR_PI_HI), iv._FOUR_PI),
+        "INV_PI": (ko.INV_PI, iv._INV_PI),
+        "INV_TWO_PI": (ko.INV_TWO_PI, iv._INV_TWO_PI),
+        "Y_RANGE": ((ko.Y_MIN, ko.Y_MAX), (iv._Y_MIN, iv._Y_MAX)),
+        "MAX": (ko.MAX, iv.MAX),
+    }
+    return [name for name, (a, b) in pairs.items() if a != b]
+
+
+def _resolve() -> tuple[str, str]:
+    """(backend, reason) from ``CUIK_KERNEL`` and what is installed."""
+    want = os.environ.get(ENV, "auto").strip().lower() or "auto"
+    if want not in BACKENDS:
+        warnings.warn(f"{ENV}={want!r} is not one of {BACKENDS}; using 'auto'", RuntimeWarning, stacklevel=3)
+        want = "auto"
+    if want == "numpy":
+        return "numpy", f"{ENV}=numpy"
+    from . import kernel_ops as ko
+
+    if ko.numba is None:
+        if want == "numba":
+            warnings.warn(f"{ENV}=numba but numba is not installed; using numpy", RuntimeWarning, stacklevel=3)
+        return "numpy", "numba is not installed"
+    bad = check_constants()
+    if bad:
+        warnings.warn(f"cuik.core.kernel_ops constants {bad} disagree with cuik.core.interval; "
+                      "using the numpy path", RuntimeWarning, stacklevel=3)
+        return "numpy", f"constants out of date: {bad}"
+    if not ko.CACHED and want == "auto":
+        warnings.warn("numba found no writable cache directory (set NUMBA_CACHE_DIR); "
+                      f"using the numpy path ({ENV}=numba compiles in every process)",
+                      RuntimeWarning, stacklevel=3)
+        return "numpy", "no writable numba cache directory"
+    return "numba", "numba" + ("" if ko.CACHED else " (not cached)")
+
+
+def backend() -> str:
+    """The backend in use, ``"numba"`` or ``"numpy"`` (resolved on the first call)."""
+    if _state["backend"] is None:
+        _state["backend"], _state["reason"] = _resolve()
+    return _state["backend"]
+
+
+def reason() -> str:
+    """Why :func:`backend` is what it is (for messages)."""
+    backend()
+    return _state["reason"]
+
+
+@contextlib.contextmanager
+def use(name: str):
+    """Run a block with the backend ``name`` (``"numpy"``, ``"numba"`` or ``"auto"``).
+
+    For tests and measurements; ``"numba"`` needs numba installed.
+    """
+    saved = dict(_state)
+    if name == "auto":
+        _state["backend"], _state["reason"] = _resolve()
+    elif name == "numba":
+        from . import kernel_ops as ko
+
+        if ko.numba is None:
+            raise RuntimeError("numba is not installed")
+        _state["backend"], _state["reason"] = "numba", "use('numba')"
+    elif name == "numpy":
+        _state["backend"], _state["reason"] = "numpy", "use('numpy')"
+    else:
+        raise ValueError(f"unknown backend {name!r}")
+    try:
+        yield
+    finally:
+        _state.update(saved)
+
+
+def program(tape) -> Program | None:
+    """The compiled program of ``tape`` when the compiled path is on, else None.
+
+    Built once per tape (kept on it); None too for a tape with an unsupported instruction.
+    """
+    if backend() != "numba":
+        return None
+    p = getattr(tape, "_kernel_program", None)
+    if p is None:
+        try:
+            p = Program.of(tape)
+        except Unsupported:
+            p = _NO_PROGRAM
+        tape._kernel_program = p
+    return None if p is _NO_PROGRAM else p
+
+
+# -- entry points ----------------------------------------------------------------------------
+
+def _as_input(a):
+    """``a`` as a C-contiguous, writable float64 array (one compiled specialization)."""
+    a = np.asarray(a)
+    if a.dtype != np.float64 or not a.flags.c_contiguous or not a.flags.writeable:
+        a = np.array(a, dtype=np.float64, order="C")
+    return a
+
+
+def forward(prog: Program, lo, hi):
+    """Evaluate every slot of ``prog`` on a batch of boxes ``(B, n)``.
+
+    Returns
+    -------
+    L, H : float arrays (nslots, B)
+        Slot values by tape slot (``L[s]`` as in :meth:`Tape.forward`; NaN for the
+        variables the tape does not read).
+    empty : bool array (B,) or None
+        Where a partial operation had an empty result; None if the tape has none.
+    """
+    from . import kernel_ops as ko
+
+    L, H, empty = ko.run_forward(prog.code, prog.ipar, prog.fpar, prog.var_cols, prog.full_index,
+                                 prog.nslots, _as_input(lo), _as_input(hi))
+    return L, H, (empty if prog.partial else None)
+
+
+def backward(prog: Program, L, H):
+    """Project every instruction of ``prog``, in reverse, onto its arguments.
+
+    ``L, H`` are the slot values ``(nslots, B)`` by tape slot (as :func:`forward`
+    returns them, the outputs already intersected with their targets); they are
+    narrowed in place when they are C-contiguous float64 arrays, else copied.
+
+    Returns
+    -------
+    L, H : float arrays (nslots, B)
+        The narrowed slots.
+    empty : bool array (B,)
+        Where some slot became empty.
+    """
+    from . import kernel_ops as ko
+
+    L, H = _as_input(L), _as_input(H)
+    empty = ko.run_backward(prog.code, prog.ipar, prog.fpar, prog.is_const, prog.full_index, L, H)
+    return L, H, empty
+
+
+def contract(prog: Program, lo, hi, targets=None):
+    """HC4 on a batch of boxes ``(B, n)``, in place: each output of ``prog`` in its target.
+
+    Exactly :meth:`HC4Contractor.contract` (forward, each root ``∩`` its target,
+    backward, ``x ← x ∩ [x]_tape``; boxes proved empty get ``[+inf, -inf]`` on the
+    variables the tape reads). ``targets``: one ``(lo, hi)`` per output, ``(0, 0)``
+    (an equation, the default) or ``(-inf, 0)`` (an inequality ``f <= 0``).
+    Returns ``lo, hi`` (the same arrays).
+    """
+    from . import kernel_ops as ko
+
+    t = prog.targets(targets)
+    clo, chi = _as_input(lo), _as_input(hi)
+    ko.run_contract(prog.code, prog.ipar, prog.fpar, prog.is_const, prog.var_cols, prog.outputs, t, clo, chi)
+    if clo is not lo:
+        lo[...] = clo
+    if chi is not hi:
+        hi[...] = chi
+    return lo, hi

@@ -1,0 +1,938 @@
+"""The compiled code of the tape interpreter: scalar interval operations and the loops
+that run a tape, encoded as arrays, over a batch of boxes.
+
+Everything here is a faithful scalar port of :mod:`cuik.core.interval` (same formulas,
+same ``nextafter`` roundings, same handling of ``±inf``, NaN and empty intervals),
+compiled by numba (``@njit(cache=True, error_model="numpy")``: ``1/0 = inf``, no
+exception). :mod:`cuik.core.kernel` encodes the tapes and calls the three entry points
+:func:`run_forward`, :func:`run_backward` and :func:`run_contract`.
+
+All the compiled code lives in this one file on purpose: numba's on-disk cache is
+invalidated by a change of the *entry point's* source file only, so a scalar operation
+kept elsewhere could be run stale from the cache after an edit. The constants are
+literals of this file for the same reason (a compiled global is frozen in the cache);
+:func:`cuik.core.kernel.check_constants` verifies at load time that they still agree
+with :mod:`cuik.core.interval`.
+
+Rounding and margins
+--------------------
+The operations ``+ - · /`` and ``√`` are correctly rounded by IEEE 754 in numpy and
+here alike (numba does not contract ``a·b + c`` into a fused multiply-add without
+``fastmath``), and ``nextafter`` is an inline step of the IEEE bits (the same float
+as ``np.nextafter``, tested), so every result built from them alone is
+**bit-identical** to the numpy path (up to the sign of a zero bound, which numpy
+itself does not keep consistent and no operation depends on).
+
+The other functions (``sin cos tan exp log arccos arctan cbrt pow``) come
+from the C math library here and from numpy's own (often SIMD) implementations
+there; the two differ by an ulp or a few. Their margin is therefore widened from
+``TRANS_ULPS`` to :data:`KERNEL_ULPS` ``= 2·TRANS_ULPS + 1`` ulps: with numpy's value
+``v`` within ``TRANS_ULPS`` ulps of the exact value (the assumption the numpy path
+already makes) and the C library's ``c`` within :data:`LIBM_ULPS` ``= 1`` (glibc's
+accuracy for them; measured here, numpy's and glibc's values are at most one ulp apart
+on random arguments, except ``cbrt``, which only enters the roots), ``|c - v| ≤ d = TRANS_ULPS + 1``
+ulps, and ``c - (K+1)·|c|·2^-52 ≤ v - (TRANS_ULPS+1)·|v|·2^-52`` holds for
+``K ≥ TRANS_ULPS + d`` (the final rounding of the subtraction is monotone): the compiled
+enclosure contains numpy's. The roots ``z^(1/n)`` (``n ≥ 3``) get twice numpy's
+relative margin (:data:`REL_ROOT`), far more than the few ulps between the two
+libraries. Soundness itself only needs the C library within ``K`` ulps.
+
+Without numba the functions run (slowly) as plain Python on numpy floats, for the
+doctests; :mod:`cuik.core.kernel` then keeps the solver on the numpy path.
+
+Examples
+--------
+>>> [float(v) for v in mul(-1.0, 2.0, 3.0, 4.0)]   # [-1, 2]·[3, 4] = [-4, 8], one ulp out
+[-4.000000000000001, 8.000000000000002]
+>>> [float(v) for v in bwd_mul(6.0, 6.0, 2.0, 3.0, 0.0, 10.0)]   # x·y = 6: y ∈ 6/[2, 3]
+[2.0, 3.0, 1.9999999999999998, 3.0000000000000004]
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+try:  # numba is optional (the ``fast`` extra)
+    import numba
+except ImportError:  # pragma: no cover - exercised only without numba
+    numba = None
+
+#: True when the compiled functions are cached on disk (False: compiled each process,
+#: or not compiled at all without numba)
+CACHED = numba is not None
+
+
+def _jit(f):
+    """``numba.njit(cache=True, error_model="numpy")``; without a writable cache
+    directory, the same without ``cache``; without numba, ``f`` in plain Python with
+    float arguments made numpy floats (so that ``1/0 = inf`` there too)."""
+    global CACHED
+    if numba is None:
+        def plain(*args):
+            with np.errstate(all="ignore"):
+                return f(*[np.float64(a) if type(a) is float else a for a in args])
+        plain.__doc__, plain.__name__, plain.__wrapped__ = f.__doc__, f.__name__, f
+        return plain
+    try:
+        return numba.njit(cache=True, error_model="numpy")(f)
+    except RuntimeError:  # "cannot cache function …: no locator available"
+        CACHED = False
+        return numba.njit(error_model="numpy")(f)
+
+
+# -- opcodes ------------------------------------------------------------------------
+CONST, NEG, SQR, POW, SQRT, EXP, LOG, SIN, COS, TAN, ABS, SCALE, ADD, SUB, MUL, DIV = range(16)
+#: the opcode of each tape instruction name (:data:`cuik.core.tape.UNARY`, ``BINARY``)
+OPCODES = {"const": CONST, "neg": NEG, "sqr": SQR, "pow": POW, "sqrt": SQRT, "exp": EXP,
+           "log": LOG, "sin": SIN, "cos": COS, "tan": TAN, "abs": ABS, "scale": SCALE,
+           "add": ADD, "sub": SUB, "mul": MUL, "div": DIV}
+
+# -- constants (literals of this file, checked against interval.py at load) ------------
+INF = math.inf
+MAX = 1.7976931348623157e308
+#: numpy's margin (``interval.TRANS_ULPS``), the assumed error of the C library, and the
+#: compiled margin that covers both (see the module text)
+TRANS_ULPS = 4
+LIBM_ULPS = 1
+KERNEL_ULPS = 2 * TRANS_ULPS + LIBM_ULPS
+REL_K = (KERNEL_ULPS + 1) * 2.0 ** -52
+TINY_K = KERNEL_ULPS * 2.0 ** -1074
+TRIG_ABS = 2.0 ** -60
+#: twice ``interval._REL_ROOT``: covers numpy's root error and the C library's
+REL_ROOT = 2.0 ** -42
+REL_PERIOD = 2.0 ** -44
+ABS_PERIOD = 2.0 ** -40
+PI_LO, PI_HI = 3.1415926535897927, 3.1415926535897936
+TWO_PI_LO, TWO_PI_HI = 6.283185307179585, 6.283185307179587
+HALF_PI_LO, HALF_PI_HI = 1.5707963267948963, 1.5707963267948968
+FOUR_PI_LO, FOUR_PI_HI = 12.56637061435917, 12.566370614359174
+INV_PI = 0.3183098861837907
+INV_TWO_PI = 0.15915494309189535
+Y_MIN, Y_MAX = -3.0, 12.5
+
+
+# -- numpy's elementary semantics on scalars --------------------------------------------
+
+@_jit
+def _max(a, b):
+    """``np.maximum``: NaN propagates; on a tie the second operand."""
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a > b else b
+
+
+@_jit
+def _min(a, b):
+    """``np.minimum``: NaN propagates; on a tie the second operand."""
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a < b else b
+
+
+@_jit
+def _fmax(a, b):
+    """``np.fmax``: a NaN operand is ignored."""
+    if a != a:
+        return b
+    if b != b:
+        return a
+    return a if a > b else b
+
+
+@_jit
+def _fmin(a, b):
+    """``np.fmin``: a NaN operand is ignored."""
+    if a != a:
+        return b
+    if b != b:
+        return a
+    return a if a < b else b
+
+
+if numba is not None:
+    from llvmlite import ir as _ir
+    from numba.core import types as _types
+    from numba.extending import intrinsic as _intrinsic
+
+    @_intrinsic
+    def _bits(typingctx, x):
+        """The IEEE bits of a float64 as an int64 (an LLVM ``bitcast``)."""
+        def codegen(context, builder, sig, args):
+            return builder.bitcast(args[0], _ir.IntType(64))
+        return _types.int64(_types.float64), codegen
+
+    @_intrinsic
+    def _float(typingctx, b):
+        """The float64 of IEEE bits (inverse of :func:`_bits`)."""
+        def codegen(context, builder, sig, args):
+            return builder.bitcast(args[0], _ir.DoubleType())
+        return _types.float64(_types.int64), codegen
+
+    @_jit
+    def _dn(x):
+        """``down(x) = nextafter(x, -∞)``, inline: the bits of ``x`` minus one (``x > 0``) or
+        plus one (``x < 0``); ``±0 → -2^-1074``; ``-∞`` and NaN stay."""
+        if x != x or x == -INF:
+            return x
+        if x == 0.0:
+            return -5e-324
+        return _float(_bits(x) + (-1 if x > 0 else 1))
+
+    @_jit
+    def _up(x):
+        """``up(x) = nextafter(x, +∞)`` (mirror of :func:`_dn`)."""
+        if x != x or x == INF:
+            return x
+        if x == 0.0:
+            return 5e-324
+        return _float(_bits(x) + (1 if x > 0 else -1))
+else:  # pragma: no cover - plain Python
+    def _dn(x):
+        """``down(x) = nextafter(x, -∞)``."""
+        return np.nextafter(x, -INF)
+
+    def _up(x):
+        """``up(x) = nextafter(x, +∞)``."""
+        return np.nextafter(x, INF)
+
+
+@_jit
+def _lofix(x):
+    """``fmax(x, -∞)``: a NaN lower bound becomes ``-∞``."""
+    return -INF if x != x else x
+
+
+@_jit
+def _hifix(x):
+    """``fmin(x, +∞)``: a NaN upper bound becomes ``+∞``."""
+    return INF if x != x else x
+
+
+@_jit
+def _down_k(x):
+    """``min(x, MAX) - (|x|·(K+1)·2^-52 + K·2^-1074)``, ``K =`` :data:`KERNEL_ULPS`."""
+    x = _min(x, MAX)
+    return x - (abs(x) * REL_K + TINY_K)
+
+
+@_jit
+def _up_k(x):
+    """``max(x, -MAX) + (|x|·(K+1)·2^-52 + K·2^-1074)`` (mirror of :func:`_down_k`)."""
+    x = _max(x, -MAX)
+    return x + (abs(x) * REL_K + TINY_K)
+
+
+# -- forward operations -------------------------------------------------------------------
+
+@_jit
+def add(alo, ahi, blo, bhi):
+    """``[a] + [b] = [down(a_lo + b_lo), up(a_hi + b_hi)]``, NaN bounds to ``∓∞``."""
+    return _lofix(_dn(alo + blo)), _hifix(_up(ahi + bhi))
+
+
+@_jit
+def sub(alo, ahi, blo, bhi):
+    """``[a] - [b] = [down(a_lo - b_hi), up(a_hi - b_lo)]``, NaN bounds to ``∓∞``."""
+    return _lofix(_dn(alo - bhi)), _hifix(_up(ahi - blo))
+
+
+@_jit
+def mul(alo, ahi, blo, bhi):
+    """``[a]·[b] = [down(fmin P), up(fmax P)]``, ``P`` the four endpoint products
+    (a NaN corner ``0·∞`` is skipped by ``fmin``/``fmax``)."""
+    p1, p2, p3, p4 = alo * blo, alo * bhi, ahi * blo, ahi * bhi
+    lo = _fmin(_fmin(p1, p2), _fmin(p3, p4))
+    hi = _fmax(_fmax(p1, p2), _fmax(p3, p4))
+    return _lofix(_dn(lo)), _hifix(_up(hi))
+
+
+@_jit
+def div(alo, ahi, blo, bhi):
+    """``[a] / [b]``: the endpoint quotients with ``b_lo + 0 = +0``, ``-(0 - b_hi) = -0``
+    (one-sided limits), rounded outward; the whole line where ``0 ∈ int [b]``, empty
+    where ``[b] = [0, 0]``."""
+    bl = blo + 0.0
+    bh = -(0.0 - bhi)
+    q1, q2, q3, q4 = alo / bl, alo / bh, ahi / bl, ahi / bh
+    lo = _dn(_fmin(_fmin(q1, q2), _fmin(q3, q4)))
+    hi = _up(_fmax(_fmax(q1, q2), _fmax(q3, q4)))
+    if blo < 0 and bhi > 0:
+        return -INF, INF
+    if blo == 0 and bhi == 0:
+        return INF, -INF
+    return _lofix(lo), _hifix(hi)
+
+
+@_jit
+def neg(lo, hi):
+    """``-[x] = [-x_hi, -x_lo]`` (exact)."""
+    return -hi, -lo
+
+
+@_jit
+def scale(c, lo, hi):
+    """``c·[x] = [down(c·x_lo), up(c·x_hi)]`` (ends swapped for ``c < 0``; ``[0, 0]`` for ``c = 0``)."""
+    if c == 0.0:
+        return 0.0, 0.0
+    a, b = c * lo, c * hi
+    if c < 0:
+        a, b = b, a
+    return _dn(a), _up(b)
+
+
+@_jit
+def sqr(lo, hi):
+    """``[x]² = [max(down(d²), 0), up(m²)]``, ``d = max(x_lo, 0) - min(x_hi, 0)``, ``m = max(-x_lo, x_hi)``."""
+    d = _max(lo, 0.0) - _min(hi, 0.0)
+    m = _max(-lo, hi)
+    return _max(_dn(d * d), 0.0), _up(m * m)
+
+
+@_jit
+def _pow_pos(lo, hi, n):
+    """``[x]^n`` for ``n ≥ 1``: ``[x]`` (n = 1), :func:`sqr` (n = 2), the endpoint powers
+    (odd ``n``, increasing), or ``[d^n, m^n]`` as in :func:`sqr` (even ``n``), with the margin."""
+    if n == 1:
+        return lo, hi
+    if n == 2:
+        return sqr(lo, hi)
+    e = float(n)
+    if n % 2 == 1:
+        return _down_k(np.power(lo, e)), _up_k(np.power(hi, e))
+    d = _max(lo, 0.0) - _min(hi, 0.0)
+    m = _max(-lo, hi)
+    return _max(_down_k(np.power(d, e)), 0.0), _up_k(np.power(m, e))
+
+
+@_jit
+def pow_int(lo, hi, n):
+    """``[x]^n`` for an integer ``n``: ``[1, 1]`` (n = 0), :func:`_pow_pos`, or ``1 / [x]^|n|`` (n < 0)."""
+    if n == 0:
+        return 1.0, 1.0
+    if n < 0:
+        plo, phi = _pow_pos(lo, hi, -n)
+        return div(1.0, 1.0, plo, phi)
+    return _pow_pos(lo, hi, n)
+
+
+@_jit
+def sqrt(lo, hi):
+    """``√[x] = [max(down √max(x_lo, 0), 0), up √x_hi]``; empty where ``x_hi < 0``."""
+    a = np.sqrt(_max(lo, 0.0))
+    b = np.sqrt(hi)
+    if hi < 0:
+        return INF, -INF
+    return _max(_dn(a), 0.0), _up(b)
+
+
+@_jit
+def exp(lo, hi):
+    """``exp[x] = [max(down_K exp x_lo, 0), up_K exp x_hi]``."""
+    return _max(_down_k(np.exp(lo)), 0.0), _up_k(np.exp(hi))
+
+
+@_jit
+def log(lo, hi):
+    """``log[x] = [down_K log max(x_lo, 0), up_K log x_hi]``; empty where ``x_hi ≤ 0`` (or NaN)."""
+    a = np.log(_max(lo, 0.0))
+    b = np.log(hi)
+    if not hi > 0:
+        return INF, -INF
+    return _down_k(a), _up_k(b)
+
+
+@_jit
+def abs_(lo, hi):
+    """``|[x]| = [max(x_lo, 0) - min(x_hi, 0), max(-x_lo, x_hi)]`` (exact)."""
+    return _max(lo, 0.0) - _min(hi, 0.0), _max(-lo, hi)
+
+
+@_jit
+def _may_hold(ulo, uhi, shift):
+    """``⌊u_hi'⌋ ≥ ⌈u_lo'⌉`` on ``[u] - shift`` widened by ``|u|·2^-44 + 2^-40``: may
+    ``[u]`` (a computed ``x·s``) hold a point ``shift + k``, ``k`` an integer (conservative)."""
+    if shift != 0.0:
+        ulo, uhi = ulo - shift, uhi - shift
+    ulo = ulo - (abs(ulo) * REL_PERIOD + ABS_PERIOD)
+    uhi = uhi + (abs(uhi) * REL_PERIOD + ABS_PERIOD)
+    return np.floor(uhi) >= np.ceil(ulo)
+
+
+@_jit
+def _trig_round(a, b):
+    """``[r_lo - (|r_lo|·(K+1)·2^-52 + 2^-60), r_hi + (…)]``, ``r = [min(a, b), max(a, b)]``."""
+    rlo, rhi = _min(a, b), _max(a, b)
+    return rlo - (abs(rlo) * REL_K + TRIG_ABS), rhi + (abs(rhi) * REL_K + TRIG_ABS)
+
+
+@_jit
+def cos(lo, hi):
+    """``cos[x]``: the widened endpoint values, clamped to ``[-1, 1]``; ``1`` where
+    ``x/2π`` may hold an integer, ``-1`` where it may hold an integer + 1/2."""
+    rlo, rhi = _trig_round(np.cos(lo), np.cos(hi))
+    ulo, uhi = lo * INV_TWO_PI, hi * INV_TWO_PI
+    rhi = 1.0 if _may_hold(ulo, uhi, 0.0) else _min(rhi, 1.0)
+    rlo = -1.0 if _may_hold(ulo, uhi, 0.5) else _max(rlo, -1.0)
+    return rlo, rhi
+
+
+@_jit
+def sin(lo, hi):
+    """``sin[x]``: as :func:`cos`, with maxima at ``x/2π ∈ 1/4 + ℤ`` and minima at ``-1/4 + ℤ``."""
+    rlo, rhi = _trig_round(np.sin(lo), np.sin(hi))
+    ulo, uhi = lo * INV_TWO_PI, hi * INV_TWO_PI
+    rhi = 1.0 if _may_hold(ulo, uhi, 0.25) else _min(rhi, 1.0)
+    rlo = -1.0 if _may_hold(ulo, uhi, -0.25) else _max(rlo, -1.0)
+    return rlo, rhi
+
+
+@_jit
+def _tan_pole(lo, hi):
+    """May ``[x]`` hold a pole ``π/2 + kπ``: :func:`_may_hold` on ``[x]/π``, shift 1/2."""
+    return _may_hold(lo * INV_PI, hi * INV_PI, 0.5)
+
+
+@_jit
+def tan(lo, hi):
+    """``tan[x] = [down_K tan x_lo - 2^-60, up_K tan x_hi + 2^-60]``; the whole line
+    where ``[x]`` may hold a pole."""
+    a, b = np.tan(lo), np.tan(hi)
+    if _tan_pole(lo, hi):
+        return -INF, INF
+    return _down_k(a) - TRIG_ABS, _up_k(b) + TRIG_ABS
+
+
+# -- backward projections ---------------------------------------------------------------------
+# Each returns the narrowed arguments of z = f(x[, y]), already intersected with them.
+
+@_jit
+def bwd_add(zlo, zhi, xlo, xhi, ylo, yhi):
+    """z = x + y: ``x ← x ∩ (z - y)``, then ``y ← y ∩ (z - x)``."""
+    a, b = sub(zlo, zhi, ylo, yhi)
+    nxlo, nxhi = _max(xlo, a), _min(xhi, b)
+    a, b = sub(zlo, zhi, nxlo, nxhi)
+    return nxlo, nxhi, _max(ylo, a), _min(yhi, b)
+
+
+@_jit
+def bwd_sub(zlo, zhi, xlo, xhi, ylo, yhi):
+    """z = x - y: ``x ← x ∩ (z + y)``, then ``y ← y ∩ (x - z)``."""
+    a, b = add(zlo, zhi, ylo, yhi)
+    nxlo, nxhi = _max(xlo, a), _min(xhi, b)
+    a, b = sub(nxlo, nxhi, zlo, zhi)
+    return nxlo, nxhi, _max(ylo, a), _min(yhi, b)
+
+
+@_jit
+def _rel_div(zlo, zhi, ylo, yhi):
+    """``{x | ∃ y ∈ [y], x·y ∈ [z]}`` (hull): the endpoint quotients ``z/y`` with signed
+    zeros as in :func:`div`, NaN-propagating ``min``/``max`` (a NaN means the whole line),
+    the whole line where ``0 ∈ int [y]``."""
+    yl = np.nan if (ylo < 0 and yhi > 0) else ylo + 0.0
+    yh = -(0.0 - yhi)
+    q1, q2, q3, q4 = zlo / yl, zlo / yh, zhi / yl, zhi / yh
+    lo = _min(_min(q1, q2), _min(q3, q4))
+    hi = _max(_max(q1, q2), _max(q3, q4))
+    return _lofix(_dn(lo)), _hifix(_up(hi))
+
+
+@_jit
+def bwd_mul(zlo, zhi, xlo, xhi, ylo, yhi):
+    """z = x·y: ``x ← x ∩ z/y``, then ``y ← y ∩ z/x`` (relational division)."""
+    qlo, qhi = _rel_div(zlo, zhi, ylo, yhi)
+    nxlo, nxhi = _max(xlo, qlo), _min(xhi, qhi)
+    qlo, qhi = _rel_div(zlo, zhi, nxlo, nxhi)
+    return nxlo, nxhi, _max(ylo, qlo), _min(yhi, qhi)
+
+
+@_jit
+def bwd_div(zlo, zhi, xlo, xhi, ylo, yhi):
+    """z = x/y: ``x ← x ∩ z·y``, then ``y ← y ∩ x/z`` (relational)."""
+    a, b = mul(zlo, zhi, ylo, yhi)
+    nxlo, nxhi = _max(xlo, a), _min(xhi, b)
+    qlo, qhi = _rel_div(nxlo, nxhi, zlo, zhi)
+    return nxlo, nxhi, _max(ylo, qlo), _min(yhi, qhi)
+
+
+@_jit
+def bwd_scale(c, zlo, zhi, xlo, xhi):
+    """z = c·x: ``x ← x ∩ [down(z_lo/c), up(z_hi/c)]`` (ends swapped for ``c < 0``); ``x`` for ``c = 0``."""
+    if c == 0:
+        return xlo, xhi
+    a, b = zlo / c, zhi / c
+    if c < 0:
+        a, b = b, a
+    return _max(xlo, _dn(a)), _min(xhi, _up(b))
+
+
+@_jit
+def bwd_neg(zlo, zhi, xlo, xhi):
+    """z = -x: ``x ← x ∩ [-z_hi, -z_lo]``."""
+    return _max(xlo, -zhi), _min(xhi, -zlo)
+
+
+@_jit
+def _root(z, n):
+    """The real n-th root of ``z`` in floats: ``cbrt z`` (n = 3), else ``sign(z)·|z|^fl(1/n)``."""
+    if n == 3:
+        return np.cbrt(z)
+    s = np.nan if z != z else (1.0 if z > 0 else (-1.0 if z < 0 else 0.0))
+    return s * np.power(abs(z), 1.0 / n)
+
+
+@_jit
+def _root_down(z, n):
+    """``r - (|r|·2^-42 + K·2^-1074)``, ``r = min(root(z), MAX)``: a lower bound of the root."""
+    r = _min(_root(z, n), MAX)
+    return r - (abs(r) * REL_ROOT + TINY_K)
+
+
+@_jit
+def _root_up(z, n):
+    """``r + (|r|·2^-42 + K·2^-1074)``, ``r = max(root(z), -MAX)``: an upper bound of the root."""
+    r = _max(_root(z, n), -MAX)
+    return r + (abs(r) * REL_ROOT + TINY_K)
+
+
+@_jit
+def _hull(alo, ahi, blo, bhi):
+    """``[a] ∪ [b]`` (hull), an empty operand (``lo > hi``) ignored."""
+    if alo > ahi:
+        return blo, bhi
+    if blo > bhi:
+        return alo, ahi
+    return _min(alo, blo), _max(ahi, bhi)
+
+
+@_jit
+def _root_hull_even(zlo, zhi, xlo, xhi, n):
+    """x^n = z, n even: ``x ← x ∩ (±[r_lo, r_hi])`` (hull of both branches),
+    ``r = [max(z_lo, 0), z_hi]^(1/n)`` (``√`` rounded one ulp out for n = 2); empty
+    where ``z_hi < 0``."""
+    zlo = _max(zlo, 0.0)
+    if n == 2:
+        rlo = _max(_dn(np.sqrt(zlo)), 0.0)
+        rhi = _up(np.sqrt(zhi))
+    else:
+        rlo = _max(_root_down(zlo, n), 0.0)
+        rhi = _root_up(zhi, n)
+    if rhi != rhi:
+        rhi = INF
+    plo, phi = _max(xlo, rlo), _min(xhi, rhi)
+    mlo, mhi = _max(xlo, -rhi), _min(xhi, -rlo)
+    lo, hi = _hull(mlo, mhi, plo, phi)
+    if zhi < 0:
+        return INF, -INF
+    return lo, hi
+
+
+@_jit
+def bwd_sqr(zlo, zhi, xlo, xhi):
+    """z = x²: ``x ← x ∩ (±√[z])`` (:func:`_root_hull_even`, n = 2)."""
+    return _root_hull_even(zlo, zhi, xlo, xhi, 2)
+
+
+@_jit
+def bwd_pow_int(zlo, zhi, xlo, xhi, n):
+    """z = x^n: ``x`` (n = 0); for ``n < 0``, ``x^|n| ∈ 1/[z]``; then ``x ∩ z`` (n = 1), the
+    even roots (:func:`_root_hull_even`) or ``x ∩ [root_down z_lo, root_up z_hi]`` (odd n)."""
+    if n == 0:
+        return xlo, xhi
+    if n < 0:
+        zlo, zhi = div(1.0, 1.0, zlo, zhi)
+        n = -n
+    if n == 1:
+        return _max(xlo, zlo), _min(xhi, zhi)
+    if n % 2 == 0:
+        return _root_hull_even(zlo, zhi, xlo, xhi, n)
+    return _max(xlo, _root_down(zlo, n)), _min(xhi, _root_up(zhi, n))
+
+
+@_jit
+def bwd_sqrt(zlo, zhi, xlo, xhi):
+    """z = √x: ``x ← x ∩ [max(z_lo, 0), z_hi]²``; empty where ``z_hi < 0``."""
+    slo, shi = sqr(_max(zlo, 0.0), zhi)
+    lo, hi = _max(xlo, slo), _min(xhi, shi)
+    if zhi < 0:
+        return INF, -INF
+    return lo, hi
+
+
+@_jit
+def bwd_exp(zlo, zhi, xlo, xhi):
+    """z = exp x: ``x ← x ∩ log[z]``."""
+    a, b = log(zlo, zhi)
+    return _max(xlo, a), _min(xhi, b)
+
+
+@_jit
+def bwd_log(zlo, zhi, xlo, xhi):
+    """z = log x: ``x ← x ∩ exp[z]``."""
+    a, b = exp(zlo, zhi)
+    return _max(xlo, a), _min(xhi, b)
+
+
+@_jit
+def bwd_abs(zlo, zhi, xlo, xhi):
+    """z = |x|: ``x ← (x ∩ -[z']) ∪ (x ∩ [z'])`` (hull), ``[z'] = [max(z_lo, 0), z_hi]``."""
+    zlo = _max(zlo, 0.0)
+    plo, phi = _max(xlo, zlo), _min(xhi, zhi)
+    mlo, mhi = _max(xlo, -zhi), _min(xhi, -zlo)
+    return _hull(mlo, mhi, plo, phi)
+
+
+@_jit
+def _acos_enclosure(zlo, zhi):
+    """``[max(acos(min(z_hi, 1))·(1 - ε) - 2^-60, 0), min(acos(max(z_lo, -1))·(1 + ε) + 2^-60, π⁺)]``,
+    ``ε = (K+1)·2^-52``; a bound is NaN where ``[z] ∩ [-1, 1]`` is empty."""
+    a = np.arccos(_min(zhi, 1.0))
+    b = np.arccos(_max(zlo, -1.0))
+    return _max(a * (1.0 - REL_K) - TRIG_ABS, 0.0), _min(b * (1.0 + REL_K) + TRIG_ABS, PI_HI)
+
+
+@_jit
+def _meet(nlo, nhi, plo, phi, ylo, yhi, first):
+    """Fold the piece ``[p]`` into the hull ``[n]`` where it meets ``[y]``
+    (``p_hi ≥ y_lo`` and ``p_lo ≤ y_hi``; never where a bound is NaN)."""
+    if phi >= ylo and plo <= yhi:
+        clo, chi = plo, phi
+    else:
+        clo, chi = INF, -INF
+    if first:
+        return clo, chi
+    return _min(nlo, clo), _max(nhi, chi)
+
+
+@_jit
+def _bwd_cos_shifted(zlo, zhi, xlo, xhi, olo, ohi):
+    """``x ← x ∩ {x | cos(x - o) ∈ [z]}``, ``o ∈ [o_lo, o_hi]``.
+
+    ``k = ⌊(x_lo - o_lo)/2π⌋``, ``S = o + 2kπ`` and ``[y] = [x] - S`` in interval
+    arithmetic; the pieces ``-[a], [a], 2π - [a], 2π + [a], 4π - [a]`` (``[a] = acos[z]``)
+    that meet ``[y]`` give ``[x] ∩ (hull ∩ [y] + S)``; no contraction unless
+    ``[y] ⊂ [-3, 12.5]``.
+    """
+    alo, ahi = _acos_enclosure(zlo, zhi)
+    if olo == 0.0 and ohi == 0.0:
+        k = np.floor(xlo * INV_TWO_PI)
+        p0, p1 = k * TWO_PI_LO, k * TWO_PI_HI
+        slo = _dn(_min(p0, p1))
+        shi = _up(_max(p0, p1))
+    else:
+        k = np.floor((xlo - olo) * INV_TWO_PI)
+        p0, p1 = k * TWO_PI_LO, k * TWO_PI_HI
+        slo = _dn(_dn(_min(p0, p1)) + olo)
+        shi = _up(_up(_max(p0, p1)) + ohi)
+    ylo = _dn(xlo - shi)
+    yhi = _up(xhi - slo)
+    nlo, nhi = _meet(0.0, 0.0, -ahi, -alo, ylo, yhi, True)
+    nlo, nhi = _meet(nlo, nhi, alo, ahi, ylo, yhi, False)
+    nlo, nhi = _meet(nlo, nhi, _dn(TWO_PI_LO - ahi), _up(TWO_PI_HI - alo), ylo, yhi, False)
+    nlo, nhi = _meet(nlo, nhi, _dn(alo + TWO_PI_LO), _up(ahi + TWO_PI_HI), ylo, yhi, False)
+    nlo, nhi = _meet(nlo, nhi, _dn(FOUR_PI_LO - ahi), _up(FOUR_PI_HI - alo), ylo, yhi, False)
+    nlo, nhi = _max(nlo, ylo), _min(nhi, yhi)
+    blo = _dn(nlo + slo)
+    bhi = _up(nhi + shi)
+    if ylo >= Y_MIN and yhi <= Y_MAX:
+        return _max(xlo, blo), _min(xhi, bhi)
+    return xlo, xhi
+
+
+@_jit
+def bwd_cos(zlo, zhi, xlo, xhi):
+    """z = cos x: ``x ← x ∩ ⋃_k (±acos[z] + 2kπ)`` (:func:`_bwd_cos_shifted`, o = 0)."""
+    return _bwd_cos_shifted(zlo, zhi, xlo, xhi, 0.0, 0.0)
+
+
+@_jit
+def bwd_sin(zlo, zhi, xlo, xhi):
+    """z = sin x = cos(x - π/2) (:func:`_bwd_cos_shifted`, ``o = [π/2]``)."""
+    return _bwd_cos_shifted(zlo, zhi, xlo, xhi, HALF_PI_LO, HALF_PI_HI)
+
+
+@_jit
+def _rint(x):
+    """``np.round(x)``: the nearest integer, ties to even (``(|x| + 2^52) - 2^52``)."""
+    if not abs(x) < 4503599627370496.0:  # already an integer, ±inf or NaN
+        return x
+    r = (abs(x) + 4503599627370496.0) - 4503599627370496.0
+    return -r if x < 0 or (x == 0 and np.signbit(x)) else r
+
+
+@_jit
+def bwd_tan(zlo, zhi, xlo, xhi):
+    """z = tan x: ``x ← x ∩ ⋃_k (atan[z] + kπ)``, ``atan`` with the margin.
+
+    Pole-free ``[x]``: one branch, ``k = round(mid[x]/π_lo)``. ``[x]`` that may hold a
+    pole, finite and narrower than 3: the hull of ``[x] ∩ (atan[z] + k_j π)`` over the
+    four branches ``k_j = k_c - 2 … k_c + 1``, ``k_c = ⌊mid[x]/π_lo - 1/2⌋ + 1`` (empty if
+    none meets); wider: ``x`` as it is.
+    """
+    pole = _tan_pole(xlo, xhi)
+    alo = _down_k(np.arctan(zlo)) - TRIG_ABS
+    ahi = _up_k(np.arctan(zhi)) + TRIG_ABS
+    if not pole:
+        k = _rint(0.5 * (xlo + xhi) / PI_LO)
+        slo, shi = mul(k, k, PI_LO, PI_HI)
+        clo, chi = add(alo, ahi, slo, shi)
+        return _max(xlo, clo), _min(xhi, chi)
+    if not (xhi - xlo < 3.0 and np.isfinite(xlo) and np.isfinite(xhi)):
+        return xlo, xhi
+    kc = np.floor(0.5 * (xlo + xhi) / PI_LO - 0.5) + 1.0
+    plo, phi = INF, -INF
+    for j in (-1.0, 0.0, 1.0, 2.0):
+        kj = kc + j - 1.0
+        slo, shi = mul(kj, kj, PI_LO, PI_HI)
+        blo, bhi = add(alo, ahi, slo, shi)
+        qlo, qhi = _max(xlo, blo), _min(xhi, bhi)
+        if qlo <= qhi:
+            plo, phi = _min(plo, qlo), _max(phi, qhi)
+    return plo, phi
+
+
+# -- the interpreter -------------------------------------------------------------------------
+# A program: ``code[i] = (op, out, x, y)`` on compact slots (the tape's variables
+# first, then one slot per instruction), ``ipar[i]`` the exponent of ``pow``,
+# ``fpar[i] = (lo, hi)`` of ``const`` and ``(c, c)`` of ``scale``.
+
+@_jit
+def _forward_box(code, ipar, fpar, sl, sh):
+    """Evaluate every instruction on one box (slot values ``sl``, ``sh``, in place).
+
+    Returns True where a partial operation (``sqrt log div pow``) has an empty result.
+    """
+    empty = False
+    for i in range(code.shape[0]):
+        op, o, x, y = code[i, 0], code[i, 1], code[i, 2], code[i, 3]
+        if op == CONST:
+            rl, rh = fpar[i, 0], fpar[i, 1]
+        elif op == ADD:
+            rl, rh = add(sl[x], sh[x], sl[y], sh[y])
+        elif op == SUB:
+            rl, rh = sub(sl[x], sh[x], sl[y], sh[y])
+        elif op == MUL:
+            rl, rh = mul(sl[x], sh[x], sl[y], sh[y])
+        elif op == DIV:
+            rl, rh = div(sl[x], sh[x], sl[y], sh[y])
+        elif op == NEG:
+            rl, rh = neg(sl[x], sh[x])
+        elif op == SCALE:
+            rl, rh = scale(fpar[i, 0], sl[x], sh[x])
+        elif op == SQR:
+            rl, rh = sqr(sl[x], sh[x])
+        elif op == POW:
+            rl, rh = pow_int(sl[x], sh[x], ipar[i])
+        elif op == SQRT:
+            rl, rh = sqrt(sl[x], sh[x])
+        elif op == EXP:
+            rl, rh = exp(sl[x], sh[x])
+        elif op == LOG:
+            rl, rh = log(sl[x], sh[x])
+        elif op == SIN:
+            rl, rh = sin(sl[x], sh[x])
+        elif op == COS:
+            rl, rh = cos(sl[x], sh[x])
+        elif op == TAN:
+            rl, rh = tan(sl[x], sh[x])
+        else:  # ABS
+            rl, rh = abs_(sl[x], sh[x])
+        sl[o] = rl
+        sh[o] = rh
+        if (op == SQRT or op == LOG or op == DIV or op == POW) and rl > rh:
+            empty = True
+    return empty
+
+
+@_jit
+def _backward_box(code, ipar, fpar, is_const, sl, sh, stop):
+    """Project every instruction, in reverse, onto its arguments (one box, in place).
+
+    As :meth:`cuik.core.tape.Tape.backward`: a binary operation leaves a constant
+    argument alone, and ``x op x`` intersects both projections. Returns True where
+    some slot became empty; with ``stop``, at once (the slots are then left half
+    projected: HC4 empties the box whatever they hold).
+    """
+    empty = False
+    for i in range(code.shape[0] - 1, -1, -1):
+        if empty and stop:
+            break
+        op, o, x, y = code[i, 0], code[i, 1], code[i, 2], code[i, 3]
+        if op == CONST:
+            continue
+        zl, zh = sl[o], sh[o]
+        if op >= ADD:
+            if op == ADD:
+                nxl, nxh, nyl, nyh = bwd_add(zl, zh, sl[x], sh[x], sl[y], sh[y])
+            elif op == SUB:
+                nxl, nxh, nyl, nyh = bwd_sub(zl, zh, sl[x], sh[x], sl[y], sh[y])
+            elif op == MUL:
+                nxl, nxh, nyl, nyh = bwd_mul(zl, zh, sl[x], sh[x], sl[y], sh[y])
+            else:  # DIV
+                nxl, nxh, nyl, nyh = bwd_div(zl, zh, sl[x], sh[x], sl[y], sh[y])
+            if not is_const[x]:
+                sl[x] = nxl
+                sh[x] = nxh
+                if nxl > nxh:
+                    empty = True
+            if not is_const[y]:
+                if x == y:
+                    sl[y] = _max(sl[y], nyl)
+                    sh[y] = _min(sh[y], nyh)
+                else:
+                    sl[y] = nyl
+                    sh[y] = nyh
+                if sl[y] > sh[y]:
+                    empty = True
+            continue
+        xl, xh = sl[x], sh[x]
+        if op == NEG:
+            rl, rh = bwd_neg(zl, zh, xl, xh)
+        elif op == SCALE:
+            rl, rh = bwd_scale(fpar[i, 0], zl, zh, xl, xh)
+        elif op == SQR:
+            rl, rh = bwd_sqr(zl, zh, xl, xh)
+        elif op == POW:
+            rl, rh = bwd_pow_int(zl, zh, xl, xh, ipar[i])
+        elif op == SQRT:
+            rl, rh = bwd_sqrt(zl, zh, xl, xh)
+        elif op == EXP:
+            rl, rh = bwd_exp(zl, zh, xl, xh)
+        elif op == LOG:
+            rl, rh = bwd_log(zl, zh, xl, xh)
+        elif op == SIN:
+            rl, rh = bwd_sin(zl, zh, xl, xh)
+        elif op == COS:
+            rl, rh = bwd_cos(zl, zh, xl, xh)
+        elif op == TAN:
+            rl, rh = bwd_tan(zl, zh, xl, xh)
+        else:  # ABS
+            rl, rh = bwd_abs(zl, zh, xl, xh)
+        sl[x] = rl
+        sh[x] = rh
+        if rl > rh:
+            empty = True
+    return empty
+
+
+@_jit
+def run_forward(code, ipar, fpar, var_cols, full_index, nslots, lo, hi):
+    """Forward evaluation of a program over a batch of boxes.
+
+    Parameters
+    ----------
+    code, ipar, fpar : arrays
+        The program (see :class:`cuik.core.kernel.Program`).
+    var_cols : int array (u,)
+        The box column of each compact variable slot ``0 … u-1``.
+    full_index : int array (c,)
+        The tape slot of each compact slot.
+    nslots : int
+        The number of tape slots.
+    lo, hi : float arrays (B, n)
+        The boxes.
+
+    Returns
+    -------
+    L, H : float arrays (nslots, B)
+        Every slot's value, by tape slot (NaN for the variables the tape does not read).
+    empty : bool array (B,)
+        Where a partial operation had an empty result.
+    """
+    B = lo.shape[0]
+    c = full_index.shape[0]
+    u = var_cols.shape[0]
+    L = np.full((nslots, B), np.nan)
+    H = np.full((nslots, B), np.nan)
+    empty = np.zeros(B, dtype=np.bool_)
+    sl = np.empty(c)
+    sh = np.empty(c)
+    for b in range(B):
+        for j in range(u):
+            sl[j] = lo[b, var_cols[j]]
+            sh[j] = hi[b, var_cols[j]]
+        empty[b] = _forward_box(code, ipar, fpar, sl, sh)
+        for s in range(c):
+            L[full_index[s], b] = sl[s]
+            H[full_index[s], b] = sh[s]
+    return L, H, empty
+
+
+@_jit
+def run_backward(code, ipar, fpar, is_const, full_index, L, H):
+    """Backward projection of a program over a batch, on slot values ``L, H`` (nslots, B)
+    indexed by tape slot, in place (as :meth:`cuik.core.tape.Tape.backward`).
+
+    Returns
+    -------
+    empty : bool array (B,)
+        Where some slot became empty.
+    """
+    B = L.shape[1]
+    c = full_index.shape[0]
+    empty = np.zeros(B, dtype=np.bool_)
+    sl = np.empty(c)
+    sh = np.empty(c)
+    for b in range(B):
+        for s in range(c):
+            sl[s] = L[full_index[s], b]
+            sh[s] = H[full_index[s], b]
+        empty[b] = _backward_box(code, ipar, fpar, is_const, sl, sh, False)
+        for s in range(c):
+            L[full_index[s], b] = sl[s]
+            H[full_index[s], b] = sh[s]
+    return empty
+
+
+@_jit
+def run_contract(code, ipar, fpar, is_const, var_cols, outputs, targets, lo, hi):
+    """HC4 on a batch of boxes, in place (as :meth:`cuik.core.hc4.HC4Contractor.contract`).
+
+    Per box: forward; every root ``r_k ← [max(r_lo, t_k,lo), min(r_hi, t_k,hi)]`` with
+    its target ``targets[k]`` (``[0, 0]`` for an equation, ``[-∞, 0]`` for ``f ≤ 0``); backward;
+    ``x ← x ∩ [x]_tape`` on the variables read; a box where something became empty
+    gets ``[+∞, -∞]`` on those variables (and, being lost anyway, is not projected further:
+    the same result as the numpy path, which projects it to the end).
+
+    Returns
+    -------
+    empty : bool array (B,)
+        The boxes proved empty.
+    """
+    B = lo.shape[0]
+    c = is_const.shape[0]
+    u = var_cols.shape[0]
+    empty = np.zeros(B, dtype=np.bool_)
+    sl = np.empty(c)
+    sh = np.empty(c)
+    for b in range(B):
+        for j in range(u):
+            sl[j] = lo[b, var_cols[j]]
+            sh[j] = hi[b, var_cols[j]]
+        e = _forward_box(code, ipar, fpar, sl, sh)
+        for k in range(outputs.shape[0]):
+            r = outputs[k]
+            rl, rh = _max(sl[r], targets[k, 0]), _min(sh[r], targets[k, 1])
+            if rl > rh:
+                e = True
+            if r < u:
+                sl[r], sh[r] = _max(sl[r], rl), _min(sh[r], rh)
+            else:
+                sl[r], sh[r] = rl, rh
+        if not e:  # an empty box gets [+inf, -inf] whatever the projections give
+            e = _backward_box(code, ipar, fpar, is_const, sl, sh, True)
+        for j in range(u):
+            col = var_cols[j]
+            if e:
+                lo[b, col] = INF
+                hi[b, col] = -INF
+            else:
+                lo[b, col] = _max(lo[b, col], sl[j])
+                hi[b, col] = _min(hi[b, col], sh[j])
+        empty[b] = e
+    return empty
