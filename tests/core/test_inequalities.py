@@ -37,6 +37,19 @@ def exact(expr, px, py):
         return v
 
 
+def above(v, slack):
+    """A rational ``c >= v`` (``v`` to 50 digits): ``v`` plus ``slack`` (>= 0) and a hair."""
+    with mpmath.workdps(50):
+        return sp.Rational(mpmath.nstr(v + slack + mpmath.mpf(10) ** -25 * (1 + abs(v)), 45))
+
+
+def below(v, slack):
+    """A rational ``c <= v``."""
+    with mpmath.workdps(50):   # -v at 50 digits, not at mpmath's default 15
+        w = -v
+    return -above(w, slack)
+
+
 def box_and_point(bx, by, wx, wy, tx, ty):
     lo = np.array([bx, by])
     hi = np.array([bx + wx, by + wy])
@@ -50,35 +63,41 @@ def keeps(lo, hi, p):
 
 # -- HC4 on an inequality never loses a point that satisfies it --------------------------
 
+slacks = st.one_of(st.just(0.0), st.floats(0, 10, allow_nan=False))
+
+
 @settings(max_examples=150, deadline=None)
-@given(g=EXPRS, bx=coords, by=coords, wx=widths, wy=widths, tx=fractions, ty=fractions)
-def test_hc4_inequality_keeps_every_point_that_satisfies_it(g, bx, by, wx, wy, tx, ty):
-    assume(g.free_symbols)
+@given(g=EXPRS, bx=coords, by=coords, wx=widths, wy=widths, tx=fractions, ty=fractions, slack=slacks)
+def test_hc4_inequality_keeps_every_point_that_satisfies_it(g, bx, by, wx, wy, tx, ty, slack):
+    """``g - c <= 0`` with ``c`` just above (or ``slack`` above) ``g(p)``: the point
+    satisfies it, often only just; HC4 onto the half-line keeps it."""
+    g = g if g.free_symbols else g + x     # a constant: give it an unknown
     lo, hi, p = box_and_point(bx, by, wx, wy, tx, ty)
     v = exact(g, *p)
-    assume(v is not None and v <= 0)
-    c = HC4Contractor(g, [x, y], targets=[(-math.inf, 0.0)])
+    assume(v is not None)
+    ineq = g - above(v, slack)
+    c = HC4Contractor(ineq, [x, y], targets=[(-math.inf, 0.0)])
     nlo, nhi = c.contract(lo[None].copy(), hi[None].copy())
-    assert keeps(nlo[0], nhi[0], p), (g, p, nlo, nhi, v)
+    assert keeps(nlo[0], nhi[0], p), (ineq, p, nlo, nhi, v)
 
 
 @settings(max_examples=100, deadline=None)
 @given(g=EXPRS, bx=coords, by=coords, wx=widths, wy=widths, tx=fractions, ty=fractions,
-       grouped=st.booleans())
-def test_propagation_of_a_mixed_system_keeps_its_solutions(g, bx, by, wx, wy, tx, ty, grouped):
-    """``x = px`` (an equation the point satisfies exactly), ``g >= 0`` and ``g <= 1`` when
-    the point satisfies them: the propagator over the store keeps the point."""
-    assume(g.free_symbols)
+       grouped=st.booleans(), slack=slacks)
+def test_propagation_of_a_mixed_system_keeps_its_solutions(g, bx, by, wx, wy, tx, ty, grouped, slack):
+    """``x = px`` (an equation the point satisfies exactly), ``g >= a`` and ``g <= b`` with
+    ``a <= g(p) <= b``: the propagator over the store keeps the point."""
+    g = g if g.free_symbols else g + x     # a constant: give it an unknown
     lo, hi, p = box_and_point(bx, by, wx, wy, tx, ty)
     v = exact(g, *p)
-    assume(v is not None and 0 <= v <= 1)
+    assume(v is not None)
     store = ConstraintStore()
     sx = store.add_variable("x", -10, 10)
     sy = store.add_variable("y", -10, 10)
     gs = g.subs({x: sx, y: sy})
     store.add_equation(sx - float(p[0]))
-    store.add_equation(gs, relation=">=")
-    store.add_equation(gs - 1, relation="<=")
+    store.add_equation(gs - below(v, slack), relation=">=")
+    store.add_equation(gs - above(v, slack), relation="<=")
     prop = Propagator.from_store(store, grouped=grouped)
     nlo, nhi = prop.run(lo[None].copy(), hi[None].copy())
     assert keeps(nlo[0], nhi[0], p), (g, p, nlo, nhi, v)
@@ -88,7 +107,7 @@ def test_propagation_of_a_mixed_system_keeps_its_solutions(g, bx, by, wx, wy, tx
 @given(g=EXPRS, bx=coords, by=coords, wx=widths, wy=widths, samples=st.lists(st.tuples(fractions, fractions),
                                                                           min_size=1, max_size=5))
 def test_a_proof_on_a_box_holds_at_its_points(g, bx, by, wx, wy, samples):
-    assume(g.free_symbols)
+    g = g if g.free_symbols else g + x     # a constant: give it an unknown
     lo, hi, _ = box_and_point(bx, by, wx, wy, 0, 0)
     check = InequalityCheck([g], [x, y])
     if check.holds(lo[None], hi[None])[0]:
