@@ -56,6 +56,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cuik.app.models import read_model_text
 from cuik.core.errors import ModelError
 
 from .scenario import Closure, Observation, Scenario, Step, check_landmark_kinds, read_scenario
@@ -105,7 +106,8 @@ class Sighting:
 def _first_line(path: Path) -> str | None:
     try:
         with open(path, encoding="utf-8", errors="replace") as f:
-            for line in f:
+            # a bounded look: /dev/zero or a binary file has no line end
+            for line in f.read(1 << 16).splitlines():
                 text = line.split("#", 1)[0].strip()
                 if text:
                     return text
@@ -203,13 +205,11 @@ def parse_lines(path: str | Path) -> tuple[list[int], list[PoseEdge], list[Sight
     path = Path(path)
     r = _Reader(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ModelError("no such file", file=str(path)) from None
-    except IsADirectoryError:
-        raise ModelError("is a directory, not a pose graph", file=str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ModelError(f"cannot read: {exc}", file=str(path)) from None
+        text = read_model_text(path)
+    except ModelError as exc:
+        if "is a directory" in exc.message:
+            raise ModelError("is a directory, not a pose graph", file=str(path)) from None
+        raise
     poses: set[int] = set()
     points: dict[int, int] = {}        # g2o point ids -> the line that made them points
     pose_line: dict[int, int] = {}     # id -> the first line that made it a pose

@@ -43,7 +43,7 @@ from cuik.core.store import ConstraintStore
 from cuik.core.tape import enclose_number
 
 from .equations_model import check_finite
-from .models import Model
+from .models import Model, read_model_text
 
 #: the block keywords, each in the three spellings IBEX takes
 SECTIONS = ("constants", "variables", "parameters", "function", "minimize", "constraints", "end")
@@ -404,14 +404,7 @@ def load(path: Path) -> Model:
         If the file cannot be read, or for anything :func:`read_minibex` refuses.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ModelError("no such file", file=str(path)) from None
-    except IsADirectoryError:
-        raise ModelError("is a directory, not a model file", file=str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ModelError(f"cannot read: {exc}", file=str(path)) from None
+    text = read_model_text(path)
     store = read_minibex(text, file=str(path), name=path.stem)
 
     def draw(result, file):

@@ -37,17 +37,35 @@ class Model:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
-def read_toml(path: str | Path) -> dict[str, Any]:
-    """Parse a TOML file, turning every failure into a one-line :class:`ModelError`."""
+#: the largest model file read (a model is kilobytes; this stops ``cuik solve /dev/zero``)
+MAX_MODEL_BYTES = 64 * 2**20
+
+
+def read_model_text(path: str | Path) -> str:
+    """The text of a model file, at most :data:`MAX_MODEL_BYTES`; every failure a one-line
+    :class:`ModelError` (no such file, a directory, too large, not UTF-8)."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with open(path, "rb") as f:
+            data = f.read(MAX_MODEL_BYTES + 1)
     except FileNotFoundError:
         raise ModelError("no such file", file=str(path)) from None
     except IsADirectoryError:
         raise ModelError("is a directory, not a model file", file=str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
+    except OSError as exc:
         raise ModelError(f"cannot read: {exc}", file=str(path)) from None
+    if len(data) > MAX_MODEL_BYTES:
+        raise ModelError(f"larger than {MAX_MODEL_BYTES // 2**20} MiB: not a model file", file=str(path))
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ModelError(f"cannot read: {exc}", file=str(path)) from None
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """Parse a TOML file, turning every failure into a one-line :class:`ModelError`."""
+    path = Path(path)
+    text = read_model_text(path)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -222,3 +222,18 @@ def test_strict_inequality_in_a_toml_model_exit_2(tmp_path, capsys):
     path.write_text('kind = "equations"\nequations = ["x < 1"]\n[variables]\nx = [0, 2]\n')
     code, out, err = run(["solve", str(path)], capsys)
     assert code == 2 and "equations[0]" in err and "strict inequality" in err
+
+
+def test_an_endless_or_huge_model_file_is_refused_in_one_line(capsys, tmp_path):
+    # /dev/zero never ends: a model file is read up to a size cap, then refused
+    import os
+
+    if os.path.exists("/dev/zero"):
+        for command in ("solve", "equations", "slam"):
+            assert main([command, "/dev/zero"]) == 2
+            err = capsys.readouterr().err
+            assert "larger than" in err and err.count("\n") == 1
+    big = tmp_path / "big.bch"
+    big.write_bytes(b"\0" * (64 * 2**20 + 1))
+    assert main(["solve", str(big)]) == 2
+    assert "larger than" in capsys.readouterr().err
