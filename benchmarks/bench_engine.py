@@ -55,10 +55,14 @@ def run_cuik(model, options, timeout):
             r.status.value)
 
 
-def run_codac(model, eps, timeout):
-    """IBEX HC4 + Newton to a fixpoint, depth-first, largest-first bisection (ratio 0.45)."""
+def run_codac(path, eps, timeout):
+    """IBEX HC4 + Newton to a fixpoint, depth-first, largest-first bisection (ratio 0.45).
+
+    Runs in a process of its own (see :func:`in_own_process`): importing codac
+    (gaol) changes the floating-point rounding mode of the process, which would
+    falsify every cuik figure measured after it."""
     import codac
-    store = model.store
+    store = load_model(path).store
     body = "; ".join(str(e.expr).replace("**", "^") for e in store.equations)
     f = codac.Function(*store.names, f"({body})")
     ctc = codac.CtcFixPoint(codac.CtcCompo([codac.CtcFwdBwd(f), codac.CtcNewton(f)]), 0.1)
@@ -91,6 +95,15 @@ def run_codac(model, eps, timeout):
     return len(groups), boxes, seconds, "solved"
 
 
+def in_own_process(function, *args):
+    """``function(*args)`` in a fresh (spawned) process, so that its imports stay there."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(1, mp_context=mp.get_context("spawn")) as pool:
+        return pool.submit(function, *args).result()
+
+
 def reference(key):
     if isinstance(key, dict) or key is None:
         return key
@@ -105,11 +118,10 @@ def main():
     ap.add_argument("pick", nargs="*", help="run only the systems whose name contains one of these")
     ap.add_argument("--timeout", type=float, default=120.0, help="seconds per run (default 120)")
     args = ap.parse_args()
-    try:
-        import codac  # noqa: F401
-        have_codac = True
-    except ImportError:
-        have_codac = False
+    import importlib.util
+
+    have_codac = importlib.util.find_spec("codac") is not None  # never imported here: see run_codac
+    if not have_codac:
         print("(codac not installed: `pip install codac==1.5.7` adds the IBEX HC4+Newton rows)")
     print(f"{'system':12} {'known':>5} | {'solver':26} {'clusters':>8} {'cert':>5} {'boxes':>7} "
           f"{'seconds':>8} {'us/box':>7}  status")
@@ -130,7 +142,7 @@ def main():
             print(f"{name:12} {known:>5} | {'cuik ' + label:26} {n:>8} {cert:>5} {boxes:>7} {sec:>8.3f} "
                   f"{1e6 * sec / max(boxes, 1):>7.0f}  {status}", flush=True)
         if have_codac:
-            n, boxes, sec, status = run_codac(model, 1e-8, args.timeout)
+            n, boxes, sec, status = in_own_process(run_codac, path, 1e-8, args.timeout)
             print(f"{name:12} {known:>5} | {'ibex HC4+Newton (DFS)':26} {n if n is not None else '-':>8} "
                   f"{'-':>5} {boxes:>7} {sec:>8.3f} {1e6 * sec / max(boxes, 1):>7.0f}  {status}", flush=True)
         r = reference(ref)
