@@ -18,6 +18,7 @@ from typing import Sequence
 import numpy as np
 
 from . import interval as iv
+from . import kernel
 from .propagate import Propagator
 
 
@@ -63,7 +64,10 @@ class CIDShaving:
                  columns: Sequence[int] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Shave the boxes ``(B, n)`` along ``columns`` (default: the contractor's);
         all ``B · k · slices`` slices run as one batch when there is no agenda, or
-        one batch per variable with it."""
+        one batch per variable with it. On the compiled path
+        (:func:`cuik.core.kernel.shave`) each box is shaved alone, every slice
+        propagated from the contractors reading its variable, and each column
+        works on the box the previous one left: tighter, and one call per batch."""
         B, n = lo.shape
         w = hi - lo
         if columns is None:
@@ -71,6 +75,14 @@ class CIDShaving:
         candidates = range(n) if columns is None else columns
         cols = [j for j in candidates if np.any(np.isfinite(w[:, j]) & (w[:, j] > 0))]
         if not cols:
+            return lo, hi
+        prop = self.propagator
+        fp = prop.fused(n)
+        if fp is not None:  # compiled: one box at a time, each column on what the last left
+            limit = self.max_steps or prop.max_steps or 50 * max(len(prop.contractors), 1) + 1000
+            lo, hi = np.array(lo, dtype=float), np.array(hi, dtype=float)
+            lo, hi, steps = kernel.shave(fp, lo, hi, cols, self.slices, limit, prop.ratio)
+            prop.steps += steps
             return lo, hi
         if self.use_agenda:
             return self._per_variable(lo, hi, cols)

@@ -57,6 +57,10 @@ def group_boxes(boxes_lo, boxes_hi, periodic: Sequence[Periodic] = ()) -> list[l
     if ghost_owner.size:
         L, H = np.concatenate([L, ghosts_lo]), np.concatenate([H, ghosts_hi])
         owner = np.concatenate([owner, ghost_owner])
+    if len(L) <= ALL_PAIRS:  # few boxes: every pair at once is cheaper than the sweep's setup
+        meet = np.all((L[:, None, :] <= H[None, :, :]) & (L[None, :, :] <= H[:, None, :]), axis=2)
+        first, second = np.nonzero(meet)
+        return _components(S, owner[first].tolist(), owner[second].tolist())
     axis = _sweep_axis(L, H)
     order = np.argsort(L[:, axis], kind="stable")
     L, H, owner = L[order], H[order], owner[order]
@@ -79,6 +83,31 @@ def group_boxes(boxes_lo, boxes_hi, periodic: Sequence[Periodic] = ()) -> list[l
     groups: dict[int, list[int]] = {}
     for i, label in enumerate(labels.tolist()):
         groups.setdefault(label, []).append(i)
+    return list(groups.values())
+
+
+#: up to this many boxes (ghosts included), every pair is compared at once
+ALL_PAIRS = 48
+
+
+def _components(S, rows, cols):
+    """The connected components of the pairs ``rows[k] ~ cols[k]`` on ``0 … S-1``
+    (union-find), as in :func:`group_boxes`: increasing lists, by first member."""
+    parent = list(range(S))
+
+    def root(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for a, b in zip(rows, cols):
+        ra, rb = root(a), root(b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    groups: dict[int, list[int]] = {}
+    for i in range(S):
+        groups.setdefault(root(i), []).append(i)
     return list(groups.values())
 
 

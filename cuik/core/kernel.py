@@ -357,3 +357,144 @@ def contract(prog: Program, lo, hi, targets=None):
     if chi is not hi:
         hi[...] = chi
     return lo, hi
+
+
+# -- fused contractors: propagation, shaving and Newton in one call per batch -----------------
+
+class FusedProgram:
+    """A propagator's HC4 contractors as one compiled program (see :mod:`cuik.core.kernel_ops`).
+
+    The per-box fixpoint (:func:`propagate`) and CID shaving (:func:`shave`) then run
+    without a Python call per contractor: one call per batch.
+
+    Parameters
+    ----------
+    programs : sequence of :class:`Program`
+        One per contractor, in the propagator's order.
+    targets : sequence of float arrays ``(outputs, 2)``
+        Each contractor's output targets.
+    nvars : int
+        The box columns.
+    """
+
+    def __init__(self, programs, targets, nvars: int):
+        K = len(programs)
+        cat = lambda parts, dtype, shape=(0,): (np.concatenate(parts).astype(dtype) if parts  # noqa: E731
+                                                else np.zeros(shape, dtype=dtype))
+        ptr = lambda sizes: np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)  # noqa: E731
+        code = cat([p.code for p in programs], np.int64, (0, 4))
+        ipar = cat([p.ipar for p in programs], np.int64)
+        fpar = cat([p.fpar for p in programs], np.float64, (0, 2))
+        is_const = cat([p.is_const for p in programs], np.bool_)
+        var_cols = cat([p.var_cols for p in programs], np.int64)
+        outputs = cat([p.outputs for p in programs], np.int64)
+        tgt = cat(list(targets), np.float64, (0, 2))
+        readers = [[] for _ in range(nvars)]
+        for k, p in enumerate(programs):
+            for v in p.var_cols.tolist():
+                readers[v].append(k)
+        self.arrays = (code, ipar, fpar, is_const, var_cols, outputs, tgt,
+                       ptr([len(p.code) for p in programs]), ptr([len(p.is_const) for p in programs]),
+                       ptr([len(p.var_cols) for p in programs]), ptr([len(p.outputs) for p in programs]),
+                       ptr([len(r) for r in readers]), np.array([k for r in readers for k in r], dtype=np.int64),
+                       np.arange(K, dtype=np.int64))
+        self.everything = self.arrays[13]
+        self.nvars = nvars
+
+    def readers(self, v: int) -> np.ndarray:
+        """The contractors that read box column ``v``."""
+        rptr, ridx = self.arrays[11], self.arrays[12]
+        return ridx[rptr[v]:rptr[v + 1]]
+
+
+def fused(contractors, nvars: int) -> FusedProgram | None:
+    """The :class:`FusedProgram` of ``contractors`` when the compiled path is on and
+    every one of them is an HC4 contractor with a program; else None."""
+    if backend() != "numba" or not contractors:
+        return None
+    programs, targets = [], []
+    for c in contractors:
+        tape = getattr(c, "tape", None)
+        prog = program(tape) if tape is not None and hasattr(c, "targets") else None
+        if prog is None:
+            return None
+        programs.append(prog)
+        targets.append(prog.targets(None if getattr(c, "equalities_only", False) else c.targets))
+    return FusedProgram(programs, targets, nvars)
+
+
+def _agenda(fp: FusedProgram, agenda) -> np.ndarray:
+    return fp.everything if agenda is None else np.asarray(list(agenda), dtype=np.int64)
+
+
+def propagate(fp: FusedProgram, lo, hi, agenda=None, max_steps: int = 1000, ratio: float = 0.1):
+    """HC4 of the fused contractors to a fixpoint on every box ``(B, n)``, in place.
+
+    As :meth:`cuik.core.propagate.Propagator.run`, box by box (``max_steps`` per box).
+    Returns ``(lo, hi, steps)``.
+    """
+    from . import kernel_ops as ko
+
+    clo, chi = _as_input(lo), _as_input(hi)
+    steps = ko.run_propagate(fp.arrays, _agenda(fp, agenda), int(max_steps), float(ratio), clo, chi)
+    if clo is not lo:
+        lo[...] = clo
+    if chi is not hi:
+        hi[...] = chi
+    return lo, hi, int(steps)
+
+
+def shave(fp: FusedProgram, lo, hi, columns, slices: int, max_steps: int = 1000, ratio: float = 0.1):
+    """CID shaving along ``columns`` with ``slices`` slices each, on every box, in place
+    (see :func:`cuik.core.kernel_ops.run_shave`). Returns ``(lo, hi, steps)``."""
+    from . import kernel_ops as ko
+
+    clo, chi = _as_input(lo), _as_input(hi)
+    steps = ko.run_shave(fp.arrays, np.asarray(columns, dtype=np.int64), int(slices), int(max_steps),
+                         float(ratio), clo, chi)
+    if clo is not lo:
+        lo[...] = clo
+    if chi is not hi:
+        hi[...] = chi
+    return lo, hi, int(steps)
+
+
+def newton(j_prog: Program, rows, cols, f_prog: Program, gauss_seidel: bool, max_cond: float, lo, hi):
+    """One interval Newton step on every box ``(B, n)`` (see :func:`cuik.core.kernel_ops.run_newton`).
+
+    Returns
+    -------
+    lo, hi : arrays ``(B, n)``
+        New arrays: the contracted boxes (``[+inf, -inf]`` rows: proved empty).
+    certified : bool array ``(B,)``
+    jacobian : pair of arrays ``(B, n, n)``
+        ``J(X)`` of the input boxes.
+    """
+    from . import kernel_ops as ko
+
+    B, n = lo.shape
+    nlo, nhi = np.array(lo, dtype=np.float64, order="C"), np.array(hi, dtype=np.float64, order="C")
+    jl, jh = np.empty((B, n, n)), np.empty((B, n, n))
+    certified = np.zeros(B, dtype=np.bool_)
+    J = (j_prog.code, j_prog.ipar, j_prog.fpar, j_prog.var_cols, j_prog.outputs)
+    F = (f_prog.code, f_prog.ipar, f_prog.fpar, f_prog.var_cols, f_prog.outputs)
+    ko.run_newton(J, F, rows, cols, bool(gauss_seidel), float(max_cond), nlo, nhi, jl, jh, certified)
+    return nlo, nhi, certified, (jl, jh)
+
+
+def search(fp: FusedProgram, newton_programs, rows, cols, columns, free, w0, iopts, fopts,
+           stack_lo, stack_hi, count: int, sol_cap: int = 4096, stack_cap: int = 4096):
+    """The compiled depth-first branch-and-prune (:func:`cuik.core.kernel_ops.run_search`).
+
+    ``newton_programs`` is ``(J, F)``, the Jacobian's and ``F``'s programs (the
+    Jacobian entry ``k`` at ``(rows[k], cols[k])``). The stack arrays are not changed.
+    """
+    from . import kernel_ops as ko
+
+    j_prog, f_prog = newton_programs
+    J = (j_prog.code, j_prog.ipar, j_prog.fpar, j_prog.var_cols, j_prog.outputs)
+    F = (f_prog.code, f_prog.ipar, f_prog.fpar, f_prog.var_cols, f_prog.outputs)
+    return ko.run_search(fp.arrays, J, F, rows, cols, np.asarray(columns, dtype=np.int64),
+                         np.asarray(free, dtype=np.int64), _as_input(w0), iopts, fopts,
+                         _as_input(stack_lo), _as_input(stack_hi), int(count), int(sol_cap),
+                         int(count) + int(stack_cap))

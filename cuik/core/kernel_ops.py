@@ -936,3 +936,647 @@ def run_contract(code, ipar, fpar, is_const, var_cols, outputs, targets, lo, hi)
                 hi[b, col] = _min(hi[b, col], sh[j])
         empty[b] = e
     return empty
+
+
+# -- a store's contractors fused: HC4 to a fixpoint, CID shaving and interval Newton ------------
+#
+# A *fused program* is the programs of a propagator's HC4 contractors, concatenated:
+# contractor ``k`` owns the rows ``cptr[k]:cptr[k+1]`` of ``code, ipar, fpar``, the compact
+# slots ``sptr[k]:sptr[k+1]`` of ``is_const``, the variable slots ``vptr[k]:vptr[k+1]`` of
+# ``var_cols`` and the outputs ``optr[k]:optr[k+1]`` of ``outputs, targets`` (all indices
+# local to its own program, as in a single one). ``rptr, ridx`` list, for every box column
+# ``v``, the contractors that read it (``ridx[rptr[v]:rptr[v+1]]``). The tuple
+# ``(code, ipar, fpar, is_const, var_cols, outputs, targets, cptr, sptr, vptr, optr, rptr, ridx)``
+# is what :class:`cuik.core.kernel.FusedProgram` passes as ``P``.
+
+@_jit
+def _hc4_box(code, ipar, fpar, is_const, var_cols, outputs, targets, blo, bhi, sl, sh):
+    """HC4 of one program on one box ``blo, bhi`` (rows of a batch), in place.
+
+    As one row of :func:`run_contract`: forward, each root in its target, backward,
+    ``x ← x ∩ [x]_tape``; an empty box gets ``[+∞, -∞]`` on the variables read.
+    Returns True when the box was proved empty.
+    """
+    u = var_cols.shape[0]
+    for j in range(u):
+        sl[j] = blo[var_cols[j]]
+        sh[j] = bhi[var_cols[j]]
+    e = _forward_box(code, ipar, fpar, sl, sh)
+    for k in range(outputs.shape[0]):
+        r = outputs[k]
+        rl, rh = _max(sl[r], targets[k, 0]), _min(sh[r], targets[k, 1])
+        if rl > rh:
+            e = True
+        if r < u:
+            sl[r], sh[r] = _max(sl[r], rl), _min(sh[r], rh)
+        else:
+            sl[r], sh[r] = rl, rh
+    if not e:
+        e = _backward_box(code, ipar, fpar, is_const, sl, sh, True)
+    for j in range(u):
+        col = var_cols[j]
+        if e:
+            blo[col] = INF
+            bhi[col] = -INF
+        else:
+            blo[col] = _max(blo[col], sl[j])
+            bhi[col] = _min(bhi[col], sh[j])
+    return e
+
+
+@_jit
+def _contractor_box(P, k, blo, bhi, sl, sh):
+    """HC4 of the fused program's contractor ``k`` on one box; True when proved empty."""
+    code, ipar, fpar, is_const, var_cols, outputs, targets, cptr, sptr, vptr, optr = P[:11]
+    c0, c1, o0, o1 = cptr[k], cptr[k + 1], optr[k], optr[k + 1]
+    return _hc4_box(code[c0:c1], ipar[c0:c1], fpar[c0:c1], is_const[sptr[k]:sptr[k + 1]],
+                    var_cols[vptr[k]:vptr[k + 1]], outputs[o0:o1], targets[o0:o1], blo, bhi, sl, sh)
+
+
+@_jit
+def _propagate_box(P, blo, bhi, agenda, max_steps, ratio, sl, sh, queue, queued, wold):
+    """HC4 of the fused contractors to a fixpoint on one box, in place (AC3).
+
+    Starting from the contractors ``agenda``, each one run puts back every
+    contractor reading a variable it narrowed by more than ``ratio`` of its width
+    (or made finite), until the agenda is empty or ``max_steps`` calls were made
+    (as :meth:`cuik.core.propagate.Propagator.run`, per box). Returns
+    ``(empty, steps)``.
+    """
+    var_cols, vptr, rptr, ridx = P[4], P[9], P[11], P[12]
+    K = vptr.shape[0] - 1
+    head, count = 0, 0
+    for a in range(agenda.shape[0]):
+        k = agenda[a]
+        if not queued[k]:
+            queue[count] = k
+            queued[k] = True
+            count += 1
+    steps = 0
+    empty = False
+    while count > 0 and steps < max_steps:
+        k = queue[head]
+        head = (head + 1) % K
+        count -= 1
+        queued[k] = False
+        v0, v1 = vptr[k], vptr[k + 1]
+        for j in range(v0, v1):
+            wold[j - v0] = bhi[var_cols[j]] - blo[var_cols[j]]
+        steps += 1
+        if _contractor_box(P, k, blo, bhi, sl, sh):
+            empty = True
+            break
+        for j in range(v0, v1):
+            col = var_cols[j]
+            ow = wold[j - v0]
+            nw = bhi[col] - blo[col]
+            if nw < ow * (1.0 - ratio) or (ow == INF and nw < INF):
+                for r in range(rptr[col], rptr[col + 1]):
+                    q = ridx[r]
+                    if not queued[q]:
+                        queue[(head + count) % K] = q
+                        queued[q] = True
+                        count += 1
+    for a in range(count):  # leave the flags clear for the next box
+        queued[queue[(head + a) % K]] = False
+    return empty, steps
+
+
+@_jit
+def _scratch(P, n):
+    """Work arrays for the fused routines: slot values, agenda, widths, a box."""
+    sptr, vptr = P[8], P[9]
+    K = vptr.shape[0] - 1
+    most_slots, most_vars = 1, 1
+    for k in range(K):
+        most_slots = max(most_slots, sptr[k + 1] - sptr[k])
+        most_vars = max(most_vars, vptr[k + 1] - vptr[k])
+    return (np.empty(most_slots), np.empty(most_slots), np.empty(max(K, 1), dtype=np.int64),
+            np.zeros(max(K, 1), dtype=np.bool_), np.empty(most_vars))
+
+
+@_jit
+def run_propagate(P, agenda, max_steps, ratio, lo, hi):
+    """:func:`_propagate_box` on every box of a batch ``(B, n)``, in place.
+
+    Returns
+    -------
+    steps : int
+        The contractor calls made, over the batch.
+    """
+    sl, sh, queue, queued, wold = _scratch(P, lo.shape[1])
+    steps = 0
+    for b in range(lo.shape[0]):
+        empty, s = _propagate_box(P, lo[b], hi[b], agenda, max_steps, ratio, sl, sh, queue, queued, wold)
+        steps += s
+    return steps
+
+
+@_jit
+def _shave_box(P, cols, slices, max_steps, ratio, blo, bhi, S, T):
+    """CID shaving of one box along ``cols``, in place (see :func:`run_shave`).
+
+    ``S`` is the propagation scratch (:func:`_scratch`), ``T`` four work boxes.
+    Returns ``(empty, steps)``.
+    """
+    n = blo.shape[0]
+    rptr, ridx = P[11], P[12]
+    sl, sh, queue, queued, wold = S
+    tlo, thi, hlo, hhi = T
+    steps = 0
+    for c in range(cols.shape[0]):
+        j = cols[c]
+        a, z = blo[j], bhi[j]
+        w = z - a
+        if not (w > 0.0 and w < INF):
+            continue
+        agenda = ridx[rptr[j]:rptr[j + 1]]
+        alive = False
+        for s in range(slices):
+            tlo[:] = blo
+            thi[:] = bhi
+            tlo[j] = a if s == 0 else a + (s / slices) * w
+            thi[j] = z if s == slices - 1 else a + ((s + 1) / slices) * w
+            empty, k = _propagate_box(P, tlo, thi, agenda, max_steps, ratio, sl, sh, queue, queued, wold)
+            steps += k
+            if empty or _is_empty(tlo, thi):
+                continue
+            if not alive:
+                hlo[:] = tlo
+                hhi[:] = thi
+                alive = True
+            else:
+                for i in range(n):
+                    hlo[i] = _min(hlo[i], tlo[i])
+                    hhi[i] = _max(hhi[i], thi[i])
+        if not alive:
+            blo[j] = INF
+            bhi[j] = -INF
+            return True, steps
+        for i in range(n):
+            blo[i] = _max(blo[i], hlo[i])
+            bhi[i] = _min(bhi[i], hhi[i])
+    return False, steps
+
+
+@_jit
+def _is_empty(lo, hi):
+    """True when some component is empty (``lo > hi``) or NaN."""
+    for i in range(lo.shape[0]):
+        if not (lo[i] <= hi[i]):
+            return True
+    return False
+
+
+@_jit
+def _work_boxes(n):
+    return np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+
+
+@_jit
+def run_shave(P, cols, slices, max_steps, ratio, lo, hi):
+    """CID shaving of every box of a batch ``(B, n)`` along the columns ``cols``, in place.
+
+    For each column ``j`` in turn (of finite, non-zero width), the box is cut into
+    ``slices`` equal slices along ``j`` (cut points ``a + (s/slices)(b - a)``, the ends
+    exact), each slice is propagated from the contractors reading ``j``, and the box
+    becomes the hull of what survives; no slice surviving proves the box empty.
+    Each column works on the box the previous ones left (as 3BCID's loop).
+
+    Returns
+    -------
+    steps : int
+        The contractor calls made, over the batch.
+    """
+    S = _scratch(P, lo.shape[1])
+    T = _work_boxes(lo.shape[1])
+    steps = 0
+    for b in range(lo.shape[0]):
+        empty, k = _shave_box(P, cols, slices, max_steps, ratio, lo[b], hi[b], S, T)
+        steps += k
+    return steps
+
+
+@_jit
+def _inverse(A, C):
+    """``C ← A⁻¹`` by Gauss-Jordan elimination with partial pivoting (a float
+    preconditioner, no rounding control needed); False when a pivot is zero or
+    the result is not finite."""
+    n = A.shape[0]
+    M = A.copy()
+    for i in range(n):
+        for j in range(n):
+            C[i, j] = 1.0 if i == j else 0.0
+    for col in range(n):
+        p = col
+        best = abs(M[col, col])
+        for r in range(col + 1, n):
+            if abs(M[r, col]) > best:
+                best = abs(M[r, col])
+                p = r
+        if not best > 0.0:
+            return False
+        if p != col:
+            for j in range(n):
+                M[col, j], M[p, j] = M[p, j], M[col, j]
+                C[col, j], C[p, j] = C[p, j], C[col, j]
+        d = M[col, col]
+        for j in range(n):
+            M[col, j] /= d
+            C[col, j] /= d
+        for r in range(n):
+            if r != col:
+                f = M[r, col]
+                if f != 0.0:
+                    for j in range(n):
+                        M[r, j] -= f * M[col, j]
+                        C[r, j] -= f * C[col, j]
+    for i in range(n):
+        for j in range(n):
+            if not (abs(C[i, j]) < INF):
+                return False
+    return True
+
+
+@_jit
+def _norm_inf(A):
+    """``max_i Σ_j |A_ij|``."""
+    best = 0.0
+    for i in range(A.shape[0]):
+        s = 0.0
+        for j in range(A.shape[1]):
+            s += abs(A[i, j])
+        best = max(best, s)
+    return best
+
+
+@_jit
+def _newton_work(J, F, n):
+    """Work arrays of :func:`_newton_box`."""
+    jcode, fcode = J[0], F[0]
+    js = J[3].shape[0] + jcode.shape[0] + 1
+    fs = F[3].shape[0] + fcode.shape[0] + 1
+    return (np.empty(js), np.empty(js), np.empty(fs), np.empty(fs), np.empty(n), np.empty(n), np.empty(n),
+            np.empty((n, n)), np.empty((n, n)), np.empty((n, n)), np.empty((n, n)),
+            np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n))
+
+
+@_jit
+def _newton_box(J, F, jrow, jcol, gauss_seidel, max_cond, blo_, bhi_, jl, jh, W):
+    """One interval Newton step on one box, in place (see :func:`run_newton`);
+    ``jl, jh`` ``(n, n)`` receive ``J(X)``. Returns True when the box is certified."""
+    n = blo_.shape[0]
+    jcode, jipar, jfpar, jvars, jouts = J
+    fcode, fipar, ffpar, fvars, fouts = F
+    jsl, jsh, fsl, fsh, m, fl, fh, Jm, C, alo, ahi, blo, bhi, ylo, yhi, klo, khi = W
+    for i in range(n):
+        for j in range(n):
+            jl[i, j] = 0.0
+            jh[i, j] = 0.0
+    for v in range(jvars.shape[0]):
+        jsl[v] = blo_[jvars[v]]
+        jsh[v] = bhi_[jvars[v]]
+    _forward_box(jcode, jipar, jfpar, jsl, jsh)
+    finite = True
+    for k in range(jouts.shape[0]):
+        a, z = jsl[jouts[k]], jsh[jouts[k]]
+        jl[jrow[k], jcol[k]] = a
+        jh[jrow[k], jcol[k]] = z
+        if not (abs(a) < INF and abs(z) < INF and a <= z):
+            finite = False
+    for i in range(n):
+        x0, x1 = blo_[i], bhi_[i]
+        if not (abs(x0) < INF and abs(x1) < INF and x0 <= x1):
+            finite = False
+    if not finite:
+        return False
+    for i in range(n):  # as interval.midpoint on a finite interval
+        m[i] = _min(_max(0.5 * blo_[i] + 0.5 * bhi_[i], blo_[i]), bhi_[i])
+    for v in range(fvars.shape[0]):
+        fsl[v] = m[fvars[v]]
+        fsh[v] = m[fvars[v]]
+    _forward_box(fcode, fipar, ffpar, fsl, fsh)
+    for i in range(n):
+        fl[i] = fsl[fouts[i]]
+        fh[i] = fsh[fouts[i]]
+        if not (abs(fl[i]) < INF and abs(fh[i]) < INF and fl[i] <= fh[i]):
+            return False
+    for i in range(n):
+        for j in range(n):
+            Jm[i, j] = 0.5 * (jl[i, j] + jh[i, j])
+    if not _inverse(Jm, C):
+        return False
+    if not (_norm_inf(Jm) * _norm_inf(C) < max_cond):
+        return False
+    for i in range(n):  # A = C·J(X), b = -C·F(m), rounded outward
+        sl_, sh_ = 0.0, 0.0
+        for k in range(n):
+            pl, ph = mul(C[i, k], C[i, k], fl[k], fh[k])
+            sl_, sh_ = add(sl_, sh_, pl, ph)
+        blo[i], bhi[i] = -sh_, -sl_
+        for j in range(n):
+            sl_, sh_ = 0.0, 0.0
+            for k in range(n):
+                if jl[k, j] != 0.0 or jh[k, j] != 0.0:
+                    pl, ph = mul(C[i, k], C[i, k], jl[k, j], jh[k, j])
+                    sl_, sh_ = add(sl_, sh_, pl, ph)
+            alo[i, j], ahi[i, j] = sl_, sh_
+    for i in range(n):
+        ylo[i], yhi[i] = sub(blo_[i], bhi_[i], m[i], m[i])
+    inside = True
+    if gauss_seidel:
+        for i in range(n):
+            sl_, sh_ = blo[i], bhi[i]
+            for j in range(n):
+                if j != i and (alo[i, j] != 0.0 or ahi[i, j] != 0.0):
+                    tl, th = mul(alo[i, j], ahi[i, j], ylo[j], yhi[j])
+                    sl_, sh_ = sub(sl_, sh_, tl, th)
+            dl, dh = alo[i, i], ahi[i, i]
+            regular = dl > 0.0 or dh < 0.0
+            ql, qh = div(sl_, sh_, dl, dh)
+            if not (regular and ylo[i] < ql and qh < yhi[i]):
+                inside = False
+            nl, nh, _, _ = bwd_mul(sl_, sh_, ylo[i], yhi[i], dl, dh)
+            ylo[i], yhi[i] = nl, nh
+        for i in range(n):
+            klo[i], khi[i] = add(ylo[i], yhi[i], m[i], m[i])
+    else:
+        for i in range(n):
+            sl_, sh_ = 0.0, 0.0
+            for j in range(n):
+                d = 1.0 if i == j else 0.0
+                rl, rh = sub(d, d, alo[i, j], ahi[i, j])
+                tl, th = mul(rl, rh, ylo[j], yhi[j])
+                sl_, sh_ = add(sl_, sh_, tl, th)
+            kl, kh = sub(m[i], m[i], -bhi[i], -blo[i])
+            klo[i], khi[i] = add(kl, kh, sl_, sh_)
+            if not (abs(klo[i]) < INF and abs(khi[i]) < INF):
+                return False
+        for i in range(n):
+            if not (blo_[i] < klo[i] and khi[i] < bhi_[i]):
+                inside = False
+    empty = False
+    for i in range(n):
+        nl, nh = _max(blo_[i], klo[i]), _min(bhi_[i], khi[i])
+        if not (nl <= nh):
+            empty = True
+        klo[i], khi[i] = nl, nh
+    for i in range(n):
+        blo_[i] = INF if empty else klo[i]
+        bhi_[i] = -INF if empty else khi[i]
+    return inside and not empty
+
+
+@_jit
+def run_newton(J, F, jrow, jcol, gauss_seidel, max_cond, lo, hi, jl, jh, certified):
+    """One interval Newton step on every box of a batch ``(B, n)``, in place.
+
+    ``J`` and ``F`` are the forward programs ``(code, ipar, fpar, var_cols, outputs)``
+    of the Jacobian's structurally non-zero entries (output ``k`` is the entry
+    ``(jrow[k], jcol[k])``) and of ``F``. Per box ``X`` with ``m = mid X``,
+    ``C ≈ mid(J(X))⁻¹`` (skipped when ``J(X)``, ``F(m)`` or ``X`` is not finite, or
+    ``‖mid J‖∞·‖C‖∞ ≥ max_cond``), ``A = C·J(X)``, ``b = -C·F(m)``, ``y = X - m``:
+
+    - Hansen-Sengupta (``gauss_seidel``): ``y_i ← y_i ∩ (b_i - Σ_{j≠i} A_ij y_j) / A_ii``
+      for ``i = 1 … n`` (relational division); certified when every quotient lies in the
+      interior of the old ``y_i`` and ``0 ∉ A_ii``;
+    - Krawczyk: ``K = m + b + (I - A)·y``; certified when ``K ⊂ int X``;
+
+    then ``X ← X ∩ (m + y)`` (resp. ``X ∩ K``), an empty result giving ``[+∞, -∞]``
+    everywhere — exactly :class:`cuik.core.newton.HansenSengupta` and
+    :class:`~cuik.core.newton.Krawczyk`, with every sum and product rounded outward
+    (:func:`add`, :func:`mul`, :func:`bwd_mul`). ``jl, jh`` ``(B, n, n)`` receive ``J(X)``
+    of every input box (zeros outside the structure), ``certified`` the proofs.
+    """
+    W = _newton_work(J, F, lo.shape[1])
+    for b in range(lo.shape[0]):
+        certified[b] = _newton_box(J, F, jrow, jcol, gauss_seidel, max_cond, lo[b], hi[b], jl[b], jh[b], W)
+
+
+# -- the whole depth-first branch-and-prune, compiled ---------------------------------------------
+#
+# ``iopts = (budget, slices, shave_rounds, newton_steps, has_newton, gauss_seidel, bisect, max_boxes)``
+# ``fopts = (ratio, shave_gain, epsilon, max_cond, split, wide, resolution_ulps)``
+
+@_jit
+def _contract_search_box(P, J, F, jrow, jcol, cols, iopts, fopts, blo, bhi, jl, jh, S, T, W, before):
+    """The solver's contraction of one box (as ``cuik.core.solver._Run._contract``), in place.
+
+    Propagation with the budget; CID rounds while one narrows some width by more
+    than the gain; interval Newton steps while a step halves some width (and the box
+    is certified or not yet at epsilon), the first one followed by a propagation.
+    Returns ``(empty, certified, has_jacobian, steps)``.
+    """
+    budget, slices, rounds, newton_steps = iopts[0], iopts[1], iopts[2], iopts[3]
+    ratio, gain, eps = fopts[0], fopts[1], fopts[2]
+    n = blo.shape[0]
+    sl, sh, queue, queued, wold = S
+    empty, steps = _propagate_box(P, blo, bhi, P[13], budget, ratio, sl, sh, queue, queued, wold)
+    if empty or _is_empty(blo, bhi):
+        return True, False, False, steps
+    if slices > 0:
+        for r in range(rounds):
+            for i in range(n):
+                before[i] = bhi[i] - blo[i]
+            empty, k = _shave_box(P, cols, slices, budget, ratio, blo, bhi, S, T)
+            steps += k
+            if empty or _is_empty(blo, bhi):
+                return True, False, False, steps
+            moved = False
+            for i in range(n):
+                if bhi[i] - blo[i] < (1.0 - gain) * before[i]:
+                    moved = True
+                    break
+            if not moved:
+                break
+    certified, has_jac = False, False
+    if iopts[4]:
+        for step in range(newton_steps):
+            for i in range(n):
+                before[i] = bhi[i] - blo[i]
+            cert = _newton_box(J, F, jrow, jcol, iopts[5] != 0, fopts[3], blo, bhi, jl, jh, W)
+            has_jac = True
+            if _is_empty(blo, bhi):
+                return True, False, has_jac, steps
+            certified = certified or cert
+            halved, at_eps = False, True
+            for i in range(n):
+                w = bhi[i] - blo[i]
+                if w < 0.5 * before[i]:
+                    halved = True
+                if not (w <= eps):
+                    at_eps = False
+            if not (halved and (cert or not at_eps)):
+                break
+            if step == 0:
+                empty, k = _propagate_box(P, blo, bhi, P[13], budget, ratio, sl, sh, queue, queued, wold)
+                steps += k
+                if empty or _is_empty(blo, bhi):
+                    return True, False, has_jac, steps
+    return False, certified, has_jac, steps
+
+
+@_jit
+def _ulp(x):
+    """The gap above ``|x|`` (0 where it is not finite), as ``np.spacing``."""
+    a = abs(x)
+    u = _up(a) - a
+    return u if u < INF else 0.0
+
+
+@_jit
+def _midpoint(a, b):
+    """As :func:`cuik.core.interval.midpoint` for one interval."""
+    if a == -INF and b == INF:
+        m = 0.0
+    elif a == -INF:
+        m = b - 1.0 - abs(b)
+    elif b == INF:
+        m = a + 1.0 + abs(a)
+    else:
+        m = 0.5 * a + 0.5 * b
+    return _min(_max(m, a), b)
+
+
+@_jit
+def _split_variable(lo, hi, res, jl, jh, has_jac, w0, free, wide_ratio, score, w):
+    """The variable to bisect, as :func:`cuik.core.bisection.bisect` picks it."""
+    n = lo.shape[0]
+    finite_w = True
+    for j in range(n):
+        w[j] = hi[j] - lo[j]
+        score[j] = w[j] if abs(w[j]) < INF else 1e300
+        if not (abs(w[j]) < INF):
+            finite_w = False
+    if has_jac and finite_w:
+        good = True
+        for j in range(n):
+            score[j] = 0.0
+        for i in range(n):
+            total = 0.0
+            for k in range(n):
+                total += max(abs(jl[i, k]), abs(jh[i, k])) * w[k]
+            for j in range(n):
+                r = max(abs(jl[i, j]), abs(jh[i, j])) * w[j] / total
+                if r == r:  # nansum
+                    score[j] += r
+        ssum = 0.0
+        for j in range(n):
+            if not (abs(score[j]) < INF):
+                good = False
+            ssum += score[j]
+        if good and ssum > 0:
+            for j in range(n):
+                if not (w[j] > 0):
+                    score[j] = -1.0
+        else:  # back to the widths
+            for j in range(n):
+                score[j] = w[j] if abs(w[j]) < INF else 1e300
+    widest = 0.0
+    for j in range(n):
+        d = w0[j] if (abs(w0[j]) < INF and w0[j] > 0) else 1.0
+        r = w[j] / d
+        if abs(r) < INF:
+            widest = max(widest, r)
+    if widest > wide_ratio:
+        for j in range(n):
+            d = w0[j] if (abs(w0[j]) < INF and w0[j] > 0) else 1.0
+            r = w[j] / d
+            score[j] = r if abs(r) < INF else 1e300
+    for j in range(n):
+        if not (w[j] > res[j]):
+            score[j] = -INF
+    for j in range(free.shape[0]):
+        score[free[j]] = -INF
+    best = 0
+    for j in range(1, n):
+        if score[j] > score[best]:
+            best = j
+    return best
+
+
+@_jit
+def run_search(P, J, F, jrow, jcol, cols, free, w0, iopts, fopts, stack_lo, stack_hi, count, sol_cap, stack_cap):
+    """Depth-first branch-and-prune from the ``count`` boxes on a stack, compiled.
+
+    Per box (the newest first): :func:`_contract_search_box`; an empty box is
+    dropped; a box certified, or at resolution (every column of ``cols`` at most
+    ``max(ε, resolution_ulps·ulp)`` wide), or any box without bisection, is a
+    solution; the others are split along :func:`_split_variable` at ``split`` of
+    the width, both halves pushed (the left one on top). Stops after
+    ``iopts[7]`` boxes, when ``sol_cap`` solutions are held or the stack holds
+    ``stack_cap`` boxes, or when the stack is empty. The input stack is not
+    changed (an interrupted call loses nothing).
+
+    Returns
+    -------
+    stack_lo, stack_hi, count
+        The boxes left (new arrays), and how many.
+    sol_lo, sol_hi, sol_cert, nsol
+        The solution boxes found, their certification, and how many.
+    stats : int array (4,)
+        Boxes processed, bisections, boxes proved empty, contractor calls.
+    """
+    n = stack_lo.shape[1]
+    cap = max(stack_cap, count + 2)
+    slo = np.empty((cap, n))
+    shi = np.empty((cap, n))
+    slo[:count] = stack_lo[:count]
+    shi[:count] = stack_hi[:count]
+    out_lo = np.empty((sol_cap, n))
+    out_hi = np.empty((sol_cap, n))
+    out_cert = np.zeros(sol_cap, dtype=np.bool_)
+    nsol = 0
+    stats = np.zeros(4, dtype=np.int64)
+    S = _scratch(P, n)
+    T = _work_boxes(n)
+    W = _newton_work(J, F, n)
+    jl = np.zeros((n, n))
+    jh = np.zeros((n, n))
+    before = np.empty(n)
+    res = np.empty(n)
+    score = np.empty(n)
+    w = np.empty(n)
+    blo = np.empty(n)
+    bhi = np.empty(n)
+    eps, split, wide, ulps = fopts[2], fopts[4], fopts[5], fopts[6]
+    while count > 0 and stats[0] < iopts[7] and nsol < sol_cap and count + 2 <= cap:
+        count -= 1
+        blo[:] = slo[count]
+        bhi[:] = shi[count]
+        stats[0] += 1
+        empty, cert, has_jac, k = _contract_search_box(P, J, F, jrow, jcol, cols, iopts, fopts, blo, bhi,
+                                                       jl, jh, S, T, W, before)
+        stats[3] += k
+        if empty or _is_empty(blo, bhi):
+            stats[2] += 1
+            continue
+        for j in range(n):
+            res[j] = max(eps, ulps * max(_ulp(blo[j]), _ulp(bhi[j])))
+        small = True
+        for c in range(cols.shape[0]):
+            j = cols[c]
+            if not (bhi[j] - blo[j] <= res[j]):
+                small = False
+                break
+        if small or cert or not iopts[6]:
+            out_lo[nsol] = blo
+            out_hi[nsol] = bhi
+            out_cert[nsol] = cert
+            nsol += 1
+            continue
+        v = _split_variable(blo, bhi, res, jl, jh, has_jac, w0, free, wide, score, w)
+        a, b = blo[v], bhi[v]
+        cut = a + split * (b - a)
+        if not (abs(cut) < INF):
+            cut = _midpoint(a, b)
+        cut = _min(_max(cut, a), b)
+        slo[count] = blo          # the right half
+        shi[count] = bhi
+        slo[count, v] = cut
+        slo[count + 1] = blo      # the left half, on top
+        shi[count + 1] = bhi
+        shi[count + 1, v] = cut
+        count += 2
+        stats[1] += 1
+    return slo, shi, count, out_lo, out_hi, out_cert, nsol, stats

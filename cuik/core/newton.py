@@ -12,7 +12,11 @@ import numpy as np
 import sympy as sp
 
 from . import interval as iv
+from . import kernel
 from .tape import Tape
+
+#: boxes whose midpoint Jacobian is worse conditioned than this get no Newton step
+MAX_CONDITION = 1e14
 
 
 def _point_times_interval(C, xlo, xhi):
@@ -69,24 +73,44 @@ class Krawczyk:
         The variables, in box order.
     """
 
+    #: the compiled step's operator (:func:`cuik.core.kernel.newton`)
+    GAUSS_SEIDEL = False
+
     def __init__(self, exprs: Sequence[sp.Expr], symbols: Sequence[sp.Symbol]):
         n = len(symbols)
         if len(exprs) != n:
             raise ValueError(f"Krawczyk needs a square system, got {len(exprs)} equations in {n} unknowns")
         self.n = n
         self.f_tape = Tape(list(exprs), symbols)
-        jac = [sp.diff(e, s) for e in exprs for s in symbols]
-        self.j_tape = Tape(jac, symbols)
+        # only the structurally non-zero entries: an equation is differentiated by the
+        # unknowns it reads (n·k derivatives for k unknowns an equation, not n²)
+        index = {s: j for j, s in enumerate(symbols)}
+        entries = []
+        for i, e in enumerate(exprs):
+            for s in sorted(e.free_symbols & index.keys(), key=index.get):
+                d = sp.diff(e, s)
+                if d != 0:
+                    entries.append((i, index[s], d))
+        self.rows = np.array([i for i, _, _ in entries], dtype=np.int64)
+        self.cols = np.array([j for _, j, _ in entries], dtype=np.int64)
+        self.j_tape = Tape([d for _, _, d in entries] or [sp.Integer(0)], symbols)
 
     def jacobian(self, lo, hi):
-        """The interval Jacobian ``J(X)`` as two arrays ``(B, n, n)``."""
-        L, H = self.j_tape.forward(lo, hi)
+        """The interval Jacobian ``J(X)`` as two arrays ``(B, n, n)`` (exact zeros
+        outside the structure)."""
         B, n = lo.shape[0], self.n
-        jl = np.empty((B, n * n))
-        jh = np.empty((B, n * n))
-        for k, o in enumerate(self.j_tape.outputs):
-            jl[:, k], jh[:, k] = L[o], H[o]
-        return jl.reshape(B, n, n), jh.reshape(B, n, n)
+        jl = np.zeros((B, n, n))
+        jh = np.zeros((B, n, n))
+        if len(self.rows):
+            L, H = self.j_tape.forward(lo, hi)
+            for k, o in enumerate(self.j_tape.outputs):
+                jl[:, self.rows[k], self.cols[k]], jh[:, self.rows[k], self.cols[k]] = L[o], H[o]
+        return jl, jh
+
+    def _programs(self):
+        """The compiled programs of ``J`` and ``F`` (None on the numpy path)."""
+        j, f = kernel.program(self.j_tape), kernel.program(self.f_tape)
+        return None if j is None or f is None else (j, f)
 
     def values(self, lo, hi):
         """The interval values ``F(X)`` as two arrays ``(B, n)``."""
@@ -116,7 +140,7 @@ class Krawczyk:
         Jm = 0.5 * (jl[idx] + jh[idx])
         with np.errstate(all="ignore"):
             conds = np.linalg.cond(Jm)
-        ok = np.isfinite(conds) & (conds < 1e14)
+        ok = np.isfinite(conds) & (conds < MAX_CONDITION)
         idx = idx[ok]
         if len(idx) == 0:
             return None
@@ -136,6 +160,10 @@ class Krawczyk:
             ``J(X)`` on the input boxes, for the bisection heuristic.
         """
         B, n = lo.shape
+        progs = self._programs()
+        if progs is not None:
+            return kernel.newton(progs[0], self.rows, self.cols, progs[1], self.GAUSS_SEIDEL,
+                                 MAX_CONDITION, lo, hi)
         p = self._prepare(lo, hi)
         certified = np.zeros(B, dtype=bool)
         if p is None:
@@ -176,6 +204,8 @@ class HansenSengupta(Krawczyk):
     holds exactly one zero (Hansen & Sengupta 1981; Neumaier 1990, Thm 5.1.8).
     Usually tighter than :class:`Krawczyk`, at the same cost.
     """
+
+    GAUSS_SEIDEL = True
 
     def _step(self, X_lo, X_hi, C, mm, fl, fh, jl, jh):
         """One Gauss-Seidel sweep over ``y = X - m``; ``contract`` as :meth:`Krawczyk.contract`."""

@@ -16,6 +16,7 @@ from typing import Iterable
 import numpy as np
 import sympy as sp
 
+from . import kernel
 from .hc4 import Contradiction, HC4Contractor
 from .store import ConstraintStore, Contractor
 from .tape import enclose_number
@@ -47,6 +48,7 @@ class Propagator:
         self.ratio = ratio
         self.max_steps = max_steps
         self.steps = 0  # contractor calls, over the propagator's life
+        self._fused = None  # (backend, nvars) -> the compiled fused program or None, built on first use
         for c in contractors:
             self.add(c)
 
@@ -84,9 +86,18 @@ class Propagator:
         """Register a contractor; return its index (for an agenda)."""
         k = len(self.contractors)
         self.contractors.append(contractor)
+        self._fused = None
         for v in np.asarray(contractor.variables).tolist():
             self.readers.setdefault(v, []).append(k)
         return k
+
+    def fused(self, nvars: int):
+        """The compiled :class:`~cuik.core.kernel.FusedProgram` of the contractors, or
+        None (numpy path, or a contractor without a program)."""
+        key = (kernel.backend(), nvars)
+        if self._fused is None or self._fused[0] != key:
+            self._fused = (key, kernel.fused(self.contractors, nvars))
+        return self._fused[1]
 
     def run(self, lo: np.ndarray, hi: np.ndarray, agenda: Iterable[int] | None = None,
             max_steps: int | None = None):
@@ -107,10 +118,18 @@ class Propagator:
         -------
         lo, hi : arrays (B, n)
             Empty boxes have ``lo > hi`` in some component; they are left as they are.
+
+        On the compiled path (every contractor an HC4 one with a program, see
+        :func:`cuik.core.kernel.fused`) the agenda runs box by box in one call.
         """
+        limit = max_steps or self.max_steps or 50 * max(len(self.contractors), 1) + 1000
+        fp = self.fused(lo.shape[1])
+        if fp is not None:
+            lo, hi, steps = kernel.propagate(fp, lo, hi, agenda, limit, self.ratio)
+            self.steps += steps
+            return lo, hi
         queue = deque(range(len(self.contractors)) if agenda is None else agenda)
         queued = set(queue)
-        limit = max_steps or self.max_steps or 50 * max(len(self.contractors), 1) + 1000
         steps = 0
         alive = ~np.any(lo > hi, axis=1)
         while queue and steps < limit:
