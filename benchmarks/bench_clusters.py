@@ -5,8 +5,9 @@
 Prints, for the unit circle ``x² + y² = 1`` on [-2, 2]² at ε = 0.0005 and 0.001, the
 solution boxes, the clusters, the time of the whole solve and of the grouping alone
 (sort-and-sweep, :func:`cuik.core.clusters.group_boxes`); then the whole command
-``cuik solve ellipse --timeout 3`` (default epsilon: a curve covered by millions of
-boxes, so the limit must stop it), wall time included start-up and output.
+``cuik solve ellipse --timeout 3`` (default epsilon, held to epsilon with ``[solve]
+manifold = false``: a curve covered by millions of boxes, so the limit must stop it),
+wall time included start-up and output.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ def circle(epsilon: float) -> None:
     store.add_variable("y", -2, 2)
     store.add_equation("x^2 + y^2 = 1")
     t0 = time.perf_counter()
-    result = Solver(store, epsilon=epsilon).solve()
+    result = Solver(store, epsilon=epsilon, manifold=False).solve()   # ε-boxes, not certified manifold boxes
     solve_s = time.perf_counter() - t0
     boxes = [m for c in result.solutions for m in c.members]
     t0 = time.perf_counter()
@@ -43,6 +44,8 @@ equations = ["x^2 + 4*y^2 = 1"]
 [variables]
 x = [-2, 2]
 y = [-2, 2]
+[solve]
+manifold = false
 '''
 
 

@@ -14,7 +14,9 @@ written here, in the same run; ibexsolve's own figures, measured on these machin
     python benchmarks/bench_engine.py kin1 cyclo      # the systems whose name contains one of these
     python benchmarks/bench_engine.py --timeout 60    # per run (default 120 s)
 
-Per-box cost: seconds / boxes, printed in microseconds.
+Per-box cost: seconds / boxes, printed in microseconds. Each row is the fastest of
+``--repeat`` runs (default 3), on both sides; cuik's model is compiled before its
+timings, as IBEX's function is built before its own.
 """
 
 from __future__ import annotations
@@ -41,21 +43,43 @@ SYSTEMS = [  # (model file, known count, ibexsolve reference key or figures)
 #: name -> SolverOptions changes; each line adds one part
 STRATEGIES = {
     "HC4+Newton": dict(shave_slices=0),
-    "+CID 3x1 (0.1.0 default)": dict(shave_slices=3, shave_rounds=1, propagation_budget=3),
-    "+CID 16x2 (default)": dict(),
-    "+CID 16x2 +X-Taylor LP": dict(lp=True),
+    "+3BCID 10x2": dict(shave_slices=10, shave_method="3bcid"),
+    "+ACID 10": dict(shave_slices=10, shave_method="acid"),
+    "+CID 16x2": dict(shave_slices=16, shave_method="cid"),
+    "default": dict(),
+    "default +X-Taylor LP": dict(lp=True),
 }
 
 
-def run_cuik(model, options, timeout):
-    t = time.perf_counter()
-    r = Solver(model.store, timeout=timeout, **options).solve()
-    seconds = time.perf_counter() - t
-    return (len(r.solutions), sum(c.certified for c in r.solutions), r.stats["boxes_processed"], seconds,
+def run_cuik(base, options, timeout, repeat):
+    """The best of ``repeat`` solves (the store compiled once before, outside the timing,
+    as the IBEX function is built outside its timing)."""
+    best = None
+    for _ in range(repeat):
+        solver = base.with_options(timeout=timeout, **options)
+        t = time.perf_counter()
+        r = solver.solve()
+        seconds = time.perf_counter() - t
+        best = seconds if best is None else min(best, seconds)
+        if r.status.value != "solved":
+            break
+    return (len(r.solutions), sum(c.certified for c in r.solutions), r.stats["boxes_processed"], best,
             r.status.value)
 
 
-def run_codac(path, eps, timeout):
+def run_codac(path, eps, timeout, repeat=1):
+    """The best of ``repeat`` runs of :func:`run_codac_once`."""
+    best = None
+    for _ in range(repeat):
+        out = run_codac_once(path, eps, timeout)
+        if best is None or out[2] < best[2]:
+            best = out
+        if out[3] != "solved":
+            break
+    return best
+
+
+def run_codac_once(path, eps, timeout):
     """IBEX HC4 + Newton to a fixpoint, depth-first, largest-first bisection (ratio 0.45).
 
     Runs in a process of its own (see :func:`in_own_process`): importing codac
@@ -63,8 +87,15 @@ def run_codac(path, eps, timeout):
     falsify every cuik figure measured after it."""
     import codac
     store = load_model(path).store
+    import re
     body = "; ".join(str(e.expr).replace("**", "^") for e in store.equations)
-    f = codac.Function(*store.names, f"({body})")
+    if len(store.names) < 20:
+        f = codac.Function(*store.names, f"({body})")
+    else:  # codac takes at most 20 arguments: one vector argument instead
+        index = {name: k for k, name in enumerate(store.names)}
+        body = re.sub(r"\b[A-Za-z_][A-Za-z_0-9]*\b", lambda m: f"v[{index[m.group()]}]" if m.group() in index
+                      else m.group(), body)
+        f = codac.Function(f"v[{len(store.names)}]", f"({body})")
     ctc = codac.CtcFixPoint(codac.CtcCompo([codac.CtcFwdBwd(f), codac.CtcNewton(f)]), 0.1)
     lo, hi = store.initial_box()
     t = time.perf_counter()
@@ -117,6 +148,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("pick", nargs="*", help="run only the systems whose name contains one of these")
     ap.add_argument("--timeout", type=float, default=120.0, help="seconds per run (default 120)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per row, the fastest kept (default 3)")
     args = ap.parse_args()
     import importlib.util
 
@@ -137,12 +169,14 @@ def main():
         except Exception as exc:  # a .bch file before the Minibex reader: say so, go on
             print(f"{name:12} {known:>5} | cannot read: {exc}")
             continue
+        base = Solver(model.store)
+        base.with_options(shave_slices=0, max_boxes=1).solve()  # compiles the tapes (and, the first time, numba's kernel) outside the timings
         for label, options in STRATEGIES.items():
-            n, cert, boxes, sec, status = run_cuik(model, options, args.timeout)
+            n, cert, boxes, sec, status = run_cuik(base, options, args.timeout, args.repeat)
             print(f"{name:12} {known:>5} | {'cuik ' + label:26} {n:>8} {cert:>5} {boxes:>7} {sec:>8.3f} "
                   f"{1e6 * sec / max(boxes, 1):>7.0f}  {status}", flush=True)
         if have_codac:
-            n, boxes, sec, status = in_own_process(run_codac, path, 1e-8, args.timeout)
+            n, boxes, sec, status = in_own_process(run_codac, path, 1e-8, args.timeout, args.repeat)
             print(f"{name:12} {known:>5} | {'ibex HC4+Newton (DFS)':26} {n if n is not None else '-':>8} "
                   f"{'-':>5} {boxes:>7} {sec:>8.3f} {1e6 * sec / max(boxes, 1):>7.0f}  {status}", flush=True)
         r = reference(ref)

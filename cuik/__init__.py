@@ -35,6 +35,8 @@ _API = {
     "ConstraintStore": "cuik.core.store",
     "Solver": "cuik.core.solver",
     "SolverOptions": "cuik.core.solver",
+    "DistributedSolver": "cuik.core.distributed",
+    "DistributedOptions": "cuik.core.distributed",
     "solve": "cuik.core.solver",
     "SolveResult": "cuik.core.result",
     "Cluster": "cuik.core.result",

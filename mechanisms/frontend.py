@@ -1,9 +1,9 @@
 """The mechanisms front end's registration: the ``linkage`` and ``urdf`` model kinds
-(entry point ``cuik.frontends: mechanisms``)."""
+(entry point ``cuik.frontends: mechanisms``), and the command ``cuik trace``."""
 
 from __future__ import annotations
 
-from cuik.app.registry import ModelKind, Registry
+from cuik.app.registry import Command, ModelKind, Registry
 
 
 def _load_linkage(path, data):
@@ -20,7 +20,23 @@ def _load_urdf(path, data):
     return load(path, data)
 
 
+def _configure_trace(parser):
+    """:func:`mechanisms.trace_cli.configure`, imported when ``cuik trace`` is parsed."""
+    from .trace_cli import configure
+
+    configure(parser)
+
+
+def _run_trace(args):
+    """:func:`mechanisms.trace_cli.run`."""
+    from .trace_cli import run
+
+    return run(args)
+
+
 def register(registry: Registry) -> None:
-    """Add the ``linkage`` and ``urdf`` kinds, both solvable."""
+    """Add the ``linkage`` and ``urdf`` kinds, both solvable, and the command ``cuik trace``."""
     registry.add_kind(ModelKind("linkage", _load_linkage))
     registry.add_kind(ModelKind("urdf", _load_urdf))
+    registry.add_command(Command("trace", "follow the curve of configurations of a one-dof mechanism",
+                                 _configure_trace, _run_trace))

@@ -108,12 +108,33 @@ class Mechanism:
         return out
 
     # -- reporting -------------------------------------------------------------
+    def cell(self, name: str, lo: float, hi: float) -> str | None:
+        """How the result tables show the interval ``[lo, hi]`` of the unknown ``name``: an
+        angle by its midpoint wrapped to ``(-π, π]`` (None for the others: as they are).
+
+        Examples
+        --------
+        >>> from cuik.core.store import ConstraintStore
+        >>> from cuik.kinematics import KinematicGraph
+        >>> Mechanism("empty", KinematicGraph("ground"), ConstraintStore()).cell("A", 0.0, 1.0) is None
+        True
+        """
+        from cuik.app.report import interval_text
+
+        joint = next((j for j in self.joints if j.name == name), None)
+        if joint is None or joint.kind != "angle":
+            return None
+        mid = lo / 2 + hi / 2
+        return interval_text(lo, hi, mid=wrap_angle(mid) if np.isfinite(mid) else mid)
+
     def describe(self, result) -> list[str]:
         """Text lines: every solution as joint values by joint name.
 
         An angle is shown as the midpoint of its interval wrapped to ``(-π, π]``,
         with the half-width of the interval (both computed without overflow).
         """
+        from cuik.app.report import plural
+
         lines = []
         if not self.joints:
             return ["no unknowns: every joint is fixed"]
@@ -125,7 +146,7 @@ class Mechanism:
             for j, m, h in zip(self.joints, mid, half):
                 v = wrap_angle(m) if j.kind == "angle" and np.isfinite(m) else m
                 parts.append(f"{j.name} = {v:.9g} ± {h:.2g}")
-            lines.append(f"solution {k} ({cluster.boxes} boxes, {flag}): " + ", ".join(parts))
+            lines.append(f"solution {k} ({plural(cluster.boxes, 'box')}, {flag}): " + ", ".join(parts))
         if not result.solutions:
             lines.append("no solution")
         return lines

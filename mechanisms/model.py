@@ -3,8 +3,8 @@
 Both readers (:mod:`mechanisms.linkage`, :mod:`mechanisms.urdf`) build a
 mechanism and hand it to :func:`to_model`, which wraps it into a
 :class:`cuik.app.models.Model`: the mechanism's constraint store, the file's
-``[solve]`` options, solutions described by joint name
-(:meth:`~mechanisms.mechanism.Mechanism.describe`) and drawn
+``[solve]`` options, angles shown in ``(-π, π]``
+(:meth:`~mechanisms.mechanism.Mechanism.cell`) and solutions drawn
 (:func:`mechanisms.plot.plot`). This module imports both
 :mod:`mechanisms.mechanism` and :mod:`mechanisms.plot`; neither imports it.
 """
@@ -37,8 +37,10 @@ def to_model(mech: Mechanism, kind: str, path: str | Path, data: dict[str, Any])
     Returns
     -------
     Model
-        With ``describe`` and ``plot`` in joint terms, and the mechanism in
-        ``extra["mechanism"]``.
+        With ``plot`` in joint terms, angles shown in ``(-π, π]`` in the tables
+        (``cell``), and the mechanism in ``extra["mechanism"]``; the tables name the
+        unknowns by their joints already, so there is no ``describe`` (it printed
+        every solution a second time).
 
     Examples
     --------
@@ -46,8 +48,8 @@ def to_model(mech: Mechanism, kind: str, path: str | Path, data: dict[str, Any])
     >>> from cuik.kinematics import KinematicGraph
     >>> mech = Mechanism("empty", KinematicGraph("ground"), ConstraintStore(name="empty"))
     >>> model = to_model(mech, "linkage", "empty.toml", {})
-    >>> model.kind, model.path.name, model.describe(None)
-    ('linkage', 'empty.toml', ['no unknowns: every joint is fixed'])
+    >>> model.kind, model.path.name, model.describe, model.cell("A", 0.0, 1.0)
+    ('linkage', 'empty.toml', None, None)
     """
     path = Path(path)
 
@@ -57,4 +59,4 @@ def to_model(mech: Mechanism, kind: str, path: str | Path, data: dict[str, Any])
 
     return Model(name=mech.name, kind=kind, path=path, store=mech.store,
                  solve_options=solve_options(data, file=path),
-                 describe=mech.describe, plot=draw, extra={"mechanism": mech})
+                 cell=mech.cell, plot=draw, extra={"mechanism": mech})

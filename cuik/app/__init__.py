@@ -11,7 +11,10 @@ their model kinds and commands in :mod:`cuik.app.registry`::
     equations_model the built-in ``equations`` kind
     minibex         IBEX's Minibex files (``.bch``), the subset cuik reads
     report          text tables of results
+    fixed           the fixed variables of a model, put back into its results
     jsonio          the JSON documents
+    deadline        --timeout while a model is read and compiled (an alarm)
+    advice          the warning before a solve that would not end
     exit_codes      the exit status table
     progress        the progress line
     plotting        matplotlib, picture paths, the drawing of solution boxes

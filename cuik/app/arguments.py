@@ -14,11 +14,59 @@ from cuik.core.errors import CuikInputError
 MAX_SHAVE = 64
 
 
+class UsageError(CuikInputError):
+    """A command line without a command: the message, and the usage line that lists the commands."""
+
+    def __init__(self, message: str, usage: str):
+        super().__init__(message)
+        self.usage = usage
+
+
 class ArgumentParser(argparse.ArgumentParser):
-    """argparse, but a bad flag is one line on stderr and exit 2."""
+    """argparse, but a bad flag is one line on stderr and exit 2.
+
+    The message names the subcommand (``solve: unrecognized arguments: --x``), once:
+    the command line prints it after ``cuik: ``. A missing command is a
+    :class:`UsageError`, whose usage line lists the commands.
+    """
 
     def error(self, message):
-        raise CuikInputError(f"{self.prog}: {message}")
+        where = self.prog.removeprefix("cuik").strip()
+        if not where and self._subparsers is not None and "required" in message:
+            commands = [a for a in self._subparsers._group_actions if isinstance(a, argparse._SubParsersAction)]
+            names = ",".join(commands[0].choices) if commands else "COMMAND"
+            raise UsageError("a command is required (cuik --help describes them)",
+                             f"usage: {self.prog} [-h] [--version] {{{names}}} ...")
+        raise CuikInputError(f"{where}: {message}" if where else message)
+
+
+class VersionAction(argparse.Action):
+    """``--version``: print ``cuik VERSION`` and exit (the version looked up only then)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest, nargs=0, default=default, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"cuik {version()}")
+        parser.exit()
+
+
+def version() -> str:
+    """The installed distribution's version, else the package's ``__version__``.
+
+    Examples
+    --------
+    >>> version()[0].isdigit()
+    True
+    """
+    import sys
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    try:
+        return installed("cuik")
+    except PackageNotFoundError:  # the package is imported already: this module is in it
+        return getattr(sys.modules.get("cuik"), "__version__", "unknown")
 
 
 def positive_float(text: str) -> float:
@@ -68,3 +116,11 @@ def add_solving_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-boxes", type=positive_int, help="stop after processing this many boxes")
     p.add_argument("--timeout", type=positive_float, help="stop after this many seconds")
     p.add_argument("--shave", type=shave_slices, metavar="K", help="CID shaving with K slices per variable (0: off)")
+
+
+def add_worker_flags(p: argparse.ArgumentParser) -> None:
+    """``--workers N`` and ``--scheduler ADDRESS``: the solve on a Dask cluster (``docs/distributed.md``)."""
+    p.add_argument("--workers", type=positive_int, metavar="N",
+                   help="solve on a local Dask cluster of N worker processes (needs cuik[distributed])")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="solve on the workers of a running Dask scheduler (tcp://host:8786)")

@@ -15,7 +15,7 @@ from typing import Sequence
 
 from cuik.core.errors import CuikInputError
 
-from .arguments import ArgumentParser, add_solving_flags
+from .arguments import ArgumentParser, UsageError, VersionAction, add_solving_flags, add_worker_flags
 from .exit_codes import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_LIMIT, EXIT_OK, exit_code
 
 
@@ -24,6 +24,7 @@ def build_parser() -> ArgumentParser:
     from .registry import registry
 
     parser = ArgumentParser(prog="cuik", description="Interval branch-and-prune for kinematic loop equations.")
+    parser.add_argument("--version", action=VersionAction, help="print the version and exit")
     sub = parser.add_subparsers(dest="command", parser_class=ArgumentParser, metavar="COMMAND")
     sub.required = True
 
@@ -31,6 +32,7 @@ def build_parser() -> ArgumentParser:
     p.add_argument("model", help="the model file (TOML, or Minibex .bch)")
     add_solving_flags(p)
     p.add_argument("--plot", metavar="FILE", help="draw the solutions (.png or .svg), where the model kind can")
+    add_worker_flags(p)
 
     p = sub.add_parser("compare", help="the model without and with bisection, side by side")
     p.add_argument("model", help="the model file (TOML, or Minibex .bch)")
@@ -88,26 +90,76 @@ def _run(solver):
 def cmd_solve(args) -> int:
     from cuik.core.solver import Solver
 
+    from .fixed import with_fixed
     from .jsonio import result_to_json
-    from .loading import load_model
     from .plotting import check_image_path
     from .report import solve_table
+    from .workers import distributed_solver, wants_workers
 
-    model = load_model(args.model, solvable=True)
+    model, read = _load_within(args)
     if args.plot:  # before the work, not after
-        if model.plot is None:
+        if model.plot is None and read:
             raise CuikInputError(f"a model of kind {model.kind!r} cannot be drawn", file=args.model, field="--plot")
         _as_flag(check_image_path, args.plot)
-    result = _run(Solver(model.store, solver_options(args, model)))
+    solver = Solver(model.store, solver_options(args, model))
+    if wants_workers(args):  # on a Dask cluster (docs/distributed.md); Dask is not imported otherwise
+        solver = distributed_solver(solver, args)
+    result = _solve_within(args, model, solver, read)
     if args.json:
-        print(json.dumps(result_to_json(result, model.name)))
+        print(json.dumps(result_to_json(with_fixed(result, model.fixed), model.name)))
     else:
         print(solve_table(model, result))
-    if args.plot:
+    if args.plot and model.plot is not None:
         _as_flag(model.plot, result, args.plot)
         if not args.json:
             print(f"plot written to {args.plot}")
     return exit_code(result.status)
+
+
+def _timeout(args, model) -> float | None:
+    """The command's timeout: the flag's, else the model's ``[solve]`` one (None: none)."""
+    return args.timeout if args.timeout is not None else model.solve_options.get("timeout")
+
+
+def _load_within(args):
+    """``(model, read)``: the model, read under the ``--timeout`` flag (:mod:`~cuik.app.deadline`).
+
+    When the time is up before the model is read, ``read`` is false and ``model`` is
+    what the file declares (:func:`~cuik.app.loading.declared_model`): its unknowns,
+    for the report of a run that solved nothing.
+    """
+    from .deadline import Deadline, alarm
+    from .loading import declared_model, load_model
+
+    at = None if args.timeout is None else args.started + args.timeout
+    try:
+        with alarm(at):
+            return load_model(args.model, solvable=True), True
+    except Deadline:
+        print(f"cuik: note: {args.model}: the timeout came while the model was read: nothing solved",
+              file=sys.stderr)
+        return declared_model(args.model), False
+
+
+def _solve_within(args, model, solver, read: bool = True):
+    """Run ``solver`` (after a one-line warning when it would not end, see
+    :mod:`~cuik.app.advice`), stopped by an alarm a little after the timeout if
+    compiling the model or a stage without a clock outlasts it: then the result
+    says so (the limit status, the initial box unfinished)."""
+    from .advice import size_warning
+    from .deadline import Deadline, alarm, hard_limit, stopped_result
+
+    timeout = _timeout(args, model)
+    if not read or (timeout is not None and remaining(timeout, args) <= 0):
+        return stopped_result(model.store, solver.options, time.perf_counter() - args.started)
+    try:
+        with alarm(None if timeout is None else args.started + hard_limit(timeout)):
+            warning = size_warning(model.store, solver.options)
+            if warning:
+                print(f"cuik: warning: {warning}", file=sys.stderr)
+            return _run(solver)
+    except Deadline:
+        return stopped_result(model.store, solver.options, time.perf_counter() - args.started)
 
 
 def _as_flag(function, *args):
@@ -121,19 +173,20 @@ def _as_flag(function, *args):
 def cmd_compare(args) -> int:
     from cuik.core.solver import Solver
 
+    from .fixed import with_fixed
     from .jsonio import result_to_json
-    from .loading import load_model
     from .report import compare_table
 
-    model = load_model(args.model, solvable=True)
+    model, read = _load_within(args)
     solver = Solver(model.store, solver_options(args, model))
-    total = args.timeout if args.timeout is not None else model.solve_options.get("timeout")
+    total = _timeout(args, model)
     runs = []
     for bisect in (False, True):  # compiled once; one timeout over both runs
         timeout = None if total is None else remaining(total, args)
-        runs.append(_run(solver.with_options(bisect=bisect, timeout=timeout)))
+        runs.append(_solve_within(args, model, solver.with_options(bisect=bisect, timeout=timeout), read))
     if args.json:
-        print(json.dumps({"model": model.name, "runs": [result_to_json(r, model.name) for r in runs]}))
+        print(json.dumps({"model": model.name,
+                          "runs": [result_to_json(with_fixed(r, model.fixed), model.name) for r in runs]}))
     else:
         print(compare_table(model, runs))
     return exit_code(runs[1].status)
@@ -141,15 +194,18 @@ def cmd_compare(args) -> int:
 
 def cmd_equations(args) -> int:
     from .loading import load_model
-    from .report import equations_listing
+    from .report import equations_listing, expr_text
 
     model = load_model(args.model)
     store = model.store
     if args.json:
+        unknowns = [{"name": v.name, "range": [v.lo, v.hi]} for v in store.variables]
+        for position, name, value in sorted(model.fixed):  # constants, in their declared places
+            unknowns.insert(position, {"name": name, "range": [value, value], "fixed": True})
         print(json.dumps({
             "model": model.name,
-            "unknowns": [{"name": v.name, "range": [v.lo, v.hi]} for v in store.variables],
-            "equations": [{"name": e.name, "expr": str(e.expr), "relation": e.relation, "primary": e.primary,
+            "unknowns": unknowns,
+            "equations": [{"name": e.name, "expr": expr_text(e.expr), "relation": e.relation, "primary": e.primary,
                            "source": e.source} for e in store.equations],
         }))
     else:
@@ -162,6 +218,7 @@ BUILT_IN = {"solve": cmd_solve, "compare": cmd_compare, "equations": cmd_equatio
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
+    args = None
     try:
         started = time.perf_counter()
         args = build_parser().parse_args(argv)
@@ -171,8 +228,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         from .registry import registry
 
         return registry().commands[args.command].run(args)
+    except UsageError as exc:  # bare "cuik": the usage line on stdout (as git has it), one line on stderr
+        print(exc.usage)
+        print(f"cuik: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except CuikInputError as exc:
         print(f"cuik: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except RecursionError:  # the last resort: the parser bounds the nesting of expressions itself
+        where = getattr(args, "model", None)
+        print(f"cuik: {where + ': ' if where else ''}nested too deeply to be read (Python's recursion limit)",
+              file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:  # outside a solve (a solve reports its unfinished boxes itself)
         print("cuik: interrupted", file=sys.stderr)

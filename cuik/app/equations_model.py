@@ -26,12 +26,56 @@ def load(path: Path, data: dict) -> Model:
     Each entry of ``equations`` is an equation (``"lhs = rhs"``, or a bare
     expression meaning ``= 0``) or an inequality (``"lhs <= rhs"``, ``"lhs >= rhs"``).
 
+    A variable given a fixed value (a plain number, or a range ``[v, v]``) is a
+    constant, not an unknown: its value is put into the equations before they are
+    compiled (:func:`fixed_value`), and the model's ``fixed`` lists it so that the
+    output still shows it (:mod:`cuik.app.fixed`). A model whose every variable is
+    fixed keeps them as unknowns of zero width: the solver then checks the point.
+
     Raises
     ------
     ModelError
         For an unknown field, a missing or empty table, a bad range, or an
         equation that does not parse (the message names ``equations[k]``).
     """
+    file = str(path)
+    name, store, symbols, fixed = _unknowns(path, data)
+    equations = data.get("equations")
+    if not isinstance(equations, list) or not equations:
+        raise ModelError("missing or empty list of equations", file=file, field="equations")
+    for k, text in enumerate(equations):
+        where = f"equations[{k}]"
+        try:
+            expr, relation = parse_constraint(text, symbols)
+        except ExpressionError as exc:
+            raise ModelError(exc.message, file=file, field=where) from None
+        check_finite(expr, text, file=file, field=where)
+        constant = not expr.free_symbols
+        if constant and expr == 0 and relation == "=":
+            continue  # an identity such as "1 = 1", or "c = 2" with c fixed at 2
+        # a constraint on no unknown only prunes (it holds everywhere or nowhere): never primary
+        store.add_equation(expr, name=where, source=str(text), relation=relation, primary=not constant)
+
+    def draw(result, file):
+        from .plotting import plot_boxes
+
+        plot_boxes(store, result, file, title=name)
+
+    return Model(name=name, kind="equations", path=path, store=store,
+                 solve_options=solve_options(data, file=path), plot=draw, fixed=fixed)
+
+
+def declared(path: Path, data: dict) -> Model:
+    """The model with its unknowns and fixed variables but no equation (none is parsed):
+    what a run stopped while the equations were read reports (:mod:`cuik.app.deadline`)."""
+    name, store, _, fixed = _unknowns(path, data)
+    return Model(name=name, kind="equations", path=path, store=store, fixed=fixed)
+
+
+def _unknowns(path: Path, data: dict):
+    """``(name, store, symbols, fixed)``: the store with the unknowns, the value of every
+    variable's name for the parser (a symbol, or a fixed variable's constant), and the
+    fixed variables as ``(position, name, value)``."""
     file = str(path)
     check_fields(data, FIELDS, file=path)
     name = data.get("name", path.stem)
@@ -40,34 +84,35 @@ def load(path: Path, data: dict) -> Model:
     variables = data.get("variables")
     if not isinstance(variables, dict) or not variables:
         raise ModelError("missing or empty [variables] table", file=file, field="variables")
-    equations = data.get("equations")
-    if not isinstance(equations, list) or not equations:
-        raise ModelError("missing or empty list of equations", file=file, field="equations")
     store = ConstraintStore(name=name)
+    ranges = {}
     for var, rng in variables.items():
         if var in ("pi",) or not var.isidentifier():
             raise ModelError(f"{var!r} cannot name a variable", file=file, field=f"variables.{var}")
-        lo, hi = interval(rng, file=path, field=f"variables.{var}")
-        store.add_variable(var, lo, hi)
-    symbols = {v.name: v.symbol for v in store.variables}
-    for k, text in enumerate(equations):
-        where = f"equations[{k}]"
-        try:
-            expr, relation = parse_constraint(text, symbols)
-        except ExpressionError as exc:
-            raise ModelError(exc.message, file=file, field=where) from None
-        check_finite(expr, text, file=file, field=where)
-        if not expr.free_symbols and expr == 0 and relation == "=":
-            continue  # an identity such as "1 = 1"
-        store.add_equation(expr, name=where, source=str(text), relation=relation)
+        ranges[var] = interval(rng, file=path, field=f"variables.{var}")
+    all_fixed = all(lo == hi for lo, hi in ranges.values())
+    fixed, symbols = [], {}
+    for position, (var, (lo, hi)) in enumerate(ranges.items()):
+        if lo == hi and not all_fixed:  # a constant: substituted, not an unknown
+            fixed.append((position, var, lo))
+            symbols[var] = fixed_value(lo)
+        else:
+            symbols[var] = store.add_variable(var, lo, hi)
+    return name, store, symbols, fixed
 
-    def draw(result, file):
-        from .plotting import plot_boxes
 
-        plot_boxes(store, result, file, title=name)
+def fixed_value(value: float) -> sp.Expr:
+    """The constant a fixed variable stands for: an integer exactly, another number as
+    the decimal it prints as (``0.1`` is 1/10, as a decimal in an equation is).
 
-    return Model(name=name, kind="equations", path=path, store=store,
-                 solve_options=solve_options(data, file=path), plot=draw)
+    Examples
+    --------
+    >>> fixed_value(2.0), fixed_value(0.1), fixed_value(-1.5e-300) == sp.Rational(-15, 10**301)
+    (2, 1/10, True)
+    """
+    if value.is_integer():
+        return sp.Integer(int(value))
+    return sp.Rational(repr(value))
 
 
 def check_finite(expr, text, *, file: str, field: str) -> None:
@@ -80,11 +125,17 @@ def check_finite(expr, text, *, file: str, field: str) -> None:
     ...
     cuik.core.errors.ModelError: m.toml: equations[0]: the equation '1/0' has an infinite or undefined constant
     """
-    if expr.has(sp.zoo, sp.oo, -sp.oo, sp.nan) or expr.atoms(sp.AccumBounds):
+    atoms, bounds = set(), False
+    for node in sp.preorder_traversal(expr):  # one walk: an equation may have 50,000 terms
+        if node.is_Atom:
+            atoms.add(node)
+        elif isinstance(node, sp.AccumBounds):
+            bounds = True
+    if bounds or atoms & {sp.zoo, sp.oo, -sp.oo, sp.nan}:
         raise ModelError(f"the equation {text!r} has an infinite or undefined constant", file=file, field=field)
-    if expr.has(sp.I):
+    if sp.I in atoms:
         raise ModelError(f"the equation {text!r} has a complex constant (such as sqrt(-1))", file=file, field=field)
-    for n in expr.atoms(sp.Number):
+    for n in (a for a in atoms if a.is_Number):
         try:
             ok = math.isfinite(float(n))
         except (OverflowError, TypeError):

@@ -37,6 +37,24 @@ def cluster_to_json(cluster: Cluster) -> dict:
             "certified": cluster.certified}
 
 
+def manifold_to_json(result: SolveResult) -> dict:
+    """The fields of a run with fewer equations than unknowns (``docs/cli.md``; empty lists otherwise).
+
+    ``manifold``: the boxes proved to be crossed by the solution set, each with its
+    parameters (for every value of them in the box, exactly one value of the other
+    unknowns in the box is a solution) and the index of its cluster in ``solutions``;
+    ``boundary`` and ``unknown``: the boxes narrower than epsilon that could not be
+    proved, on the border of the initial box or not.
+    """
+    names = list(result.variables)
+    return {
+        "manifold": [{"box": box_to_lists(b.lo, b.hi), "parameters": [names[j] for j in b.parameters],
+                      "cluster": b.cluster} for b in getattr(result, "manifold", [])],
+        "boundary": [{"box": box_to_lists(lo, hi), "cluster": k} for lo, hi, k in getattr(result, "boundary", [])],
+        "unknown": [{"box": box_to_lists(lo, hi), "cluster": k} for lo, hi, k in getattr(result, "unknown", [])],
+    }
+
+
 def result_to_json(result: SolveResult, model_name: str) -> dict:
     """The ``cuik solve --json`` document."""
     return {
@@ -48,5 +66,6 @@ def result_to_json(result: SolveResult, model_name: str) -> dict:
         "variables": list(result.variables),
         "solutions": [cluster_to_json(c) for c in result.solutions],
         "unfinished": [box_to_lists(lo, hi) for lo, hi in result.unfinished],
+        **manifold_to_json(result),
         "stats": dict(result.stats),
     }

@@ -38,3 +38,25 @@ def load_model(path: str | Path, *, solvable: bool = False) -> Model:
         raise ModelError(f"kind {short(kind)} is not one of {', '.join(allowed)}{hint}",
                          file=str(path), field="kind")
     return reg.kinds[kind].load(path, data)
+
+
+def declared_model(path: str | Path) -> Model:
+    """What a model file says of itself without compiling it: its name and kind and, for
+    an ``equations`` model, its unknowns with their ranges and its fixed variables (an
+    empty store for the other kinds, or a file that does not read): what a command
+    that a limit stopped while it read the model reports (:mod:`cuik.app.deadline`)."""
+    from cuik.core.store import ConstraintStore
+
+    path = Path(path)
+    kind = "minibex" if path.suffix.lower() == ".bch" else "?"
+    try:
+        if kind != "minibex":
+            data = read_toml(path)
+            kind = data.get("kind") if isinstance(data.get("kind"), str) else kind
+            if kind == "equations":
+                from .equations_model import declared
+
+                return declared(path, data)
+    except ModelError:
+        pass
+    return Model(name=path.stem, kind=kind, path=path, store=ConstraintStore(name=path.stem))

@@ -53,8 +53,8 @@ MINIBEX_FUNCTIONS = {
     **FUNCTIONS,
     "ln": sp.log,
     "sqr": lambda u: u ** 2,
-    "sinh": lambda u: (sp.exp(u) - sp.exp(-u)) / 2,
-    "cosh": lambda u: (sp.exp(u) + sp.exp(-u)) / 2,
+    "sinh": sp.sinh,  # compiled as (exp(u) -/+ exp(-u))/2 by the tape, u computed once
+    "cosh": sp.cosh,
     "tanh": lambda u: 1 - 2 / (sp.exp(2 * u) + 1),
 }
 

@@ -25,6 +25,11 @@ class Model:
     ``describe(result) -> list[str]`` optionally renders solutions in the front
     end's own terms (joint values by joint name); ``plot(result, file)``
     optionally draws them. ``solve_options`` holds the file's ``[solve]`` table.
+    ``cell(name, lo, hi) -> str | None`` optionally says how the tables show the
+    interval of the unknown ``name`` (a mechanism: an angle in ``(-π, π]``; None: as it is).
+    ``fixed`` lists the declared variables that are constants, not unknowns of the
+    store, as ``(position, name, value)``: ``position`` is their place among all the
+    declared variables, where the output shows them (:mod:`cuik.app.fixed`).
     """
 
     name: str
@@ -35,6 +40,8 @@ class Model:
     describe: Callable[..., list[str]] | None = None
     plot: Callable[..., None] | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    fixed: list[tuple[int, str, float]] = field(default_factory=list)
+    cell: Callable[[str, float, float], str | None] | None = None
 
 
 #: the largest model file read (a model is kilobytes; this stops ``cuik solve /dev/zero``)
@@ -133,11 +140,12 @@ def vector(value: Any, size: int, *, file: Path, field: str) -> list[float]:
 
 def solve_options(data: dict, *, file: Path) -> dict[str, Any]:
     """The optional ``[solve]`` table: ``epsilon``, ``bisect``, ``max_boxes``, ``timeout``,
-    ``shave`` (CID slices per variable, 0 = off)."""
+    ``shave`` (CID slices per variable, 0 = off), ``manifold`` (certified manifold boxes
+    with fewer equations than unknowns; default true)."""
     table = data.get("solve", {})
     if not isinstance(table, dict):
         raise ModelError("[solve] must be a table", file=str(file), field="solve")
-    check_fields(table, {"epsilon", "bisect", "max_boxes", "timeout", "shave"}, file=file, where="solve")
+    check_fields(table, {"epsilon", "bisect", "max_boxes", "timeout", "shave", "manifold"}, file=file, where="solve")
     out: dict[str, Any] = {}
     if "epsilon" in table:
         eps = number(table["epsilon"], file=file, field="solve.epsilon")
@@ -148,6 +156,10 @@ def solve_options(data: dict, *, file: Path) -> dict[str, Any]:
         if not isinstance(table["bisect"], bool):
             raise ModelError("expected true or false", file=str(file), field="solve.bisect")
         out["bisect"] = table["bisect"]
+    if "manifold" in table:
+        if not isinstance(table["manifold"], bool):
+            raise ModelError("expected true or false", file=str(file), field="solve.manifold")
+        out["manifold"] = table["manifold"]
     if "max_boxes" in table:
         n = table["max_boxes"]
         if isinstance(n, bool) or not isinstance(n, int) or n <= 0:

@@ -1,16 +1,69 @@
-"""Plain-text tables of solver results, for the command line."""
+"""Plain-text tables of solver results, for the command line.
+
+Counts agree with their nouns (``1 box``, ``2 boxes``: :func:`plural`); an interval is
+its midpoint to 10 digits and its radius to 2 (:func:`interval_text`).
+"""
 
 from __future__ import annotations
 
+import math
+
 from cuik.core.result import SolveResult
 
+from .fixed import with_fixed
 from .jsonio import STOPPED_BY, status_field
 
+#: a radius below this is float dust (an enclosure of 0 in subnormals: ``± 5.9e-321``), shown as 0
+TINY_RADIUS = 1e-300
 
-def _interval(lo: float, hi: float) -> str:
+
+def plural(count: int, noun: str, nouns: str | None = None) -> str:
+    """``count`` and the noun that agrees with it (``nouns``, default ``noun + "s"``, or
+    ``"es"`` after ``s``, ``x``, ``ch``, ``sh``, and ``"ies"`` for a final consonant + ``y``).
+
+    Examples
+    --------
+    >>> plural(1, "box"), plural(2, "box"), plural(0, "cycle"), plural(3, "inequality")
+    ('1 box', '2 boxes', '0 cycles', '3 inequalities')
+    >>> plural(2, "solution cluster"), plural(1, "equation"), plural(2, "child", "children")
+    ('2 solution clusters', '1 equation', '2 children')
+    """
+    if count == 1:
+        return f"{count} {noun}"
+    if nouns is None:
+        if noun.endswith(("s", "x", "ch", "sh")):
+            nouns = noun + "es"
+        elif noun.endswith("y") and noun[-2:-1] not in ("a", "e", "i", "o", "u"):
+            nouns = noun[:-1] + "ies"
+        else:
+            nouns = noun + "s"
+    return f"{count} {nouns}"
+
+
+def interval_text(lo: float, hi: float, *, mid: float | None = None) -> str:
+    """``[lo, hi]`` as ``mid ± radius`` (``mid`` to 10 digits, the radius to 2), or the
+    value alone for a point; ``mid`` may be given (an angle shown in another turn).
+
+    A radius below :data:`TINY_RADIUS` shows as ``± 0``, and a midpoint a million
+    million times smaller than the radius as ``0``: those digits are rounding, not
+    information (the JSON output keeps the exact bounds).
+
+    Examples
+    --------
+    >>> interval_text(1.0, 1.0), interval_text(1.0, 2.0), interval_text(-5.9e-321, 5.9e-321)
+    ('1', '1.5 ± 0.5', '0 ± 0')
+    >>> interval_text(-3.141592653589793, 3.141592653589794)
+    '0 ± 3.1'
+    """
     if lo == hi:
         return f"{lo:.10g}"
-    mid, rad = 0.5 * lo + 0.5 * hi, 0.5 * hi - 0.5 * lo  # no overflow near the largest floats
+    rad = 0.5 * hi - 0.5 * lo  # no overflow near the largest floats
+    if mid is None:
+        mid = 0.5 * lo + 0.5 * hi
+    if math.isfinite(rad) and abs(mid) < 1e-12 * rad:
+        mid = 0.0
+    if rad < TINY_RADIUS:
+        return f"{mid:.10g} ± 0"
     return f"{mid:.10g} ± {rad:.2g}"
 
 
@@ -31,35 +84,63 @@ def _status(result: SolveResult) -> str:
 def _summary(result: SolveResult) -> str:
     s = result.stats
     cert = sum(c.certified for c in result.solutions)
-    return (f"{len(result.solutions)} solution cluster(s), {cert} certified, "
+    return (f"{plural(len(result.solutions), 'solution cluster')}, {cert} certified, "
             f"{len(result.unfinished)} unfinished; status {_status(result)}; "
-            f"{s['boxes_processed']} boxes processed, {s['bisections']} bisections, "
+            f"{plural(s['boxes_processed'], 'box')} processed, {plural(s['bisections'], 'bisection')}, "
             f"{s['seconds']:.3g} s")
 
 
+def _manifold_line(result: SolveResult) -> str:
+    """What a run with fewer equations than unknowns proved: its certified manifold boxes."""
+    return (f"{plural(len(result.manifold), 'certified manifold box')} (each crossed by the solution set: "
+            f"for every value of its parameters, exactly one solution), "
+            f"{len(result.boundary)} boundary and {plural(len(result.unknown), 'unknown box')} at epsilon")
+
+
+def _cell(model, name: str, lo: float, hi: float) -> str:
+    """Component ``name`` of a box, as the model's front end shows it (``Model.cell``) or plainly."""
+    cell = getattr(model, "cell", None)
+    text = cell(name, lo, hi) if cell is not None else None
+    return interval_text(lo, hi) if text is None else text
+
+
+def _unknowns(model, result: SolveResult) -> str:
+    """``2 unknowns``, and the fixed variables the table also shows (``1 unknown, c fixed``)."""
+    fixed = getattr(model, "fixed", [])
+    text = plural(len(result.variables), "unknown")
+    if fixed:
+        text += ", " + ", ".join(name for _, name, _ in fixed) + " fixed"
+    return text
+
+
 def solve_table(model, result: SolveResult) -> str:
-    """One row per solution cluster: its boxes, certification, and every variable."""
-    out = [f"model {model.name} ({model.kind}), {len(result.variables)} unknowns, "
+    """One row per solution cluster: its boxes, certification, and every variable
+    (the model's fixed variables included, in their declared places)."""
+    out = [f"model {model.name} ({model.kind}), {_unknowns(model, result)}, "
            f"bisection {'on' if result.bisect else 'off'}, epsilon {result.epsilon:g}"]
+    result = with_fixed(result, getattr(model, "fixed", []))
     if result.solutions:
         header = ["#", "boxes", "certified"] + list(result.variables)
         rows = [[str(k + 1), str(c.boxes), "yes" if c.certified else "no"]
-                + [_interval(a, b) for a, b in zip(c.lo, c.hi)]
+                + [_cell(model, v, a, b) for v, a, b in zip(result.variables, c.lo, c.hi)]
                 for k, c in enumerate(result.solutions)]
         out.append(_table(header, rows))
     else:
         out.append("no solution" + ("" if result.unfinished else ": every box was discarded"))
     if model.describe is not None and result.solutions:
         out += model.describe(result)
+    if getattr(result, "manifold", None) or getattr(result, "boundary", None) or getattr(result, "unknown", None):
+        out.append(_manifold_line(result))
     if result.unfinished:
-        out.append(f"{len(result.unfinished)} box(es) left unfinished by a limit; "
-                   "a solution may lie in them (see --json)")
+        out.append(f"{plural(len(result.unfinished), 'box')} left unfinished by a limit; "
+                   f"a solution may lie in {'it' if len(result.unfinished) == 1 else 'them'} (see --json)")
     out.append(_summary(result))
     return "\n".join(out)
 
 
 def compare_table(model, runs: list[SolveResult]) -> str:
-    """The runs without and with bisection, side by side."""
+    """The runs without and with bisection, side by side (fixed variables included)."""
+    runs = [with_fixed(r, getattr(model, "fixed", [])) for r in runs]
     header = ["run", "clusters", "certified", "unfinished", "boxes", "bisections", "seconds"]
     rows = []
     for r in runs:
@@ -77,10 +158,35 @@ def compare_table(model, runs: list[SolveResult]) -> str:
             columns.append(c)
     vrows = []
     for j, name in enumerate(runs[0].variables):
-        vrows.append([name] + [_interval(c.lo[j], c.hi[j]) for c in columns])
+        vrows.append([name] + [_cell(model, name, c.lo[j], c.hi[j]) for c in columns])
     if columns:
         out.append(_table(vheader, vrows))
     return "\n".join(out)
+
+
+#: an expression of more nodes than this is printed with its terms in their stored order:
+#: sympy's sorted printing builds a monomial over every function in the sum for each term
+#: (50,000 terms: tens of gigabytes)
+SORTED_PRINT_MAX_NODES = 2000
+
+
+def expr_text(expr) -> str:
+    """``str(expr)``, or for a large expression its text with the terms unsorted (quick).
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x")
+    >>> expr_text(x**2 - 2)
+    'x**2 - 2'
+    """
+    import sympy as sp
+
+    from cuik.core.tape import tree_size
+
+    if tree_size([expr], SORTED_PRINT_MAX_NODES) <= SORTED_PRINT_MAX_NODES:
+        return str(expr)
+    return sp.sstr(expr, order="none")
 
 
 def _short_numbers(expr):
@@ -88,23 +194,31 @@ def _short_numbers(expr):
     the exact binary value of each constant: 0.7 is 0.69999999999999995559…)."""
     import sympy as sp
 
-    return expr.xreplace({f: sp.Float(float(f), 15) for f in expr.atoms(sp.Float)})
+    floats = expr.atoms(sp.Float)
+    return expr.xreplace({f: sp.Float(float(f), 15) for f in floats}) if floats else expr
 
 
 def equations_listing(model) -> str:
-    """The unknowns with their ranges, then every equation ``expr = 0`` and inequality ``expr <= 0``."""
+    """The unknowns with their ranges (and the fixed variables with their values), then every
+    equation ``expr = 0`` and inequality ``expr <= 0``."""
     store = model.store
     inequalities = len(store.inequalities())
-    count = f"{len(store.equations) - inequalities} equations ({len(store.primary_equations())} primary)"
+    count = (f"{plural(len(store.equations) - inequalities, 'equation')} "
+             f"({len(store.primary_equations())} primary)")
     if inequalities:
-        count += f", {inequalities} inequalit{'y' if inequalities == 1 else 'ies'}"
-    out = [f"model {model.name} ({model.kind}): {len(store.variables)} unknowns, {count}", "", "unknowns:"]
+        count += f", {plural(inequalities, 'inequality')}"
+    out = [f"model {model.name} ({model.kind}): {plural(len(store.variables), 'unknown')}, {count}", "", "unknowns:"]
     for v in store.variables:
         out.append(f"  {v.name} in [{v.lo:.10g}, {v.hi:.10g}]")
+    fixed = getattr(model, "fixed", [])
+    if fixed:
+        out += ["", "fixed (constants, put into the equations):"]
+        out += [f"  {name} = {int(value) if value.is_integer() and abs(value) < 1e16 else value!r}"
+                for _, name, value in fixed]
     out += ["", "equations (expr = 0)" + (" and inequalities (expr <= 0):" if inequalities else ":")]
     for e in store.equations:
         tag = "" if e.primary or e.is_inequality else "  [pruning only]"
-        out.append(f"  {e.name}: {_short_numbers(e.expr)} {e.relation} 0{tag}")
+        out.append(f"  {e.name}: {expr_text(_short_numbers(e.expr))} {e.relation} 0{tag}")
     if store.contractors:
-        out += ["", f"plus {len(store.contractors)} dedicated contractor(s)"]
+        out += ["", f"plus {plural(len(store.contractors), 'dedicated contractor')}"]
     return "\n".join(out)

@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
 import warnings
 
 import numpy as np
@@ -483,18 +484,61 @@ def newton(j_prog: Program, rows, cols, f_prog: Program, gauss_seidel: bool, max
 
 
 def search(fp: FusedProgram, newton_programs, rows, cols, columns, free, w0, iopts, fopts,
-           stack_lo, stack_hi, count: int, sol_cap: int = 4096, stack_cap: int = 4096):
+           stack_lo, stack_hi, count: int, acid, sol_cap: int = 4096, stack_cap: int = 4096):
     """The compiled depth-first branch-and-prune (:func:`cuik.core.kernel_ops.run_search`).
 
     ``newton_programs`` is ``(J, F)``, the Jacobian's and ``F``'s programs (the
-    Jacobian entry ``k`` at ``(rows[k], cols[k])``). The stack arrays are not changed.
+    Jacobian entry ``k`` at ``(rows[k], cols[k])``). The stack arrays are not changed;
+    ``acid`` (float array (4,)), the adaptive shaving's state, is updated in place.
     """
     from . import kernel_ops as ko
 
+    _announce_compile()
     j_prog, f_prog = newton_programs
     J = (j_prog.code, j_prog.ipar, j_prog.fpar, j_prog.var_cols, j_prog.outputs)
     F = (f_prog.code, f_prog.ipar, f_prog.fpar, f_prog.var_cols, f_prog.outputs)
-    return ko.run_search(fp.arrays, J, F, rows, cols, np.asarray(columns, dtype=np.int64),
-                         np.asarray(free, dtype=np.int64), _as_input(w0), iopts, fopts,
-                         _as_input(stack_lo), _as_input(stack_hi), int(count), int(sol_cap),
-                         int(count) + int(stack_cap))
+    out = ko.run_search(fp.arrays, J, F, rows, cols, np.asarray(columns, dtype=np.int64),
+                        np.asarray(free, dtype=np.int64), _as_input(w0), iopts, fopts,
+                        _as_input(stack_lo), _as_input(stack_hi), int(count), int(sol_cap),
+                        int(count) + int(stack_cap), acid)
+    _compiled_once()
+    return out
+
+
+def _warm_marker() -> str | None:
+    """A file beside numba's cache that says the search kernel of this source is compiled."""
+    import hashlib
+
+    from . import kernel_ops as ko
+
+    try:
+        with open(ko.__file__, "rb") as f:
+            digest = hashlib.sha1(f.read()).hexdigest()[:12]
+    except OSError:
+        return None
+    folder = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(os.path.dirname(ko.__file__), "__pycache__")
+    return os.path.join(folder, f"cuik-search-{digest}.compiled")
+
+
+def _announce_compile():
+    """On a terminal, say once that the first solve compiles the kernel (numba takes
+    about a minute, once per installation: the result is cached on disk)."""
+    if _state.get("announced"):
+        return
+    _state["announced"] = True
+    marker = _warm_marker()
+    if marker and not os.path.exists(marker) and getattr(sys.stderr, "isatty", lambda: False)():
+        print("cuik: compiling the interval kernel for this machine, once (about a minute; cached on disk)",
+              file=sys.stderr, flush=True)
+
+
+def _compiled_once():
+    if _state.get("marked"):
+        return
+    _state["marked"] = True
+    marker = _warm_marker()
+    try:
+        if marker and not os.path.exists(marker):
+            open(marker, "w").close()
+    except OSError:
+        pass

@@ -702,13 +702,16 @@ def bwd_tan(zlo, zhi, xlo, xhi):
 # ``fpar[i] = (lo, hi)`` of ``const`` and ``(c, c)`` of ``scale``.
 
 @_jit
-def _forward_box(code, ipar, fpar, sl, sh):
-    """Evaluate every instruction on one box (slot values ``sl``, ``sh``, in place).
+def _forward_box(code, ipar, fpar, sl, sh, c0, c1):
+    """Evaluate the instructions ``c0 … c1-1`` on one box (slot values
+    ``sl``, ``sh``, in place). A row range, not a slice, so that the fused program's
+    contractors run through the same compiled function as a single program (numba
+    compiles a function again for each layout of its array arguments).
 
     Returns True where a partial operation (``sqrt log div pow``) has an empty result.
     """
     empty = False
-    for i in range(code.shape[0]):
+    for i in range(c0, c1):
         op, o, x, y = code[i, 0], code[i, 1], code[i, 2], code[i, 3]
         if op == CONST:
             rl, rh = fpar[i, 0], fpar[i, 1]
@@ -750,16 +753,17 @@ def _forward_box(code, ipar, fpar, sl, sh):
 
 
 @_jit
-def _backward_box(code, ipar, fpar, is_const, sl, sh, stop):
+def _backward_box(code, ipar, fpar, is_const, sl, sh, stop, c0, c1, s0):
     """Project every instruction, in reverse, onto its arguments (one box, in place).
 
     As :meth:`cuik.core.tape.Tape.backward`: a binary operation leaves a constant
     argument alone, and ``x op x`` intersects both projections. Returns True where
     some slot became empty; with ``stop``, at once (the slots are then left half
-    projected: HC4 empties the box whatever they hold).
+    projected: HC4 empties the box whatever they hold). The instructions ``c0 … c1-1``
+    only, whose slot ``s`` is constant when ``is_const[s0 + s]``.
     """
     empty = False
-    for i in range(code.shape[0] - 1, -1, -1):
+    for i in range(c1 - 1, c0 - 1, -1):
         if empty and stop:
             break
         op, o, x, y = code[i, 0], code[i, 1], code[i, 2], code[i, 3]
@@ -775,12 +779,12 @@ def _backward_box(code, ipar, fpar, is_const, sl, sh, stop):
                 nxl, nxh, nyl, nyh = bwd_mul(zl, zh, sl[x], sh[x], sl[y], sh[y])
             else:  # DIV
                 nxl, nxh, nyl, nyh = bwd_div(zl, zh, sl[x], sh[x], sl[y], sh[y])
-            if not is_const[x]:
+            if not is_const[s0 + x]:
                 sl[x] = nxl
                 sh[x] = nxh
                 if nxl > nxh:
                     empty = True
-            if not is_const[y]:
+            if not is_const[s0 + y]:
                 if x == y:
                     sl[y] = _max(sl[y], nyl)
                     sh[y] = _min(sh[y], nyh)
@@ -856,7 +860,7 @@ def run_forward(code, ipar, fpar, var_cols, full_index, nslots, lo, hi):
         for j in range(u):
             sl[j] = lo[b, var_cols[j]]
             sh[j] = hi[b, var_cols[j]]
-        empty[b] = _forward_box(code, ipar, fpar, sl, sh)
+        empty[b] = _forward_box(code, ipar, fpar, sl, sh, 0, code.shape[0])
         for s in range(c):
             L[full_index[s], b] = sl[s]
             H[full_index[s], b] = sh[s]
@@ -882,7 +886,7 @@ def run_backward(code, ipar, fpar, is_const, full_index, L, H):
         for s in range(c):
             sl[s] = L[full_index[s], b]
             sh[s] = H[full_index[s], b]
-        empty[b] = _backward_box(code, ipar, fpar, is_const, sl, sh, False)
+        empty[b] = _backward_box(code, ipar, fpar, is_const, sl, sh, False, 0, code.shape[0], 0)
         for s in range(c):
             L[full_index[s], b] = sl[s]
             H[full_index[s], b] = sh[s]
@@ -914,7 +918,7 @@ def run_contract(code, ipar, fpar, is_const, var_cols, outputs, targets, lo, hi)
         for j in range(u):
             sl[j] = lo[b, var_cols[j]]
             sh[j] = hi[b, var_cols[j]]
-        e = _forward_box(code, ipar, fpar, sl, sh)
+        e = _forward_box(code, ipar, fpar, sl, sh, 0, code.shape[0])
         for k in range(outputs.shape[0]):
             r = outputs[k]
             rl, rh = _max(sl[r], targets[k, 0]), _min(sh[r], targets[k, 1])
@@ -925,7 +929,7 @@ def run_contract(code, ipar, fpar, is_const, var_cols, outputs, targets, lo, hi)
             else:
                 sl[r], sh[r] = rl, rh
         if not e:  # an empty box gets [+inf, -inf] whatever the projections give
-            e = _backward_box(code, ipar, fpar, is_const, sl, sh, True)
+            e = _backward_box(code, ipar, fpar, is_const, sl, sh, True, 0, code.shape[0], 0)
         for j in range(u):
             col = var_cols[j]
             if e:
@@ -950,19 +954,22 @@ def run_contract(code, ipar, fpar, is_const, var_cols, outputs, targets, lo, hi)
 # is what :class:`cuik.core.kernel.FusedProgram` passes as ``P``.
 
 @_jit
-def _hc4_box(code, ipar, fpar, is_const, var_cols, outputs, targets, blo, bhi, sl, sh):
+def _hc4_box(code, ipar, fpar, is_const, var_cols, outputs, targets, blo, bhi, sl, sh,
+             c0, c1, s0, v0, v1, o0, o1):
     """HC4 of one program on one box ``blo, bhi`` (rows of a batch), in place.
 
     As one row of :func:`run_contract`: forward, each root in its target, backward,
     ``x ← x ∩ [x]_tape``; an empty box gets ``[+∞, -∞]`` on the variables read.
+    The program is the rows ``c0:c1`` of ``code`` (compact slots from ``s0`` in
+    ``is_const``), its variables ``var_cols[v0:v1]``, its outputs ``o0:o1``.
     Returns True when the box was proved empty.
     """
-    u = var_cols.shape[0]
+    u = v1 - v0
     for j in range(u):
-        sl[j] = blo[var_cols[j]]
-        sh[j] = bhi[var_cols[j]]
-    e = _forward_box(code, ipar, fpar, sl, sh)
-    for k in range(outputs.shape[0]):
+        sl[j] = blo[var_cols[v0 + j]]
+        sh[j] = bhi[var_cols[v0 + j]]
+    e = _forward_box(code, ipar, fpar, sl, sh, c0, c1)
+    for k in range(o0, o1):
         r = outputs[k]
         rl, rh = _max(sl[r], targets[k, 0]), _min(sh[r], targets[k, 1])
         if rl > rh:
@@ -972,9 +979,9 @@ def _hc4_box(code, ipar, fpar, is_const, var_cols, outputs, targets, blo, bhi, s
         else:
             sl[r], sh[r] = rl, rh
     if not e:
-        e = _backward_box(code, ipar, fpar, is_const, sl, sh, True)
+        e = _backward_box(code, ipar, fpar, is_const, sl, sh, True, c0, c1, s0)
     for j in range(u):
-        col = var_cols[j]
+        col = var_cols[v0 + j]
         if e:
             blo[col] = INF
             bhi[col] = -INF
@@ -988,9 +995,8 @@ def _hc4_box(code, ipar, fpar, is_const, var_cols, outputs, targets, blo, bhi, s
 def _contractor_box(P, k, blo, bhi, sl, sh):
     """HC4 of the fused program's contractor ``k`` on one box; True when proved empty."""
     code, ipar, fpar, is_const, var_cols, outputs, targets, cptr, sptr, vptr, optr = P[:11]
-    c0, c1, o0, o1 = cptr[k], cptr[k + 1], optr[k], optr[k + 1]
-    return _hc4_box(code[c0:c1], ipar[c0:c1], fpar[c0:c1], is_const[sptr[k]:sptr[k + 1]],
-                    var_cols[vptr[k]:vptr[k + 1]], outputs[o0:o1], targets[o0:o1], blo, bhi, sl, sh)
+    return _hc4_box(code, ipar, fpar, is_const, var_cols, outputs, targets, blo, bhi, sl, sh,
+                    cptr[k], cptr[k + 1], sptr[k], vptr[k], vptr[k + 1], optr[k], optr[k + 1])
 
 
 @_jit
@@ -1120,6 +1126,88 @@ def _shave_box(P, cols, slices, max_steps, ratio, blo, bhi, S, T):
 
 
 @_jit
+def _slice_box(P, j, a, w, z, s, slices, agenda, max_steps, ratio, blo, bhi, S, tlo, thi):
+    """Propagate the slice ``s`` (of ``slices``) of the box along column ``j`` into ``tlo, thi``;
+    returns ``(alive, steps)``."""
+    sl, sh, queue, queued, wold = S
+    tlo[:] = blo
+    thi[:] = bhi
+    tlo[j] = a if s == 0 else a + (s / slices) * w
+    thi[j] = z if s == slices - 1 else a + ((s + 1) / slices) * w
+    empty, k = _propagate_box(P, tlo, thi, agenda, max_steps, ratio, sl, sh, queue, queued, wold)
+    return not (empty or _is_empty(tlo, thi)), k
+
+
+@_jit
+def _hull_into(hlo, hhi, tlo, thi, first):
+    if first:
+        hlo[:] = tlo
+        hhi[:] = thi
+    else:
+        for i in range(hlo.shape[0]):
+            hlo[i] = _min(hlo[i], tlo[i])
+            hhi[i] = _max(hhi[i], thi[i])
+
+
+@_jit
+def _bcid_box(P, cols, slices, max_steps, ratio, blo, bhi, S, T):
+    """3BCID of one box along ``cols``, in place (Trombettoni & Chabert 2007).
+
+    Per column ``j`` (of finite, non-zero width), cut into ``slices`` slices: the
+    slices are propagated from the left end until one survives, then from the right
+    end until one survives, and the slices between those two are propagated as one
+    block; the box becomes the hull of the three results (every slice is empty or
+    in one of them). Two or three propagations a column where the box is tight,
+    against ``slices`` for :func:`_shave_box`. Returns ``(empty, steps)``.
+    """
+    n = blo.shape[0]
+    rptr, ridx = P[11], P[12]
+    tlo, thi, hlo, hhi = T
+    steps = 0
+    for c in range(cols.shape[0]):
+        j = cols[c]
+        a, z = blo[j], bhi[j]
+        w = z - a
+        if not (w > 0.0 and w < INF):
+            continue
+        agenda = ridx[rptr[j]:rptr[j + 1]]
+        left = -1
+        for s in range(slices):
+            alive, k = _slice_box(P, j, a, w, z, s, slices, agenda, max_steps, ratio, blo, bhi, S, tlo, thi)
+            steps += k
+            if alive:
+                _hull_into(hlo, hhi, tlo, thi, True)
+                left = s
+                break
+        if left < 0:
+            blo[j] = INF
+            bhi[j] = -INF
+            return True, steps
+        right = left
+        for s in range(slices - 1, left, -1):
+            alive, k = _slice_box(P, j, a, w, z, s, slices, agenda, max_steps, ratio, blo, bhi, S, tlo, thi)
+            steps += k
+            if alive:
+                _hull_into(hlo, hhi, tlo, thi, False)
+                right = s
+                break
+        if right - left > 1:  # the slices left + 1 … right - 1 in one block
+            sl, sh, queue, queued, wold = S
+            tlo[:] = blo
+            thi[:] = bhi
+            tlo[j] = a + ((left + 1) / slices) * w
+            thi[j] = a + (right / slices) * w
+            empty, k = _propagate_box(P, tlo, thi, agenda, max_steps, ratio, sl, sh, queue, queued, wold)
+            steps += k
+            if not (empty or _is_empty(tlo, thi)):
+                _hull_into(hlo, hhi, tlo, thi, False)
+        for i in range(n):
+            blo[i] = _max(blo[i], hlo[i])
+            bhi[i] = _min(bhi[i], hhi[i])
+    return False, steps
+
+
+@_jit
 def _is_empty(lo, hi):
     """True when some component is empty (``lo > hi``) or NaN."""
     for i in range(lo.shape[0]):
@@ -1236,9 +1324,9 @@ def _newton_box(J, F, jrow, jcol, gauss_seidel, max_cond, blo_, bhi_, jl, jh, W)
     for v in range(jvars.shape[0]):
         jsl[v] = blo_[jvars[v]]
         jsh[v] = bhi_[jvars[v]]
-    _forward_box(jcode, jipar, jfpar, jsl, jsh)
+    _forward_box(jcode, jipar, jfpar, jsl, jsh, 0, jcode.shape[0])
     finite = True
-    for k in range(jouts.shape[0]):
+    for k in range(jrow.shape[0]):  # (an identically zero Jacobian has no entries, one output)
         a, z = jsl[jouts[k]], jsh[jouts[k]]
         jl[jrow[k], jcol[k]] = a
         jh[jrow[k], jcol[k]] = z
@@ -1255,7 +1343,7 @@ def _newton_box(J, F, jrow, jcol, gauss_seidel, max_cond, blo_, bhi_, jl, jh, W)
     for v in range(fvars.shape[0]):
         fsl[v] = m[fvars[v]]
         fsh[v] = m[fvars[v]]
-    _forward_box(fcode, fipar, ffpar, fsl, fsh)
+    _forward_box(fcode, fipar, ffpar, fsl, fsh, 0, fcode.shape[0])
     for i in range(n):
         fl[i] = fsl[fouts[i]]
         fh[i] = fsh[fouts[i]]
@@ -1355,11 +1443,11 @@ def run_newton(J, F, jrow, jcol, gauss_seidel, max_cond, lo, hi, jl, jh, certifi
 
 # -- the whole depth-first branch-and-prune, compiled ---------------------------------------------
 #
-# ``iopts = (budget, slices, shave_rounds, newton_steps, has_newton, gauss_seidel, bisect, max_boxes)``
+# ``iopts = (budget, slices, shave_rounds, newton_steps, has_newton, gauss_seidel, bisect, max_boxes, bcid)``
 # ``fopts = (ratio, shave_gain, epsilon, max_cond, split, wide, resolution_ulps)``
 
 @_jit
-def _contract_search_box(P, J, F, jrow, jcol, cols, iopts, fopts, blo, bhi, jl, jh, S, T, W, before):
+def _contract_search_box(P, J, F, jrow, jcol, cols, iopts, fopts, blo, bhi, jl, jh, S, T, W, before, acid):
     """The solver's contraction of one box (as ``cuik.core.solver._Run._contract``), in place.
 
     Propagation with the budget; CID rounds while one narrows some width by more
@@ -1374,11 +1462,19 @@ def _contract_search_box(P, J, F, jrow, jcol, cols, iopts, fopts, blo, bhi, jl, 
     empty, steps = _propagate_box(P, blo, bhi, P[13], budget, ratio, sl, sh, queue, queued, wold)
     if empty or _is_empty(blo, bhi):
         return True, False, False, steps
-    if slices > 0:
+    if slices > 0 and iopts[8] == 2:
+        empty, k = _acid_box(P, cols, slices, budget, ratio, blo, bhi, S, T, jl, jh, acid, before)
+        steps += k
+        if empty or _is_empty(blo, bhi):
+            return True, False, False, steps
+    elif slices > 0:
         for r in range(rounds):
             for i in range(n):
                 before[i] = bhi[i] - blo[i]
-            empty, k = _shave_box(P, cols, slices, budget, ratio, blo, bhi, S, T)
+            if iopts[8] == 1:
+                empty, k = _bcid_box(P, cols, slices, budget, ratio, blo, bhi, S, T)
+            else:
+                empty, k = _shave_box(P, cols, slices, budget, ratio, blo, bhi, S, T)
             steps += k
             if empty or _is_empty(blo, bhi):
                 return True, False, False, steps
@@ -1399,14 +1495,18 @@ def _contract_search_box(P, J, F, jrow, jcol, cols, iopts, fopts, blo, bhi, jl, 
             if _is_empty(blo, bhi):
                 return True, False, has_jac, steps
             certified = certified or cert
-            halved, at_eps = False, True
+            halved, shrunk, at_eps = False, False, True
             for i in range(n):
                 w = bhi[i] - blo[i]
                 if w < 0.5 * before[i]:
                     halved = True
+                if w < 0.9 * before[i]:
+                    shrunk = True
                 if not (w <= eps):
                     at_eps = False
-            if not (halved and (cert or not at_eps)):
+            # on, while it halves a width of a box not at epsilon, or while it narrows a
+            # certified box (it converges quadratically there: full precision in a few steps)
+            if not ((halved and not at_eps) or (certified and shrunk)):
                 break
             if step == 0:
                 empty, k = _propagate_box(P, blo, bhi, P[13], budget, ratio, sl, sh, queue, queued, wold)
@@ -1414,6 +1514,80 @@ def _contract_search_box(P, J, F, jrow, jcol, cols, iopts, fopts, blo, bhi, jl, 
                 if empty or _is_empty(blo, bhi):
                     return True, False, has_jac, steps
     return False, certified, has_jac, steps
+
+
+#: ACID: every ACID_CYCLE boxes, the next ACID_LEARN ones shave every column and learn
+#: how many of them (in smear order) gained more than ACID_GAIN of the widths
+ACID_CYCLE = 50
+ACID_LEARN = 10
+ACID_GAIN = 0.01
+
+
+@_jit
+def _gain(lo, hi, before):
+    """The mean relative narrowing of the finite, non-zero widths ``before``."""
+    total, count = 0.0, 0
+    for i in range(lo.shape[0]):
+        b = before[i]
+        if b > 0.0 and b < INF:
+            total += (b - (hi[i] - lo[i])) / b
+            count += 1
+    return total / count if count else 0.0
+
+
+@_jit
+def _acid_box(P, cols, slices, max_steps, ratio, blo, bhi, S, T, jl, jh, acid, before):
+    """Adaptive 3BCID (ACID, after Neveu, Trombettoni & Araya 2015) on one box, in place.
+
+    The columns are taken in decreasing smear-relative impact ``Σ_i |J_ij| w_j / Σ_k |J_ik| w_k``
+    (``J`` the last interval Jacobian seen; the widths alone before there is one), and
+    only the first ``k`` are shaved by :func:`_bcid_box`. ``acid = (k, boxes, learned
+    sum, learned count)``: on learning boxes every column is shaved and the position
+    of the last one whose shaving narrowed the box by more than :data:`ACID_GAIN`
+    is recorded; at the end of each learning phase ``k`` becomes their mean (rounded up).
+    Shaving fewer columns only contracts less: nothing is lost. Returns ``(empty, steps)``.
+    """
+    n = blo.shape[0]
+    m = cols.shape[0]
+    score = np.empty(m)
+    for c in range(m):
+        j = cols[c]
+        w = bhi[j] - blo[j]
+        total = 0.0
+        for i in range(jl.shape[0]):
+            tot_i = 0.0
+            for k2 in range(n):
+                tot_i += max(abs(jl[i, k2]), abs(jh[i, k2])) * (bhi[k2] - blo[k2])
+            r = max(abs(jl[i, j]), abs(jh[i, j])) * w / tot_i
+            if r == r and abs(r) < INF:
+                total += r
+        score[c] = total if total > 0 else (w if abs(w) < INF else 1e300) * 1e-300
+    order = np.argsort(-score)
+    phase = int(acid[1]) % ACID_CYCLE
+    learning = phase < ACID_LEARN
+    acid[1] += 1
+    k = m if learning else min(m, max(1, int(math.ceil(acid[0]))))
+    last = 0
+    steps = 0
+    one = np.empty(1, dtype=np.int64)
+    for p in range(k):
+        one[0] = cols[order[p]]
+        for i in range(n):
+            before[i] = bhi[i] - blo[i]
+        empty, s = _bcid_box(P, one, slices, max_steps, ratio, blo, bhi, S, T)
+        steps += s
+        if empty or _is_empty(blo, bhi):
+            return True, steps
+        if _gain(blo, bhi, before) > ACID_GAIN:
+            last = p + 1
+    if learning:
+        acid[2] += last
+        acid[3] += 1
+        if phase == ACID_LEARN - 1:
+            acid[0] = acid[2] / acid[3]
+            acid[2] = 0.0
+            acid[3] = 0.0
+    return False, steps
 
 
 @_jit
@@ -1496,7 +1670,8 @@ def _split_variable(lo, hi, res, jl, jh, has_jac, w0, free, wide_ratio, score, w
 
 
 @_jit
-def run_search(P, J, F, jrow, jcol, cols, free, w0, iopts, fopts, stack_lo, stack_hi, count, sol_cap, stack_cap):
+def run_search(P, J, F, jrow, jcol, cols, free, w0, iopts, fopts, stack_lo, stack_hi, count, sol_cap, stack_cap,
+               acid):
     """Depth-first branch-and-prune from the ``count`` boxes on a stack, compiled.
 
     Per box (the newest first): :func:`_contract_search_box`; an empty box is
@@ -1506,7 +1681,8 @@ def run_search(P, J, F, jrow, jcol, cols, free, w0, iopts, fopts, stack_lo, stac
     the width, both halves pushed (the left one on top). Stops after
     ``iopts[7]`` boxes, when ``sol_cap`` solutions are held or the stack holds
     ``stack_cap`` boxes, or when the stack is empty. The input stack is not
-    changed (an interrupted call loses nothing).
+    changed (an interrupted call loses nothing); ``acid`` is the adaptive
+    shaving's state (:func:`_acid_box`), updated in place.
 
     Returns
     -------
@@ -1530,9 +1706,10 @@ def run_search(P, J, F, jrow, jcol, cols, free, w0, iopts, fopts, stack_lo, stac
     stats = np.zeros(4, dtype=np.int64)
     S = _scratch(P, n)
     T = _work_boxes(n)
-    W = _newton_work(J, F, n)
-    jl = np.zeros((n, n))
-    jh = np.zeros((n, n))
+    nn = n if iopts[4] else 0  # no Newton: no n×n work arrays (a large system has none)
+    W = _newton_work(J, F, nn)
+    jl = np.zeros((nn, n))
+    jh = np.zeros((nn, n))
     before = np.empty(n)
     res = np.empty(n)
     score = np.empty(n)
@@ -1546,7 +1723,7 @@ def run_search(P, J, F, jrow, jcol, cols, free, w0, iopts, fopts, stack_lo, stac
         bhi[:] = shi[count]
         stats[0] += 1
         empty, cert, has_jac, k = _contract_search_box(P, J, F, jrow, jcol, cols, iopts, fopts, blo, bhi,
-                                                       jl, jh, S, T, W, before)
+                                                       jl, jh, S, T, W, before, acid)
         stats[3] += k
         if empty or _is_empty(blo, bhi):
             stats[2] += 1

@@ -20,7 +20,22 @@ which gives it more functions, vectors of variables (``x(1)`` counts from 1,
 ``x[0]`` from 0, as in IBEX) and IBEX's left-associative ``^``. Sums and
 products are built n-ary (one ``sympy.Add`` of all the terms, not one per
 ``+``), so that a sum of a thousand terms costs a thousand terms, not a
-million.
+million. sympy's evaluation of a new node asks assumption queries, a tenth of a
+millisecond each: an expression of more than :data:`LARGE_TOKENS` tokens (a
+sum of thousands of terms) is built *as written* instead (:func:`fast_add`,
+:func:`fast_mul`: numbers folded exactly, like terms and like powers collected,
+no product distributed over a sum), ten times faster and the same function. A
+function of an argument with variables (``sin(3*x + y)``) is built
+as written, without sympy's rewriting (``sin(-x)`` stays so, not ``-sin(x)``):
+that rewriting asks dozens of assumption queries per call, about a millisecond,
+a minute for an equation of 50,000 terms. A function of a number is evaluated
+(``sin(0)`` is 0, ``sqrt(4)`` is 2).
+
+Nesting is bounded: more than :data:`MAX_DEPTH` levels of parentheses, calls,
+powers and signs (``((((x))))``, ``sin(sin(x))``, ``x^x^x``, ``--x``) is an
+:class:`~cuik.core.errors.ExpressionError`, raised before any recursion goes
+deeper, so that no later stage (sympy, the tape, derivatives) meets an
+expression it cannot walk within Python's recursion limit.
 """
 
 from __future__ import annotations
@@ -29,6 +44,8 @@ import re
 from typing import Callable, Mapping, Sequence
 
 import sympy as sp
+from sympy.core.add import _addsort
+from sympy.core.mul import _mulsort
 
 from .errors import ExpressionError
 
@@ -48,6 +65,15 @@ _TOKEN = re.compile(r"""
   | (?P<space>\s+)
   | (?P<bad>.)
 """, re.VERBOSE)
+
+#: the most nested levels an expression may have (parentheses, function calls, powers,
+#: signs): far above any kinematic equation, and below what sympy, the tape compiler and
+#: differentiation can walk within Python's default recursion limit
+MAX_DEPTH = 100
+
+#: an expression of more tokens than this is built as written, not by sympy's evaluation
+#: (see the module's notes): 50,000 terms in seconds, not minutes
+LARGE_TOKENS = 20_000
 
 #: the largest decimal exponent a number may have, and its most digits (``1e400`` is fine:
 #: above the doubles, it is enclosed by [max double, inf])
@@ -106,6 +132,10 @@ class Parser:
         from ``start``.
     right_power : bool
         ``a^b^c`` is ``a^(b^c)`` (default) or, as in IBEX, ``(a^b)^c``.
+    canonical : bool, optional
+        Build sums and products by sympy's evaluation (True) or as written
+        (False: :func:`fast_add`, :func:`fast_mul`); default: by the size of each
+        top-level expression, as written beyond :data:`LARGE_TOKENS` tokens.
 
     Every error is an :class:`~cuik.core.errors.ExpressionError` whose ``position``
     attribute is the offset in ``text`` of the token at fault and ``detail`` the
@@ -122,7 +152,8 @@ class Parser:
     def __init__(self, text: str, symbols: Mapping[str, sp.Expr], *,
                  functions: Mapping[str, Callable] | None = None,
                  vectors: Mapping[str, Sequence[sp.Expr]] | None = None,
-                 toks: list | None = None, start: int = 0, right_power: bool = True):
+                 toks: list | None = None, start: int = 0, right_power: bool = True,
+                 canonical: bool | None = None):
         self.text = text
         self.symbols = symbols
         self.functions = FUNCTIONS if functions is None else functions
@@ -131,6 +162,9 @@ class Parser:
         self.i = start
         self.right_power = right_power
         self._numbers: dict[str, sp.Expr] = {}
+        self.depth = 0  # how deeply nested the parse is at the current token (see MAX_DEPTH)
+        self.auto = canonical is None
+        self.canonical = True if canonical is None else canonical
 
     # helpers
     def peek(self):
@@ -144,8 +178,15 @@ class Parser:
         return tok
 
     def where(self, pos: int) -> str:
-        """How a message says where ``pos`` is."""
-        return f"at column {pos + 1} in {self.text!r}"
+        """How a message says where ``pos`` is (a long text by the part around ``pos``)."""
+        return f"at column {pos + 1} in {excerpt(self.text, pos)!r}"
+
+    def nest(self, levels: int = 1) -> None:
+        """Go ``levels`` deeper (undone by ``self.depth -= levels``); an
+        :class:`ExpressionError` beyond :data:`MAX_DEPTH`, before any deeper recursion."""
+        self.depth += levels
+        if self.depth > MAX_DEPTH:
+            self.fail(f"expression nested too deeply (more than {MAX_DEPTH} levels)", self.peek(), found=False)
 
     def fail(self, what, tok, found: bool = True):
         """Raise the :class:`ExpressionError` ``what`` at the token ``tok`` (saying what was
@@ -168,6 +209,7 @@ class Parser:
     def relation(self) -> tuple[sp.Expr, str]:
         """``lhs [rel rhs]``, stopping at the first token that cannot continue it."""
         lhs = self.expr()
+        canonical = self.canonical  # chosen for the whole statement (rhs included)
         tok = self.peek()
         op = tok[1] if tok[0] == "op" else ""
         if op in ("<", ">"):
@@ -179,11 +221,24 @@ class Parser:
         nxt = self.peek()
         if nxt[0] == "op" and nxt[1] in ("=", "<=", ">=", "<", ">"):
             self.fail("one relation per constraint", nxt)
+        self.canonical = canonical
         if op == ">=":
-            return rhs - lhs, "<="
-        return lhs - rhs, ("=" if op == "=" else "<=")
+            return self.add([rhs, self.negate(lhs)]), "<="
+        return self.add([lhs, self.negate(rhs)]), ("=" if op == "=" else "<=")
+
+    def _tokens_ahead(self) -> int:
+        """The tokens from the current one to the end of the statement (the next ``;``),
+        counted up to :data:`LARGE_TOKENS` + 1."""
+        toks, i = self.toks, self.i
+        end = min(len(toks), i + LARGE_TOKENS + 1)
+        for j in range(i, end):
+            if toks[j][1] == ";":
+                return j - i
+        return end - i
 
     def expr(self):
+        if self.auto and self.depth == 0:  # a top-level expression: how to build it (see LARGE_TOKENS)
+            self.canonical = self._tokens_ahead() <= LARGE_TOKENS
         terms = [self.term()]
         toks = self.toks
         while True:
@@ -193,7 +248,7 @@ class Parser:
                 terms.append(self.term())
             elif op == "-":
                 self.i += 1
-                terms.append(_negate(self.term()))
+                terms.append(self.negate(self.term()))
             else:
                 break
         return terms[0] if len(terms) == 1 else self.add(terms)
@@ -213,31 +268,44 @@ class Parser:
                 break
         return factors[0] if len(factors) == 1 else self.mul(factors)
 
-    # how the nodes are built (sympy, evaluated: numbers folded exactly, terms collected)
+    # how the nodes are built (sympy, evaluated: numbers folded exactly, terms collected;
+    # or as written, beyond LARGE_TOKENS)
     def add(self, terms: list) -> sp.Expr:
-        return sp.Add(*terms)
+        return sp.Add(*terms) if self.canonical else fast_add(terms)
 
     def mul(self, factors: list) -> sp.Expr:
-        return sp.Mul(*factors)
+        return sp.Mul(*factors) if self.canonical else fast_mul(factors)
+
+    def negate(self, e: sp.Expr) -> sp.Expr:
+        return _negate(e) if self.canonical else fast_mul([_MINUS_ONE, e])
 
     def unary(self):
+        # every level of nesting (a parenthesis, a call, an exponent, a sign) comes through here
+        self.nest()
         op = self.peek()[1]
         if op == "-":
             self.take()
-            return _negate(self.unary())
-        if op == "+":
+            value = self.negate(self.unary())
+        elif op == "+":
             self.take()
-            return self.unary()
-        return self.power()
+            value = self.unary()
+        else:
+            value = self.power()
+        self.depth -= 1
+        return value
 
     def power(self):
         base = self.atom()
+        chain = 0  # a left-associative a^b^c^... nests one level per power
         while self.peek()[1] in ("^", "**"):
             tok = self.take()
             exponent = self.unary() if self.right_power else self._exponent()
             base = self._pow(base, exponent, tok)
             if self.right_power:
                 break
+            chain += 1
+            self.nest()
+        self.depth -= chain
         return base
 
     def _exponent(self):
@@ -245,8 +313,10 @@ class Parser:
         op = self.peek()[1]
         if op in ("-", "+"):
             self.take()
+            self.nest()
             e = self._exponent()
-            return _negate(e) if op == "-" else e
+            self.depth -= 1
+            return self.negate(e) if op == "-" else e
         return self.atom()
 
     def _pow(self, base, exponent, tok):
@@ -293,7 +363,7 @@ class Parser:
                 self.take("(")
                 arg = self.expr()
                 self.take(")")
-                return self.functions[text](arg)
+                return self.call(text, arg)
             value = self.symbols.get(text)
             if value is not None:
                 return value
@@ -305,6 +375,14 @@ class Parser:
                 self.fail(f"{text!r} is a vector: name one element, {text}(1)", tok, found=False)
             self.fail(f"unknown name {text!r}", tok, found=False)
         self.fail("expected a number, a name or '('", tok)
+
+    def call(self, name: str, arg: sp.Expr) -> sp.Expr:
+        """The function ``name`` of ``arg``: as written when ``arg`` has variables (no
+        rewriting, see the module's notes), evaluated when it is a number."""
+        function = self.functions[name]
+        if isinstance(function, sp.FunctionClass) and not arg.is_number:
+            return function(arg, evaluate=False)
+        return function(arg)
 
     def unknown_function(self, name: str) -> str:
         """The message for a call of a function the grammar does not know."""
@@ -327,6 +405,123 @@ class Parser:
                       f"{name}{'(' if close == ')' else '['}{first}{close} to "
                       f"{name}{'(' if close == ')' else '['}{len(elements) - 1 + first}{close}", at, found=False)
         return elements[k]
+
+
+def excerpt(text: str, pos: int, width: int = 60) -> str:
+    """``text``, or for a long one the ``width`` characters around ``pos`` marked with ``...``.
+
+    Examples
+    --------
+    >>> excerpt("x + y", 2)
+    'x + y'
+    >>> excerpt("x" * 100 + " $ " + "y" * 100, 101, width=10)
+    '...xxxx $ yyy...'
+    """
+    if len(text) <= width:
+        return text
+    lo = max(0, min(pos - width // 2, len(text) - width))
+    hi = lo + width
+    return ("..." if lo > 0 else "") + text[lo:hi] + ("..." if hi < len(text) else "")
+
+
+#: a node built as written of at most this many arguments has them in sympy's order (the
+#: one sympy's evaluation gives them): ``sin(2*x + y)`` is then the same expression
+#: whichever way it was built; the long sums keep the order written (sorting them costs)
+SORTED_ARGS = 16
+
+
+def _coeff_rest(t: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+    """``t`` as ``(c, r)`` with ``t = c·r``, ``c`` a number (1 when ``t`` has none in front)."""
+    if t.is_Mul and t.args[0].is_Number:
+        rest = t.args[1:]
+        return t.args[0], (rest[0] if len(rest) == 1 else _node(sp.Mul, rest))
+    return sp.S.One, t
+
+
+def _times(c: sp.Expr, r: sp.Expr) -> sp.Expr:
+    """``c·r`` as written, ``c`` a number."""
+    if c == 1:
+        return r
+    return _node(sp.Mul, (c, *r.args) if r.is_Mul else (c, r))
+
+
+def _node(cls, args) -> sp.Expr:
+    """The ``Add`` or ``Mul`` of ``args`` as they are. Every leaf the parser makes (numbers,
+    real symbols, functions of them) commutes: sympy need not ask each argument."""
+    return cls._from_args(tuple(args), True)
+
+
+def fast_add(terms: Sequence[sp.Expr]) -> sp.Expr:
+    """The sum of ``terms`` built as written: numbers added exactly, like terms
+    collected, sums inside flattened; no sympy evaluation of the result.
+
+    The same function as ``sympy.Add(*terms)``, in a form that can differ (a product
+    is not distributed over a sum), at a tenth of its cost on large sums.
+
+    Examples
+    --------
+    >>> x, y = sp.symbols("x y")
+    >>> e = fast_add([x, 2 * y, sp.Integer(3), -x, y, sp.Rational(1, 2)])
+    >>> e, e == sp.Add(x, 2 * y, 3, -x, y, sp.Rational(1, 2))
+    (3*y + 7/2, True)
+    >>> fast_add([x, -x])
+    0
+    """
+    const = sp.S.Zero
+    coeffs: dict[sp.Expr, sp.Expr] = {}
+    stack = list(reversed(terms))
+    while stack:
+        t = stack.pop()
+        if t.is_Number:
+            const += t
+        elif t.is_Add:
+            stack.extend(reversed(t.args))
+        else:
+            c, r = _coeff_rest(t)
+            coeffs[r] = coeffs[r] + c if r in coeffs else c
+    args = [_times(c, r) for r, c in coeffs.items() if c != 0]
+    if len(args) <= SORTED_ARGS:
+        _addsort(args)
+    if const != 0 or not args:
+        args.insert(0, const)
+    return args[0] if len(args) == 1 else _node(sp.Add, args)
+
+
+def fast_mul(factors: Sequence[sp.Expr]) -> sp.Expr:
+    """The product of ``factors`` built as written: numbers multiplied exactly, like
+    powers collected (``x·x`` is ``x**2``, ``x/x`` is 1, as sympy has it), products inside
+    flattened, the number first; a number times a sum is not distributed.
+
+    Examples
+    --------
+    >>> x, y = sp.symbols("x y")
+    >>> fast_mul([sp.Integer(2), x, y, x, sp.Rational(1, 4)])
+    x**2*y/2
+    >>> fast_mul([sp.Integer(-1), x - y]).args
+    (-1, x - y)
+    >>> fast_mul([x, 1 / x])
+    1
+    """
+    coeff = sp.S.One
+    powers: dict[sp.Expr, sp.Expr] = {}
+    stack = list(reversed(factors))
+    while stack:
+        f = stack.pop()
+        if f.is_Number:
+            coeff *= f
+        elif f.is_Mul:
+            stack.extend(reversed(f.args))
+        else:
+            base, exp = f.as_base_exp() if f.is_Pow and f.exp.is_Number else (f, sp.S.One)
+            powers[base] = powers[base] + exp if base in powers else exp
+    if coeff == 0:  # 0 times anything (sympy's rule too; 0 times 1/0 is nan, not 0)
+        return sp.S.Zero
+    args = [b if e == 1 else sp.Pow(b, e) for b, e in powers.items() if e != 0]
+    if len(args) <= SORTED_ARGS:
+        _mulsort(args)
+    if coeff != 1 or not args:
+        args.insert(0, coeff)
+    return args[0] if len(args) == 1 else _node(sp.Mul, args)
 
 
 def _negate(e: sp.Expr) -> sp.Expr:
@@ -394,10 +589,13 @@ def parse_equation(text: str, symbols: Mapping[str, sp.Symbol]) -> sp.Expr:
         raise ExpressionError("empty equation")
     parser = Parser(text, symbols)
     lhs = parser.expr()
+    canonical = parser.canonical
     tok = parser.peek()
     if tok[1] == "=":
         parser.take()
-        lhs = lhs - parser.expr()
+        rhs = parser.expr()
+        parser.canonical = canonical
+        lhs = parser.add([lhs, parser.negate(rhs)])
     elif tok[1] in ("<=", ">=", "<", ">"):
         parser.fail("an inequality where an equation is expected", tok)
     if parser.peek()[0] != "end":

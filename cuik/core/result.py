@@ -80,6 +80,13 @@ class SolveResult:
         ``certified_boxes``, ``seconds`` (and ``interrupted`` after Ctrl-C).
     bisect, epsilon
         The options of the run.
+    manifold : list of ManifoldBox
+        With fewer equations than unknowns (:mod:`cuik.core.manifold`): the boxes
+        proved to be crossed by the solution manifold, each with its parameters and
+        its cluster; every one is also a member of its cluster.
+    boundary, unknown : list of (lo, hi, cluster)
+        With fewer equations than unknowns: the solution boxes (narrower than
+        epsilon) that could not be proved, on the initial box's border or not.
     """
 
     status: Status
@@ -89,3 +96,6 @@ class SolveResult:
     stats: dict
     bisect: bool
     epsilon: float
+    manifold: list = field(default_factory=list)
+    boundary: list = field(default_factory=list)
+    unknown: list = field(default_factory=list)

@@ -24,19 +24,31 @@ from typing import Callable
 import numpy as np
 
 from . import interval as iv
-from .bisection import bisect
+from . import kernel
+from .bisection import SPLIT, WIDE, bisect
 from .cid import CIDShaving
 from .clusters import group_boxes, make_clusters
 from .inequality import InequalityCheck
-from .newton import NEWTON, Krawczyk
+from .manifold import ManifoldCover, ParametricKrawczyk
+from .newton import MAX_CONDITION, NEWTON, Krawczyk
 from .polish import polish
 from .propagate import Propagator
 from .result import SolveResult, Status
 from .store import ConstraintStore
 from .xtaylor import XTaylor
 
+#: the shaving contractors (``SolverOptions.shave_method``; the compiled loop runs all
+#: three, the numpy loop CID only)
+SHAVE_METHODS = ("cid", "3bcid", "acid")
 #: boxes contracted together in one batch
 BATCH = 256
+#: the compiled loop returns to Python about this often (limits, progress, Ctrl-C)
+SEARCH_CALL_SECONDS = 0.02
+#: boxes in the first call (the next ones are sized by the time a box took)
+SEARCH_FIRST_CALL = 8
+#: interval Newton works on dense n×n matrices (n³ operations a step): above this many
+#: unknowns it is off (HC4, shaving and bisection only; the clusters are not certified)
+NEWTON_MAX_UNKNOWNS = 300
 #: interval Newton steps on a box, at most, while they still narrow it
 NEWTON_STEPS = 8
 #: contractor calls per propagation run, per contractor (then bisection takes over)
@@ -45,6 +57,10 @@ PROPAGATION_BUDGET = 10
 DEFAULT_SHAVE = 16
 #: ... for systems with at most this many unknowns (shaving costs n·slices propagations)
 SHAVE_MAX_VARIABLES = 12
+#: larger systems, up to BCID_MAX_VARIABLES unknowns, are shaved by 3BCID with BCID_SLICES
+#: slices on the compiled path (2 or 3 propagations a variable where the box is tight)
+BCID_SLICES = 10
+BCID_MAX_VARIABLES = 100
 #: shaving is repeated, at most this many rounds, while a round narrows some box by
 #: more than SHAVE_GAIN of a width (3BCID's fixpoint, cut short)
 SHAVE_ROUNDS = 2
@@ -80,8 +96,15 @@ class SolverOptions:
         Boxes contracted together.
     shave_slices : int, optional
         CID shaving with this many slices per variable after each propagation
-        (0: off; default :data:`DEFAULT_SHAVE` for systems of at most
-        :data:`SHAVE_MAX_VARIABLES` unknowns, else off).
+        (0: off). Default: on the compiled loop, :data:`BCID_SLICES` (3BCID) for
+        systems of at most :data:`BCID_MAX_VARIABLES` unknowns; on the numpy loop,
+        :data:`DEFAULT_SHAVE` (CID) for at most :data:`SHAVE_MAX_VARIABLES`; else off.
+    shave_method : {"cid", "3bcid", "acid"}, optional
+        How the slices are used (the compiled loop only; the numpy loop shaves by CID):
+        ``cid`` propagates every slice and keeps their hull; ``3bcid`` propagates the
+        slices from each end until one survives, and the middle ones as one block;
+        ``acid`` is 3BCID on the variables of largest smear impact, as many as it
+        learns pay (:func:`cuik.core.kernel_ops._acid_box`). Default: ``3bcid``.
     newton_method : {"gauss-seidel", "krawczyk"}
         The interval Newton operator used on square systems.
     grouped : bool, optional
@@ -98,6 +121,11 @@ class SolverOptions:
         than :data:`SHAVE_GAIN` of a width (3BCID's fixpoint, cut short).
     propagation_budget : int
         Contractor calls per propagation run, per contractor.
+    manifold : bool
+        With fewer primary equations than unknowns, a box that the parametric
+        Krawczyk test proves to be crossed by the solution manifold is final,
+        whatever its width (:mod:`cuik.core.manifold`); epsilon then bounds only
+        the boxes it cannot prove. False: every box is held to epsilon.
     """
 
     epsilon: float = 1e-8
@@ -111,12 +139,16 @@ class SolverOptions:
     lp: bool = False
     shave_rounds: int = SHAVE_ROUNDS
     propagation_budget: int = PROPAGATION_BUDGET
+    shave_method: str | None = None
+    manifold: bool = True
 
     def __post_init__(self):
         if not self.epsilon > 0:
             raise ValueError(f"epsilon must be positive, got {self.epsilon}")
         if self.newton_method not in NEWTON:
             raise ValueError(f"newton_method must be one of {', '.join(NEWTON)}, got {self.newton_method!r}")
+        if self.shave_method is not None and self.shave_method not in SHAVE_METHODS:
+            raise ValueError(f"shave_method must be one of {', '.join(SHAVE_METHODS)}, got {self.shave_method!r}")
         if self.batch < 1:
             raise ValueError(f"batch must be at least 1, got {self.batch}")
 
@@ -171,12 +203,17 @@ class Solver:
         return self._compile(("propagator", grouped), lambda: Propagator.from_store(self.store, grouped=grouped))
 
     def newton(self) -> Krawczyk | None:
-        """The interval Newton operator of the primary equations (square systems only)."""
-        if not self.store.is_square():
+        """The interval Newton operator of the primary equations (square systems of at
+        most :data:`NEWTON_MAX_UNKNOWNS` unknowns only)."""
+        if not self.store.is_square() or len(self.store.variables) > NEWTON_MAX_UNKNOWNS:
             return None
         method = self.options.newton_method
         return self._compile(("newton", method), lambda: NEWTON[method](
             [e.expr for e in self.store.primary_equations()], self.store.symbols))
+
+    def manifold_test(self) -> ParametricKrawczyk | None:
+        """The parametric Krawczyk test of the primary equations (fewer than the unknowns only)."""
+        return self._compile(("manifold",), lambda: ParametricKrawczyk.from_store(self.store))
 
     def inequalities(self) -> InequalityCheck | None:
         """The proof of the store's inequalities on a box (None without inequalities)."""
@@ -271,7 +308,14 @@ class _Run:
         # a slowly converging fixpoint costs more than a bisection: cap each run
         self.budget = opts.propagation_budget * max(len(self.prop.contractors), 1)
         slices = opts.shave_slices
-        self.slices = (DEFAULT_SHAVE if n <= SHAVE_MAX_VARIABLES else 0) if slices is None else slices
+        small = n <= SHAVE_MAX_VARIABLES
+        # the compiled loop shaves by 3BCID up to BCID_MAX_VARIABLES unknowns; the numpy
+        # loop by CID, up to SHAVE_MAX_VARIABLES (3BCID there would cost more than it saves)
+        self.shave_method = opts.shave_method or "3bcid"
+        self.compiled_only_shaving = slices is None
+        if slices is None:
+            slices = BCID_SLICES if n <= BCID_MAX_VARIABLES else 0
+        self.slices = slices
         self.shaving = CIDShaving(self.prop, self.slices, max_steps=self.budget) if self.slices else None
         self.newton = solver.newton()
         self.xtaylor = XTaylor(self.newton) if opts.lp and self.newton is not None else None
@@ -290,6 +334,9 @@ class _Run:
         lo0, hi0 = np.asarray(lo0, dtype=float), np.asarray(hi0, dtype=float)
         self.w0 = hi0 - lo0
         self.stack = _BoxStack(lo0[None], hi0[None])
+        # fewer equations than unknowns: boxes crossed by the manifold are final (cuik.core.manifold)
+        test = solver.manifold_test() if opts.manifold else None
+        self.cover = None if test is None else ManifoldCover.for_run(test, store, lo0, hi0, self.ineq)
         self.progress = progress
         self.sol_lo, self.sol_hi, self.sol_cert = [], [], []
         self.stats = {"boxes_processed": 0, "bisections": 0, "empty_boxes": 0, "solution_boxes": 0,
@@ -309,6 +356,12 @@ class _Run:
 
     def _branch_and_prune(self) -> Status | None:
         """The loop; returns why it stopped early, or None when every box was processed."""
+        compiled = self._compiled_search()
+        if compiled is not None:
+            return self._search(*compiled)
+        if self.compiled_only_shaving:  # the numpy loop's default: CID on small systems, else none
+            self.slices = DEFAULT_SHAVE if len(self.w0) <= SHAVE_MAX_VARIABLES else 0
+            self.shaving = CIDShaving(self.prop, self.slices, max_steps=self.budget) if self.slices else None
         opts, stats, stack = self.options, self.stats, self.stack
         last_report = self.t0
         while stack.count:
@@ -334,6 +387,75 @@ class _Run:
                                "seconds": now - self.t0})
         return None
 
+    def _compiled_search(self):
+        """``(fused program, Newton programs)`` when the whole loop can run compiled
+        (:func:`cuik.core.kernel.search`): a square system whose every contractor and
+        Newton operator has a program, without the LP or inequalities; else None."""
+        if self.xtaylor is not None or self.ineq is not None:
+            return None
+        if self.newton is None and getattr(self, "cover", None) is not None:
+            return None  # fewer equations than unknowns: the manifold test runs in the numpy loop
+        fp = self.prop.fused(len(self.w0))
+        if fp is None:
+            return None
+        if self.newton is None:
+            none = kernel.Program([], len(self.w0), [])
+            return fp, (none, none)
+        progs = self.newton._programs()
+        return None if progs is None else (fp, progs)
+
+    def _search(self, fp, newton_programs) -> Status | None:
+        """The loop, compiled: :func:`cuik.core.kernel.search` on the stack, in calls of
+        about :data:`SEARCH_CALL_SECONDS` each, the limits and progress checked between."""
+        opts, stats, newton = self.options, self.stats, self.newton
+        iopts = np.array([self.budget, self.slices, opts.shave_rounds if self.shaving is not None else 0,
+                          NEWTON_STEPS, int(newton is not None),
+                          int(newton is not None and newton.GAUSS_SEIDEL), int(opts.bisect), 0,
+                          SHAVE_METHODS.index(self.shave_method)], dtype=np.int64)
+        fopts = np.array([self.prop.ratio, SHAVE_GAIN, opts.epsilon, MAX_CONDITION, SPLIT, WIDE,
+                          RESOLUTION_ULPS], dtype=np.float64)
+        lo, hi = self.stack.pop(self.stack.count)
+        count, chunk, last_report = len(lo), SEARCH_FIRST_CALL, self.t0
+        acid = np.array([len(self.constrained), 0.0, 0.0, 0.0])  # ACID learns from shaving every column
+        none = np.zeros(0, dtype=np.int64)
+        rows, cols = (newton.rows, newton.cols) if newton is not None else (none, none)
+        self.stack = _BoxStack(lo, hi)
+        while count:
+            stopped = self._limit_reached()
+            if stopped is not None:
+                return stopped
+            iopts[7] = chunk if opts.max_boxes is None else max(1, min(chunk, opts.max_boxes - stats["boxes_processed"]))
+            t = time.perf_counter()
+            try:
+                lo, hi, count, slo, shi, scert, nsol, s = kernel.search(
+                    fp, newton_programs, rows, cols, self.constrained, self.free, self.w0,
+                    iopts, fopts, lo, hi, count, acid)
+                self.sol_lo.extend(slo[:nsol])
+                self.sol_hi.extend(shi[:nsol])
+                self.sol_cert.extend(scert[:nsol].tolist())
+                self.stack = _BoxStack(lo[:count], hi[:count])
+            except (KeyboardInterrupt, SystemError) as exc:
+                # a SIGINT that arrives while compiled code runs can surface as a
+                # SystemError ("returned a result with an exception set") around it
+                if not isinstance(exc, KeyboardInterrupt) and not _interrupt_in(exc):
+                    raise
+                # the call does not change its input stack: what it did not return is redone
+                stats["interrupted"] = True
+                return Status.INTERRUPTED
+            stats["boxes_processed"] += int(s[0])
+            stats["bisections"] += int(s[1])
+            stats["empty_boxes"] += int(s[2])
+            self.prop.steps += int(s[3])
+            now = time.perf_counter()
+            # calls short enough for the limits and Ctrl-C, long enough that the call costs nothing
+            if s[0] >= iopts[7]:
+                chunk = int(min(max(chunk * SEARCH_CALL_SECONDS / max(now - t, 1e-6), 1), 4 * chunk, 1 << 20))
+            if self.progress is not None and now - last_report >= 1.0:
+                last_report = now
+                self.progress({**stats, "pending": count, "solution_boxes": len(self.sol_lo),
+                               "seconds": now - self.t0})
+        return None
+
     def _process(self, lo, hi) -> None:
         """Contract a batch; keep its solution boxes, push the children of the others."""
         opts, stats = self.options, self.stats
@@ -345,6 +467,12 @@ class _Run:
             jac = (jac[0][alive], jac[1][alive])
         if not len(lo):
             return
+        found = None
+        if self.cover is not None:  # -- manifold hook: a box proved crossed by the manifold is final
+            crossed, found = self.cover.certify(lo, hi)
+            lo, hi, certified = lo[~crossed], hi[~crossed], certified[~crossed]
+            if jac is not None:
+                jac = (jac[0][~crossed], jac[1][~crossed])
         cols = self.constrained
         small = np.all((hi - lo)[:, cols] <= _resolution(lo[:, cols], hi[:, cols], opts.epsilon), axis=1)
         if self.ineq is not None:  # inequalities proved on a box ask for no more bisection there
@@ -361,6 +489,8 @@ class _Run:
             children = bisect(lo[rest], hi[rest], None if jac is None else (jac[0][rest], jac[1][rest]),
                               _resolution(lo[rest], hi[rest], opts.epsilon), self.free, self.w0)
         # commit only once nothing can raise any more (an interrupt re-pushes the batch)
+        if found:
+            self.cover.add(found)
         if done.any():
             self.sol_lo.extend(lo[done])
             self.sol_hi.extend(hi[done])
@@ -405,7 +535,8 @@ class _Run:
             # it converges quadratically, down to the rounding level (tight boxes
             # whose midpoints close the loops to machine precision)
             gain = np.any(w_after < 0.5 * w_before, axis=1)
-            active = gain & (cert | ~np.all(w_after <= eps, axis=1))
+            shrunk = np.any(w_after < 0.9 * w_before, axis=1)
+            active = (gain & ~np.all(w_after <= eps, axis=1)) | (certified[idx] & shrunk)
             if not active.any():
                 break
             if step == 0:  # re-run the propagator on the boxes Newton narrowed
@@ -481,6 +612,9 @@ class _Run:
             # no new certification: the boxes certified one by one keep their flag
             clusters = make_clusters(sol_lo, sol_hi, sol_cert, newton, periodic, groups=groups,
                                      deadline=-np.inf, inequalities=self.ineq)
+        extra = {}
+        if self.cover is not None:  # -- manifold hook: the certified boxes join the clusters
+            clusters, extra = self.cover.finish(sol_lo, sol_hi, periodic, stats)
         unfinished = self.stack.boxes() if stopped is not None else []
         stats["solution_boxes"] = len(sol_lo)
         stats["certified_boxes"] = int(np.sum(sol_cert)) if sol_cert else 0
@@ -492,10 +626,128 @@ class _Run:
         else:
             status = Status.INFEASIBLE
         return SolveResult(status, self.store.names, clusters, unfinished, stats,
-                           self.options.bisect, self.options.epsilon)
+                           self.options.bisect, self.options.epsilon, **extra)
+
+
+def _interrupt_in(exc: BaseException) -> bool:
+    """True when ``exc`` was caused by a KeyboardInterrupt (directly or in its context)."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 def _inequality_only(contractor) -> bool:
     """True for an HC4 contractor whose every root is an inequality (its target is not [0, 0])."""
     targets = getattr(contractor, "targets", None)
     return bool(targets) and all(t != (0.0, 0.0) for t in targets)
+
+
+# -- hooks for drivers that split one solve into pieces (cuik.core.distributed) ----
+
+@dataclass
+class Partial:
+    """Branch-and-prune on some boxes, stopped before the polish and the clusters.
+
+    Attributes
+    ----------
+    sol_lo, sol_hi : ndarray, shape (S, n)
+        The solution boxes found, raw (not polished, not grouped).
+    sol_cert : ndarray of bool, shape (S,)
+        Which of them interval Newton certified one by one.
+    pending_lo, pending_hi : ndarray, shape (P, n)
+        The boxes not processed when a limit stopped the run (none otherwise).
+    stats : dict
+        ``boxes_processed``, ``bisections``, ``empty_boxes`` (and ``interrupted``).
+    stopped : Status or None
+        Why the run stopped early, or None when every box was processed.
+    manifold : list
+        With fewer equations than unknowns, the boxes proved crossed by the
+        solution manifold (:class:`~cuik.core.manifold.ManifoldBox`), final too.
+    """
+
+    sol_lo: np.ndarray
+    sol_hi: np.ndarray
+    sol_cert: np.ndarray
+    pending_lo: np.ndarray
+    pending_hi: np.ndarray
+    stats: dict
+    stopped: Status | None
+    manifold: list = dataclasses.field(default_factory=list)
+
+
+def _boxes(lo, hi, n):
+    """Two float arrays of shape ``(B, n)``."""
+    return np.asarray(lo, dtype=float).reshape(-1, n), np.asarray(hi, dtype=float).reshape(-1, n)
+
+
+def branch(solver: Solver, boxes, *, initial=None, progress=None) -> Partial:
+    """Branch-and-prune on ``boxes`` (a pair of ``(B, n)`` arrays), without the end.
+
+    The same loop as :meth:`Solver.solve`, its options and limits included, started
+    on several boxes at once; ``initial`` (default: the store's domains) is the box
+    of the whole solve, the one bisection measures widths against. The solution
+    boxes come back raw, for :func:`finish` to polish and cluster with those of the
+    other pieces.
+
+    Examples
+    --------
+    >>> store = ConstraintStore()
+    >>> x = store.add_variable("x", -2, 2)
+    >>> store.add_equation(x**2 - 2)
+    >>> left = branch(Solver(store), (np.array([[-2.0]]), np.array([[0.0]])))
+    >>> len(left.sol_lo), float(left.sol_lo[0, 0]) < 0, left.stopped
+    (1, True, None)
+    """
+    with iv.quiet():
+        run = _Run(solver, initial, progress)
+        run.stack = _BoxStack(*_boxes(*boxes, len(solver.store.variables)))
+        stopped = run._branch_and_prune()
+    n = len(solver.store.variables)
+    pending = run.stack.boxes() if stopped is not None else []
+    return Partial(*_boxes(run.sol_lo, run.sol_hi, n), np.array(run.sol_cert, dtype=bool),
+                   *_boxes([b[0] for b in pending], [b[1] for b in pending], n),
+                   {k: v for k, v in run.stats.items() if k not in ("solution_boxes", "certified_boxes", "seconds")},
+                   stopped, list(getattr(getattr(run, "cover", None), "boxes", [])))
+
+
+def finish(solver: Solver, sol_lo, sol_hi, sol_cert, *, pending=None, stopped: Status | None = None,
+           stats: dict | None = None, initial=None, t0: float | None = None, manifold=()) -> SolveResult:
+    """The end of :meth:`Solver.solve` on solution boxes found elsewhere: polish, clusters, certification.
+
+    Parameters
+    ----------
+    solver : Solver
+        Its options say what the serial run would do (the timeout bounds the polish
+        and the certification, counted from ``t0``).
+    sol_lo, sol_hi, sol_cert
+        The raw solution boxes of every piece (:attr:`Partial.sol_lo` and friends, joined).
+    pending : pair of arrays, optional
+        The boxes left unprocessed, reported as unfinished when ``stopped`` is set.
+    stopped : Status, optional
+        Why the run stopped early.
+    stats : dict, optional
+        Counters of the run (``boxes_processed``, ...), kept in the result's stats.
+    initial : pair of arrays, optional
+        The box of the whole solve (default: the store's domains).
+    t0 : float, optional
+        When the run started (``time.perf_counter()``); default: now.
+    manifold : list, optional
+        The manifold boxes of every piece (:attr:`Partial.manifold`, joined).
+    """
+    n = len(solver.store.variables)
+    with iv.quiet():
+        run = _Run(solver, initial, None)
+        if t0 is not None:
+            run.t0 = t0
+        lo, hi = _boxes(sol_lo, sol_hi, n)
+        run.sol_lo, run.sol_hi = list(lo), list(hi)
+        run.sol_cert = [bool(c) for c in np.asarray(sol_cert, dtype=bool).reshape(-1)]
+        run.stack = _BoxStack(*(_boxes(*pending, n) if pending is not None else _boxes([], [], n)))
+        run.stats.update(stats or {})
+        if manifold and getattr(run, "cover", None) is not None:
+            run.cover.add(list(manifold))
+        return run._finish(stopped)

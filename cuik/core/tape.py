@@ -1,6 +1,7 @@
 """sympy expressions compiled into a flat tape of interval operations.
 
-After common-subexpression elimination (``sympy.cse``), every node of the
+After common-subexpression elimination (``sympy.cse``, for expressions of at
+most :data:`CSE_MAX_NODES` nodes), every node of the
 expression DAG becomes one instruction ``(op, arguments)`` on a numbered slot;
 slots ``0 … n-1`` are the variables. :meth:`Tape.forward` evaluates every slot on
 a batch of boxes; :meth:`Tape.backward` walks the instructions in reverse and
@@ -34,6 +35,13 @@ BINARY = ("add", "sub", "mul", "div")
 #: instructions whose result can be empty on a non-empty argument
 PARTIAL = frozenset({"sqrt", "log", "div", "pow"})
 
+
+#: the most nodes (counted as a tree) on which a tape runs ``sympy.cse``: its search for
+#: common sub-sums and sub-products grows with the square of the size (8,000 nodes: 3 s).
+#: Beyond, identical subexpressions are still emitted once (every node is memoised).
+CSE_MAX_NODES = 5000
+#: ... nor on expressions this small (nothing to share; sympy's cse costs ~0.3 ms a call)
+CSE_MIN_NODES = 6
 
 #: the sympy functions of one argument the tape knows, by instruction name
 _FUNCTIONS = {sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.exp: "exp", sp.log: "log", sp.Abs: "abs"}
@@ -81,6 +89,17 @@ class Instruction:
         return f"s{self.out} = {self.op}({extra}{args})"
 
 
+_LAST_INDEX: list = [None, None]  # (the symbols list, its index): one entry, kept alive
+
+
+def _symbol_index(symbols) -> dict:
+    """``{symbol: column}`` for a list of symbols, reused while the same list is passed
+    (a propagator builds all its tapes from one list)."""
+    if _LAST_INDEX[0] is not symbols or len(_LAST_INDEX[1]) != len(symbols):
+        _LAST_INDEX[0], _LAST_INDEX[1] = symbols, {s: i for i, s in enumerate(symbols)}
+    return _LAST_INDEX[1]
+
+
 class Tape:
     """A flat program computing several sympy expressions of the variables.
 
@@ -103,9 +122,18 @@ class Tape:
     def __init__(self, exprs: Sequence[sp.Expr], symbols: Sequence[sp.Symbol]):
         self.nvars = len(symbols)
         self.instructions: list[Instruction] = []
-        self._slot: dict[sp.Basic, int] = {s: i for i, s in enumerate(symbols)}
+        exprs = list(exprs)
+        index = _symbol_index(symbols)
+        free = set().union(*(e.free_symbols for e in exprs)) if exprs else set()
+        # only the symbols the expressions read: a store of n equations in n unknowns
+        # makes n tapes, and n² dictionary entries would dominate its compile time
+        self._slot: dict[sp.Basic, int] = {s: index[s] for s in free if s in index}
         self._nslots = self.nvars
-        replacements, reduced = sp.cse(list(exprs), optimizations=None)
+        size = tree_size(exprs, CSE_MAX_NODES)
+        if CSE_MIN_NODES < size <= CSE_MAX_NODES:
+            replacements, reduced = sp.cse(exprs, optimizations=None)
+        else:
+            replacements, reduced = [], exprs
         for sym, sub in replacements:
             self._slot[sym] = self._emit(sub)
         self.outputs = [self._emit(e) for e in reduced]
@@ -151,6 +179,12 @@ class Tape:
         name = _FUNCTIONS.get(e.func)
         if name is not None and len(e.args) == 1:
             return self._new(name, (self._emit(e.args[0]),))
+        if e.func in (sp.sinh, sp.cosh) and len(e.args) == 1:
+            # (exp(u) ∓ exp(-u)) / 2 on one slot of u: written out in sympy, u would be copied
+            # twice per level, and sinh(sinh(...)) would grow as 2^depth
+            u = self._emit(e.args[0])
+            both = (self._new("exp", (u,)), self._new("exp", (self._new("neg", (u,)),)))
+            return self._new("scale", (self._new("sub" if e.func is sp.sinh else "add", both),), 0.5)
         raise ValueError(f"cannot compile {e!r} ({e.func.__name__}) into interval operations")
 
     def _compile_add(self, e: sp.Expr) -> int:
@@ -160,7 +194,7 @@ class Tape:
         for t in terms:
             c, _ = t.as_coeff_Mul()
             negative = c.is_Number and c < 0
-            s = self._emit(-t if negative else t)
+            s = self._emit(_negated(t, c) if negative else t)
             if slot is None:
                 slot = self._new("neg", (s,)) if negative else s
             else:
@@ -288,6 +322,36 @@ class Tape:
             L[x], H[x] = r
             np.logical_or(empty, r[0] > r[1], out=empty)
         return empty
+
+
+def tree_size(exprs: Sequence[sp.Expr], cap: int) -> int:
+    """The nodes of ``exprs`` counted as trees (a shared subexpression once per use),
+    up to ``cap + 1``.
+
+    Examples
+    --------
+    >>> x, y = sp.symbols("x y")
+    >>> tree_size([x * y + 1], 100), tree_size([x * y + 1], 2)
+    (5, 3)
+    """
+    n = 0
+    for e in exprs:
+        for _ in sp.preorder_traversal(e):
+            n += 1
+            if n > cap:
+                return n
+    return n
+
+
+def _negated(t: sp.Expr, c: sp.Expr) -> sp.Expr:
+    """``-t`` for a term ``t = c·r`` with ``c < 0``, without sympy's evaluation when the
+    coefficient comes first (as it does in sympy's products): ``r``, or ``(-c)·r``."""
+    if t.is_Mul and t.args[0] == c:
+        rest = t.args[1:]
+        if c == -1:
+            return rest[0] if len(rest) == 1 else sp.Mul._from_args(rest, t.is_commutative)
+        return sp.Mul._from_args((-c, *rest), t.is_commutative)
+    return -t
 
 
 _FORWARD2 = {"add": iv.add, "sub": iv.sub, "mul": iv.mul, "div": iv.div}

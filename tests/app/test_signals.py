@@ -32,8 +32,10 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
+# held to epsilon everywhere (``manifold = false``): certified manifold boxes would
+# cover the ellipse in a fraction of a second, and the run must go on until its limit
 ELLIPSE = 'kind = "equations"\nname = "ellipse"\nequations = ["x^2 + 4*y^2 = 1"]\n' \
-          "[variables]\nx = [-2, 2]\ny = [-2, 2]\n"
+          "[variables]\nx = [-2, 2]\ny = [-2, 2]\n[solve]\nmanifold = false\n"
 #: a limit on every run, so that a curve's solve ends; a SIGINT races with it
 SOLVE_LIMIT = 6.0
 #: how many (seeded) runs: in the default test run, and under -m slow

@@ -3,15 +3,22 @@
 import math
 
 import numpy as np
+import pytest
 
 import cuik.core.solver as S
+from cuik.core import kernel
 from cuik.app.loading import load_model
 from tests.helpers import MODELS
 
 
-def test_interrupt_keeps_every_root(monkeypatch):
+@pytest.mark.parametrize("path", ["numpy", "compiled"])
+def test_interrupt_keeps_every_root(monkeypatch, path):
+    # the numpy loop is interrupted in a batch's contraction, the compiled one in a call
+    if path == "compiled":
+        pytest.importorskip("numba")
     model = load_model(MODELS / "equations" / "circle-parabola.toml")
-    real = S._Run._contract
+    target = (S._Run, "_contract") if path == "numpy" else (kernel, "search")
+    real = getattr(*target)
     calls = {"n": 0}
 
     def interrupted(*args, **kwargs):
@@ -20,8 +27,11 @@ def test_interrupt_keeps_every_root(monkeypatch):
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(S._Run, "_contract", interrupted)
-    result = S.solve(model.store, shave_slices=0)
+    monkeypatch.setattr(*target, interrupted)
+    monkeypatch.setattr(S, "SEARCH_FIRST_CALL", 1)
+    with kernel.use("numpy" if path == "numpy" else "numba"):
+        result = S.solve(model.store, shave_slices=0)
+    assert calls["n"] == 2
     assert result.status is S.Status.INTERRUPTED and result.stats["interrupted"]
     x2 = (1 + math.sqrt(13)) / 2
     boxes = [(c.lo, c.hi) for c in result.solutions] + result.unfinished

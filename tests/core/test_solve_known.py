@@ -4,6 +4,7 @@ import functools
 import math
 
 import numpy as np
+import pytest
 import sympy as sp
 
 from cuik import Status, solve
@@ -130,7 +131,8 @@ def test_circle_curve_is_one_cluster_on_the_curve():
     model, result = _solve("circle-curve.toml")
     assert len(result.solutions) == 1
     cluster = result.solutions[0]
-    assert cluster.boxes > 50
+    # the boxes are certified manifold boxes (cuik.core.manifold), wide, not ε-boxes
+    assert cluster.boxes == len(result.manifold) > 5 and not result.unknown and not result.boundary
     assert not cluster.certified
     for lo, hi in cluster.members:
         # the box meets the circle: min r^2 <= 1 <= max r^2 over the box
@@ -166,3 +168,18 @@ def test_limits_report_unfinished_and_lose_nothing():
     for root in roots:
         p = np.array([root[n] for n in result.variables])
         assert any(np.all(lo - 1e-7 <= p) and np.all(p <= hi + 1e-7) for lo, hi in boxes)
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("options", [dict(shave_slices=0), dict(shave_method="3bcid", shave_slices=10),
+                                     dict(shave_method="acid", shave_slices=10), dict(newton_method="krawczyk")])
+def test_published_counts_on_both_loops_and_every_strategy(backend, options):
+    # the compiled depth-first loop and the numpy loop, each shaving method: 16 and 6
+    from cuik.core import kernel
+
+    if backend == "numba":
+        pytest.importorskip("numba")
+    with kernel.use(backend):
+        for name, count in (("cyclohexane.toml", 16), ("3rpr.toml", 6)):
+            model, result = _solve(name, **options)
+            assert len(result.solutions) == count and all(c.certified for c in result.solutions), name

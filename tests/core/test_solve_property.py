@@ -1,6 +1,7 @@
 """Never lose a solution: random systems with a planted root, solved with and without bisection."""
 
 import numpy as np
+import pytest
 import sympy as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -61,5 +62,25 @@ def test_planted_root_is_never_lost_with_every_contractor_on(system):
     point = np.array(p)
     result = solve(store, epsilon=1e-6, max_boxes=300, lp=True, newton_method="krawczyk",
                    shave_slices=8, shave_rounds=3)
+    boxes = [(cl.lo, cl.hi) for cl in result.solutions] + list(result.unfinished)
+    assert any(np.all(lo <= point) and np.all(point <= hi) for lo, hi in boxes)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(planted_systems(), st.sampled_from(["cid", "3bcid", "acid"]), st.sampled_from(["gauss-seidel", "krawczyk"]),
+       st.sampled_from([0, 3, 10]), st.sampled_from(["numba", "numpy"]))
+def test_planted_root_is_never_lost_on_both_loops(system, method, newton, slices, backend):
+    # the compiled depth-first loop (every shaving method, both Newton operators) and
+    # the numpy loop keep the planted root; at a fine epsilon it lies in a cluster
+    from cuik.core import kernel
+
+    if backend == "numba":
+        pytest.importorskip("numba")
+    n, p, A, B, c = system
+    store = _store(n, p, A, B, c)
+    point = np.array(p)
+    with kernel.use(backend):
+        result = solve(store, epsilon=1e-9, max_boxes=3000, shave_method=method, newton_method=newton,
+                       shave_slices=slices)
     boxes = [(cl.lo, cl.hi) for cl in result.solutions] + list(result.unfinished)
     assert any(np.all(lo <= point) and np.all(point <= hi) for lo, hi in boxes)

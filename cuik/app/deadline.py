@@ -1,0 +1,108 @@
+"""The command's ``--timeout`` outside the solver's own clock: reading and compiling a model.
+
+The solver looks at the clock between batches of boxes; nothing looks at it while
+a model is parsed (a 1 MB equation takes seconds) or compiled into tapes and
+derivatives. :func:`alarm` arms a timer that raises :class:`Deadline` in the main
+thread when the time is up, so that ``cuik solve --timeout T`` stops there too,
+with the limit status (exit 3) and the initial box reported as unfinished
+(:func:`stopped_result`): nothing is dropped, and nothing was solved.
+
+The timer is ``SIGALRM`` (POSIX, main thread only); elsewhere :func:`alarm` does nothing
+and the command keeps going to the solver's own checks.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+import time
+from contextlib import contextmanager
+
+#: how long past its timeout a command may run before the alarm stops it: the
+#: solver's polish and certification have their own grace (1 s or 5 %) within this
+GRACE = 2.0
+GRACE_RATIO = 0.1
+
+#: a timeout longer than this (about three years) arms no timer (the system's timer
+#: cannot hold ``--timeout 1e22``): the solver's own clock is the only one
+MAX_DELAY = 1e8
+
+#: when an alarm's exception is lost (raised in a finaliser), the next one comes this much later
+AGAIN = 0.1
+
+
+class Deadline(BaseException):
+    """The command's timeout came while it was reading or compiling its model (or in
+    a stage of the solve that does not look at the clock).
+
+    A ``BaseException``, as ``KeyboardInterrupt`` is: no ``except Exception`` on the
+    way (sympy's, numba's) may swallow it.
+    """
+
+
+def hard_limit(timeout: float) -> float:
+    """The seconds after which the alarm ends a command of ``timeout`` seconds.
+
+    Examples
+    --------
+    >>> hard_limit(5.0), hard_limit(100.0)
+    (7.0, 110.0)
+    """
+    return timeout + max(GRACE, GRACE_RATIO * timeout)
+
+
+@contextmanager
+def alarm(at: float | None):
+    """Raise :class:`Deadline` when ``time.perf_counter()`` reaches ``at`` (None: never),
+    while the block runs; the previous ``SIGALRM`` handler comes back after it.
+
+    Examples
+    --------
+    >>> import time
+    >>> try:
+    ...     with alarm(time.perf_counter() + 0.05):
+    ...         time.sleep(5)
+    ... except Deadline:
+    ...     print("stopped")
+    stopped
+    """
+    delay = None if at is None else max(at - time.perf_counter(), 1e-3)
+    if (delay is None or delay > MAX_DELAY or not hasattr(signal, "setitimer")
+            or threading.current_thread() is not threading.main_thread()):
+        yield
+        return
+
+    def ring(signum, frame):
+        # a handler runs wherever the interpreter is: in a finaliser or a weakref callback
+        # (numba has some) the exception is lost, so ring again shortly until one lands
+        signal.setitimer(signal.ITIMER_REAL, AGAIN)
+        raise Deadline()
+
+    def unraisable(hook_args):  # a Deadline lost in a finaliser: not a traceback on stderr
+        if not isinstance(hook_args.exc_value, Deadline):
+            previous_hook(hook_args)
+
+    previous_hook = sys.unraisablehook
+    previous = signal.signal(signal.SIGALRM, ring)
+    sys.unraisablehook = unraisable
+    try:
+        signal.setitimer(signal.ITIMER_REAL, delay)
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+        sys.unraisablehook = previous_hook
+
+
+def stopped_result(store, options, seconds: float = 0.0):
+    """The result of a solve that a timeout stopped before it began, ``seconds`` into the
+    command: status :attr:`~cuik.core.result.Status.TIME_LIMIT`, no solution, the
+    initial box unfinished."""
+    from cuik.core.result import SolveResult, Status
+
+    lo, hi = store.initial_box()
+    unfinished = [(lo, hi)] if len(lo) else []
+    stats = {"boxes_processed": 0, "bisections": 0, "empty_boxes": 0, "solution_boxes": 0,
+             "certified_boxes": 0, "seconds": round(seconds, 6)}
+    return SolveResult(Status.TIME_LIMIT, store.names, [], unfinished, stats, options.bisect, options.epsilon)
