@@ -170,7 +170,8 @@ def main():
             print(f"{name:12} {known:>5} | cannot read: {exc}")
             continue
         base = Solver(model.store)
-        base.with_options(shave_slices=0, max_boxes=1).solve()  # compiles the tapes (and, the first time, numba's kernel) outside the timings
+        # compiles the tapes (and, the first time, numba's kernel) outside the timings
+        base.with_options(shave_slices=0, max_boxes=1).solve()
         for label, options in STRATEGIES.items():
             n, cert, boxes, sec, status = run_cuik(base, options, args.timeout, args.repeat)
             print(f"{name:12} {known:>5} | {'cuik ' + label:26} {n:>8} {cert:>5} {boxes:>7} {sec:>8.3f} "

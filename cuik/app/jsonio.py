@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from typing import Sequence
 
+import numpy as np
+
 from cuik.core.result import Cluster, SolveResult, Status
 
 #: the ``stopped_by`` field of a run that a limit or Ctrl-C ended
@@ -23,7 +25,7 @@ def box_to_lists(lo: Sequence[float], hi: Sequence[float]) -> list[list[float]]:
     >>> box_to_lists([0, 1], [0.5, 2])
     [[0.0, 0.5], [1.0, 2.0]]
     """
-    return [[float(a), float(b)] for a, b in zip(lo, hi)]
+    return np.stack([np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)], axis=-1).tolist()
 
 
 def status_field(status: Status) -> str:

@@ -1468,7 +1468,7 @@ def _contract_search_box(P, J, F, jrow, jcol, cols, iopts, fopts, blo, bhi, jl, 
         if empty or _is_empty(blo, bhi):
             return True, False, False, steps
     elif slices > 0:
-        for r in range(rounds):
+        for _ in range(rounds):
             for i in range(n):
                 before[i] = bhi[i] - blo[i]
             if iopts[8] == 1:

@@ -40,6 +40,8 @@ from .xtaylor import XTaylor
 #: the shaving contractors (``SolverOptions.shave_method``; the compiled loop runs all
 #: three, the numpy loop CID only)
 SHAVE_METHODS = ("cid", "3bcid", "acid")
+#: with a timeout, the loop stops early enough to report its boxes: this long a bound
+REPORT_SECONDS_PER_NUMBER = 1.5e-6
 #: boxes contracted together in one batch
 BATCH = 256
 #: the compiled loop returns to Python about this often (limits, progress, Ctrl-C)
@@ -308,7 +310,6 @@ class _Run:
         # a slowly converging fixpoint costs more than a bisection: cap each run
         self.budget = opts.propagation_budget * max(len(self.prop.contractors), 1)
         slices = opts.shave_slices
-        small = n <= SHAVE_MAX_VARIABLES
         # the compiled loop shaves by 3BCID up to BCID_MAX_VARIABLES unknowns; the numpy
         # loop by CID, up to SHAVE_MAX_VARIABLES (3BCID there would cost more than it saves)
         self.shave_method = opts.shave_method or "3bcid"
@@ -350,8 +351,13 @@ class _Run:
         opts = self.options
         if opts.max_boxes is not None and self.stats["boxes_processed"] >= opts.max_boxes:
             return Status.BOX_LIMIT
-        if opts.timeout is not None and time.perf_counter() - self.t0 >= opts.timeout:
-            return Status.TIME_LIMIT
+        if opts.timeout is not None:
+            # every box found or left is reported, which takes time too (JSON: about a
+            # microsecond a number): the loop leaves that time, up to half the timeout
+            boxes = self.stack.count + len(self.sol_lo)
+            reserve = min(0.5 * opts.timeout, REPORT_SECONDS_PER_NUMBER * 2 * len(self.w0) * boxes)
+            if time.perf_counter() - self.t0 >= opts.timeout - reserve:
+                return Status.TIME_LIMIT
         return None
 
     def _branch_and_prune(self) -> Status | None:
@@ -424,7 +430,8 @@ class _Run:
             stopped = self._limit_reached()
             if stopped is not None:
                 return stopped
-            iopts[7] = chunk if opts.max_boxes is None else max(1, min(chunk, opts.max_boxes - stats["boxes_processed"]))
+            left = None if opts.max_boxes is None else opts.max_boxes - stats["boxes_processed"]
+            iopts[7] = chunk if left is None else max(1, min(chunk, left))
             t = time.perf_counter()
             try:
                 lo, hi, count, slo, shi, scert, nsol, s = kernel.search(

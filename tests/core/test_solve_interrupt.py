@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import cuik.core.solver as S
-from cuik.core import kernel
 from cuik.app.loading import load_model
+from cuik.core import kernel
 from tests.helpers import MODELS
 
 
