@@ -3,21 +3,23 @@
     python benchmarks/bench_distributed.py                    # Eco10 of IBEX's suite
     python benchmarks/bench_distributed.py FILE --workers 1,2,4 --json out.json
 
-Each configuration runs in a process of its own, one after the other: the serial
-solve (``Solver(store).solve()``), then for each worker count a local cluster of that
-many processes (one thread each) is started (its start-up timed apart) and the
-solve runs on it (``DistributedSolver(store, client=client).solve()``). The solve
-times include compiling the store (the driver's, and every worker's in parallel),
-as the serial one includes its own. The clusters of every run are checked against
-the serial run's (same count, each serial cluster's point in a distributed one).
+First a short throw-away run fills the compiled kernel's disk cache. Then each
+configuration runs in a process of its own, one after the other: the serial solve
+(``Solver(store).solve()``), then for each worker count a local cluster of that many
+processes (one thread each) is started (its start-up timed apart) and the solve
+runs on it (``DistributedSolver(store, client=client).solve()``). The solve times
+include compiling the store (every worker's, in parallel), as the serial one
+includes its own. The clusters of every run are checked against the serial run's
+(same count, each serial cluster's point in exactly one distributed cluster).
 
 From the task log of the largest run the benchmark prints the tasks (count,
 durations), the time the workers waited (idle: the tasks' phase times the workers,
-less the time they ran tasks), the dispatch overhead per task, and a projection of
-the solve time on 16 and 64 workers (the model is printed with it: the driver's own
-work, the tasks' work divided among the workers with the measured overhead, the
-workers' compile and a tail of one shortened task). On a shared machine the figures
-are noisy: run it on an idle one for numbers to quote.
+less the time they ran tasks), the gap between two tasks on a worker, the tasks'
+processor time against their wall time (below it, the workers waited for a core:
+the machine's other load, the driver), and a projection of the solve time on 2, 16
+and 64 workers, twice: with the tasks' time as measured, and with a core for each
+worker (their processor time). The model is :func:`project`'s docstring. On a
+shared machine the wall times are noisy: run it on an idle one for numbers to quote.
 """
 
 from __future__ import annotations
@@ -58,7 +60,7 @@ def child(path: str, workers: int) -> dict:
 
         t = time.perf_counter()
         cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                           dashboard_address=None, silence_logs=logging.ERROR)
+                                           dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
         client = distributed.Client(cluster, set_as_default=False)
         out["cluster_start"] = time.perf_counter() - t
         solver = DistributedSolver(store, client=client)
@@ -109,9 +111,12 @@ def analyse(run: dict) -> dict:
     boxes = sum(e["boxes_processed"] for e in log)
     per_box = busy / max(boxes, 1)
     phase = timeline["tasks"]
-    # the dispatch overhead of a task: from its submission to its result, less its run
-    # (a task queued behind another on the scheduler counts its wait here too)
-    overhead = [e["received"] - e["submitted"] - e["seconds"] for e in log]
+    # the dispatch overhead of a task: the gap on its worker between the end of the task
+    # before it and its start (the driver's round trip, hidden when a task waits queued)
+    overhead = []
+    for worker in {e["worker"] for e in log}:
+        runs = sorted((e for e in log if e["worker"] == worker), key=lambda e: e["start"])
+        overhead += [max(0.0, b["start"] - a["start"] - a["seconds"]) for a, b in zip(runs, runs[1:])]
     first = min((e["start"] for e in log), default=timeline["split"])
     return {
         "tasks": len(log), "busy": busy, "cpu": cpu, "boxes": boxes, "per_box": per_box, "phase": phase,
@@ -120,7 +125,6 @@ def analyse(run: dict) -> dict:
         "overhead": statistics.median(overhead) if overhead else 0.0,
         "returned": statistics.median(e["boxes_out"] for e in log) if log else 0,
         "split": timeline["split"], "split_boxes": timeline.get("split_boxes", 0),
-        "driver_compile": max(0.0, timeline["split"] - timeline.get("split_boxes", 0) * per_box),
         "start": max(0.0, first - timeline["split"]), "finish": timeline["finish"],
     }
 
@@ -132,22 +136,24 @@ PIECES_PER_WORKER, MAX_PIECES, TASK_SECONDS, STARVED = 4, 64, 1.0, 0.25
 def project(a: dict, measured_workers: int, workers: int, work: str = "busy") -> tuple[float, dict]:
     """The solve time on ``workers`` workers from the task log of a run on ``measured_workers``.
 
-    ``T(P) = compile + split(P) + start + ramp(P) + (work + tasks·overhead) / P + tail + finish``:
+    ``T(P) = split(P) + start + ramp(P) + (work + tasks·overhead) / P + tail + finish``:
 
-    - ``compile``: the driver's compile (its split time less the boxes it split);
-    - ``split(P)``: the boxes the driver splits grow with its pieces, ``min(4P, 64)``;
-    - ``start``: from the split's end to the first task (the workers compile, in parallel);
+    - ``split(P)``: the driver's bisection of the initial box (not contracted), in
+      proportion to its pieces, ``min(4P, 64)``; the driver compiles the store in a
+      thread meanwhile, off this path;
+    - ``start``: from the split's end to the first task (the workers compile, in parallel;
+      with ``cpu``, scaled by the share of a core the tasks had);
     - ``ramp(P)``: beyond 64 pieces, rounds of starved tasks (a quarter of ``task_seconds``
       each) until the boxes they hand back (the median a task returns) feed every worker;
     - the measured work (``work``: ``busy``, the tasks' wall time, or ``cpu``, their
       processor time: a core of its own for each worker) and the per-task dispatch
-      overhead, shared evenly (at least
+      overhead (the median gap between two tasks on a worker), shared evenly (at least
       ``work / task_seconds`` tasks, at least one per worker);
     - ``tail``: half of a starved task, the last to end; ``finish``: the driver's polish
       and clusters, as measured.
     """
     pieces = lambda p: min(math.ceil(PIECES_PER_WORKER * p), MAX_PIECES)
-    split = a["split_boxes"] * pieces(workers) / max(pieces(measured_workers), 1) * a["per_box"]
+    split = a["split"] * pieces(workers) / max(pieces(measured_workers), 1)
     rounds, reach = 0, pieces(workers)
     while reach < workers and a["returned"] > 1:
         reach *= a["returned"]
@@ -156,7 +162,9 @@ def project(a: dict, measured_workers: int, workers: int, work: str = "busy") ->
     tasks = max(a["tasks"], a[work] / TASK_SECONDS, workers)
     share = (a[work] + tasks * a["overhead"]) / workers
     tail = 0.5 * TASK_SECONDS * STARVED
-    parts = {"compile": a["driver_compile"], "split": split, "start": a["start"], "ramp": ramp, "work": share,
+    # the workers' compile before the first task, at the share of a core they had
+    start = a["start"] * (a["cpu"] / a["busy"] if work == "cpu" and a["busy"] else 1.0)
+    parts = {"split": split, "start": start, "ramp": ramp, "work": share,
              "tail": tail, "finish": a["finish"]}
     return sum(parts.values()), parts
 
@@ -201,8 +209,8 @@ def main() -> None:
           f" (min / median / max), {a['busy']:.2f} s of work ({1000 * a['per_box']:.2f} ms a box); tasks' phase"
           f" {a['phase']:.2f} s, the workers idle {a['idle']:.2f} s of it"
           f" ({100 * a['idle'] / max(last['workers'] * a['phase'], 1e-9):.0f} %);"
-          f" dispatch {1000 * a['overhead']:.1f} ms a task (median);"
-          f" driver: split {a['split']:.2f} s ({a['split_boxes']} boxes, compile included),"
+          f" {1000 * a['overhead']:.1f} ms between two tasks on a worker (median);"
+          f" driver: split {a['split']:.2f} s ({a['split_boxes']} pieces),"
           f" finish {a['finish']:.2f} s; {a['start']:.2f} s from the split to the first task (the workers compile)")
     print(f"processor time: serial {serial['cpu']:.2f} s of its {serial['seconds']:.2f} s; the tasks"
           f" {a['cpu']:.2f} s of their {a['busy']:.2f} s ({100 * a['cpu'] / max(a['busy'], 1e-9):.0f} %: the rest"
@@ -212,9 +220,10 @@ def main() -> None:
         for w in (2, 16, 64):
             t, parts = project(a, last["workers"], w, work)
             detail = ", ".join(f"{k} {v:.2f}" for k, v in parts.items())
-            print(f"    {w:2d} workers: {t:6.2f} s, {serial['seconds'] / t:4.1f}x over serial ({detail})")
-    print("  (the model is project()'s docstring: it assumes every worker as fast as these, and the scheduler and"
-          " the network no slower than on this machine)")
+            base = serial["seconds"] if work == "busy" else serial["cpu"]  # like for like
+            print(f"    {w:2d} workers: {t:6.2f} s, {base / t:4.1f}x over the serial run's {base:.2f} s ({detail})")
+    print("  (the model is project()'s docstring; with a core for each worker it is compared with the serial run's"
+          " processor time; it assumes the scheduler and the network no slower than on this machine)")
     if args.json:
         Path(args.json).write_text(json.dumps(runs, indent=1))
 

@@ -43,10 +43,10 @@ SYSTEMS = [  # (model file, known count, ibexsolve reference key or figures)
 #: name -> SolverOptions changes; each line adds one part
 STRATEGIES = {
     "HC4+Newton": dict(shave_slices=0),
-    "+3BCID 10x2": dict(shave_slices=10, shave_method="3bcid"),
+    "+3BCID 10x2": dict(shave_slices=10, shave_method="3bcid", shave_rounds=2),
     "+ACID 10": dict(shave_slices=10, shave_method="acid"),
     "+CID 16x2": dict(shave_slices=16, shave_method="cid"),
-    "default": dict(),
+    "default (3BCID 32x4)": dict(),
     "default +X-Taylor LP": dict(lp=True),
 }
 

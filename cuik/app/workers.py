@@ -28,12 +28,11 @@ def distributed_solver(solver, args):
     if args.workers is not None and args.scheduler is not None:
         raise CuikInputError("give --workers N (a local cluster) or --scheduler ADDRESS (a running one), not both",
                              field="--scheduler")
-    if args.scheduler is not None and not args.scheduler.strip():
-        raise CuikInputError("expected a scheduler address (tcp://host:8786)", field="--scheduler")
-    from cuik.core.distributed import DistributedSolver, require_distributed
+    from cuik.core.distributed import DistributedSolver, check_address, require_distributed
 
     try:
         require_distributed()
+        scheduler = None if args.scheduler is None else check_address(args.scheduler)
     except CuikInputError as exc:
         raise CuikInputError(exc.message, field=flag) from None
-    return DistributedSolver(solver.store, solver.options, workers=args.workers, scheduler=args.scheduler)
+    return DistributedSolver(solver.store, solver.options, workers=args.workers, scheduler=scheduler)

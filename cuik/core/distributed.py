@@ -3,9 +3,9 @@
 The driver (the process that calls :meth:`DistributedSolver.solve`) bisects the
 initial box breadth-first until there are enough pieces to keep every worker busy
 (it compiles the store meanwhile, in a thread: it needs it only at the end). Each
-task then runs the serial loop
-(:func:`cuik.core.solver.branch`) on a few boxes of the pool with a budget (seconds
-or boxes) and returns its raw solution boxes and the boxes it did not finish;
+task then runs the serial loop (:func:`cuik.core.solver.branch`) on a few boxes of
+the pool with a budget (seconds or boxes) and returns its raw solution boxes and
+the boxes it did not finish;
 those go back into the pool, so a region much harder than the others is split
 again and shared out while it is worked on (balance by re-splitting, not by a
 static partition). The store travels with every task as a few kilobytes of pickle;
@@ -15,7 +15,8 @@ At the end the driver polishes, clusters and certifies the union of the solution
 boxes exactly as the serial run does (:func:`cuik.core.solver.finish`). A timeout,
 a box budget and Ctrl-C keep their meaning: the tasks still running are cancelled
 and their boxes reported unfinished with the pool. A task whose worker died is
-submitted again with the same boxes: nothing is lost.
+submitted again with the same boxes: nothing is lost. The user's guide is
+``docs/distributed.md``.
 
 Dask is imported inside functions only: the serial path never loads it. It is an
 optional dependency, ``pip install 'cuik[distributed]'``.
@@ -38,14 +39,17 @@ import numpy as np
 from .bisection import bisect
 from .errors import CuikError, CuikInputError
 from .result import SolveResult, Status
-from .solver import Solver, SolverOptions, branch, finish
+from .solver import FINISH_GRACE, FINISH_GRACE_RATIO, Solver, SolverOptions, branch, finish
 from .store import ConstraintStore
 
 #: how to get the optional dependency, in the message when it is missing
 INSTALL_HINT = "pip install 'cuik[distributed]'"
 #: a task that keeps losing its worker is given up after this many submissions
 MAX_ATTEMPTS = 4
-#: with a timeout, the tasks end this long before it, to hand their boxes back in time
+#: with a timeout, the driver stops taking the tasks' boxes in this long before it (the
+#: polish, the clusters and closing a local cluster come after, within the command's
+#: limit), and the tasks end COLLECT_GRACE before that, to hand their boxes back in time
+FINISH_RESERVE = 0.5
 COLLECT_GRACE = 0.5
 #: while the pool has fewer boxes than there are workers, a task's time budget is
 #: cut to this share of ``task_seconds`` (not below MIN_TASK_SECONDS), so that the
@@ -65,6 +69,31 @@ def require_distributed():
     except ImportError:
         raise CuikInputError(f"running on workers needs dask's distributed scheduler: {INSTALL_HINT}") from None
     return distributed
+
+
+def check_address(address: str) -> str:
+    """A scheduler's address as Dask reads it (``tcp://host:port``, ``host:port``, ``tls://…``),
+    or a one-line :class:`CuikInputError` saying what is wrong with it.
+
+    Examples
+    --------
+    >>> check_address("tcp://10.0.0.5:8786")  # doctest: +SKIP
+    'tcp://10.0.0.5:8786'
+    """
+    require_distributed()
+    from distributed.comm import registry
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    text = address.strip()
+    try:
+        scheme, location = parse_address(text)
+        if scheme not in registry.backends:
+            raise ValueError(f"unknown scheme {scheme!r} (known: {', '.join(sorted(registry.backends))})")
+        if scheme in ("tcp", "tls", "ws", "wss"):
+            parse_host_port(location)
+    except (ValueError, TypeError) as exc:
+        raise CuikInputError(f"not a scheduler address, {text!r}: {exc} (expected tcp://host:8786)") from None
+    return text
 
 
 @dataclass(frozen=True)
@@ -262,7 +291,7 @@ class DistributedSolver:
         After a solve: ``split`` (seconds the driver spent bisecting),
         ``connect`` (starting or reaching the cluster), ``tasks`` (from the first
         submission to the last result), ``finish`` (polish and clusters), ``total``;
-        and ``split_boxes``, the boxes the driver processed while splitting.
+        and ``split_boxes``, the pieces the split made.
 
     Examples
     --------
@@ -282,6 +311,8 @@ class DistributedSolver:
             raise ValueError("give one of client, workers, scheduler")
         if workers is not None and workers < 1:
             raise ValueError(f"workers must be at least 1, got {workers}")
+        if scheduler is not None:
+            scheduler = check_address(scheduler)
         self.solver = Solver(store, options, **changes)
         self.store = store
         self.client = client
@@ -370,9 +401,9 @@ class _Drive:
         return math.inf if self.opts.timeout is None else self.opts.timeout - self._now()
 
     def _tasks_left(self) -> float:
-        """Time left for the tasks: they end :data:`COLLECT_GRACE` before the solve's
-        deadline, so that their boxes are in by then (the finish is the serial run's)."""
-        return self._time_left() - COLLECT_GRACE
+        """Time left for the tasks: they end :data:`COLLECT_GRACE` before the driver
+        stops taking their boxes in, :data:`FINISH_RESERVE` before the solve's deadline."""
+        return self._time_left() - COLLECT_GRACE - FINISH_RESERVE
 
     def _merge(self, sol_lo, sol_hi, sol_cert, stats, manifold=()) -> None:
         self.manifold.extend(manifold)
@@ -601,7 +632,7 @@ class _Drive:
         """At the tasks' deadline (:data:`COLLECT_GRACE` before the solve's): the running
         tasks end by their own timeouts; what they hand back until the solve's deadline
         is taken in (the others are cancelled)."""
-        end = max(self._now(), self.opts.timeout) + 0.05
+        end = max(self._now(), self.opts.timeout - FINISH_RESERVE) + 0.05
         while self.running and self._now() < end:
             self.wake.wait(max(0.01, end - self._now()))
             self.wake.clear()
@@ -644,11 +675,18 @@ class _Drive:
         cat = lambda parts, blank: np.concatenate(parts) if parts else blank
         stats = {**self.stats, "workers": self.workers_seen or (self.owner.workers or 0), "tasks": self.tasks,
                  "resubmitted": self.resubmitted, "task_seconds": round(self.task_seconds, 6)}
+        # with a timeout, the polish and the certification are tried until the timeout
+        # (not past it, as in the serial run: closing the cluster comes after them)
+        timeout = self.opts.timeout
+        early = 0.0 if timeout is None else max(FINISH_GRACE, FINISH_GRACE_RATIO * timeout)
         try:
-            return finish(self.solver, cat(self.sol_lo, empty), cat(self.sol_hi, empty),
-                          cat(self.sol_cert, np.zeros(0, dtype=bool)),
-                          pending=(cat(pend_lo, empty), cat(pend_hi, empty)) if stopped is not None else None,
-                          stopped=stopped, stats=stats, initial=self.initial, t0=self.t0, manifold=self.manifold)
+            result = finish(self.solver, cat(self.sol_lo, empty), cat(self.sol_hi, empty),
+                            cat(self.sol_cert, np.zeros(0, dtype=bool)),
+                            pending=(cat(pend_lo, empty), cat(pend_hi, empty)) if stopped is not None else None,
+                            stopped=stopped, stats=stats, initial=self.initial, t0=self.t0 - early,
+                            manifold=self.manifold)
+            result.stats["seconds"] = round(self._now(), 6)
+            return result
         finally:
             self.timeline["finish"] = self._now() - t
             self.timeline["total"] = self._now()
@@ -695,11 +733,13 @@ import cuik.core.distributed
 
 
 def _local_cluster(distributed, workers: int):
-    """A local cluster of ``workers`` processes of one thread, on the loopback interface, quiet."""
+    """A local cluster of ``workers`` processes of one thread, quiet, on the loopback
+    interface (its HTTP status page too, on a free port)."""
     import logging
 
     return distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                    dashboard_address=None, silence_logs=logging.ERROR, preload=[WORKER_PRELOAD])
+                                    dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
+                                    preload=[WORKER_PRELOAD])
 
 
 class _Compiling:

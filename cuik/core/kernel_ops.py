@@ -1513,7 +1513,38 @@ def _contract_search_box(P, J, F, jrow, jcol, cols, iopts, fopts, blo, bhi, jl, 
                 steps += k
                 if empty or _is_empty(blo, bhi):
                     return True, False, has_jac, steps
+    if iopts[4] and not certified and _tight(blo, bhi):
+        # a box shaved or narrowed down to the rounding level cannot show K(X) ⊂ int X:
+        # try an inflated X' ⊇ X (as clusters.certify_hull); if X' holds exactly one
+        # zero, it lies in X' ∩ K(X'), which then replaces X (every zero of X is in X')
+        tlo, thi = T[0], T[1]
+        for attempt in range(INFLATIONS):
+            delta, eta = (0.1, 1e-12) if attempt == 0 else (1.0, 1e-10)
+            for i in range(n):
+                mid = 0.5 * blo[i] + 0.5 * bhi[i]
+                r = 0.5 * (bhi[i] - blo[i]) * (1.0 + delta) + eta * (1.0 + abs(mid))
+                tlo[i] = _dn(_min(blo[i], mid - r))
+                thi[i] = _up(_max(bhi[i], mid + r))
+            if _newton_box(J, F, jrow, jcol, iopts[5] != 0, fopts[3], tlo, thi, jl, jh, W):
+                blo[:] = tlo
+                bhi[:] = thi
+                return False, True, True, steps
     return False, certified, has_jac, steps
+
+
+#: the inflations tried on a tight box Newton did not certify, and what "tight" is:
+#: every width at most TIGHT·(1 + |x|)
+INFLATIONS = 2
+TIGHT = 1e-6
+
+
+@_jit
+def _tight(lo, hi):
+    """Every width at most :data:`TIGHT` ``·(1 + |x|)``."""
+    for i in range(lo.shape[0]):
+        if not (hi[i] - lo[i] <= TIGHT * (1.0 + max(abs(lo[i]), abs(hi[i])))):
+            return False
+    return True
 
 
 #: ACID: every ACID_CYCLE boxes, the next ACID_LEARN ones shave every column and learn

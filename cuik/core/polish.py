@@ -21,6 +21,9 @@ from .propagate import Propagator
 POLISH_ROUNDS = 4
 #: a round that narrows no box by more than this fraction ends the polish
 POLISH_GAIN = 0.1
+#: a round works on this many boxes at a time, the deadline looked at in between
+#: (a round over thousands of boxes takes seconds: a timeout must not wait for it)
+POLISH_CHUNK = 256
 
 
 def polish(prop: Propagator, lo: np.ndarray, hi: np.ndarray, *, slices: int,
@@ -38,7 +41,9 @@ def polish(prop: Propagator, lo: np.ndarray, hi: np.ndarray, *, slices: int,
     max_steps : int, optional
         The propagation budget of each run.
     deadline : float, optional
-        A ``time.perf_counter()`` value after which no new round starts.
+        A ``time.perf_counter()`` value after which no new round starts, nor a new
+        chunk of :data:`POLISH_CHUNK` boxes within a round (the boxes not reached
+        are returned as they came: sound, less tight).
 
     Returns
     -------
@@ -61,10 +66,14 @@ def polish(prop: Propagator, lo: np.ndarray, hi: np.ndarray, *, slices: int,
         if deadline is not None and time.perf_counter() > deadline:
             break
         before = hi - lo
-        lo, hi = prop.run(lo, hi, max_steps=max_steps)
-        alive = ~np.any(lo > hi, axis=1)
-        if alive.any():
-            lo[alive], hi[alive] = shaving.contract(lo[alive], hi[alive])
+        for a in range(0, len(lo), POLISH_CHUNK):
+            if a and deadline is not None and time.perf_counter() > deadline:
+                break
+            clo, chi = prop.run(lo[a:a + POLISH_CHUNK], hi[a:a + POLISH_CHUNK], max_steps=max_steps)
+            alive = ~np.any(clo > chi, axis=1)
+            if alive.any():
+                clo[alive], chi[alive] = shaving.contract(clo[alive], chi[alive])
+            lo[a:a + POLISH_CHUNK], hi[a:a + POLISH_CHUNK] = clo, chi
         with np.errstate(invalid="ignore"):
             still = np.nan_to_num((hi - lo) - (1 - POLISH_GAIN) * before, nan=0.0) >= 0
         if np.all(still):

@@ -59,9 +59,11 @@ PROPAGATION_BUDGET = 10
 DEFAULT_SHAVE = 16
 #: ... for systems with at most this many unknowns (shaving costs n·slices propagations)
 SHAVE_MAX_VARIABLES = 12
-#: larger systems, up to BCID_MAX_VARIABLES unknowns, are shaved by 3BCID with BCID_SLICES
-#: slices on the compiled path (2 or 3 propagations a variable where the box is tight)
-BCID_SLICES = 10
+#: the compiled loop shaves systems of up to BCID_MAX_VARIABLES unknowns by 3BCID with
+#: BCID_SLICES slices, in up to BCID_ROUNDS rounds (2 or 3 propagations a variable where
+#: the box is tight, so fine slices are cheap; measured in benchmarks/bench_engine.py)
+BCID_SLICES = 32
+BCID_ROUNDS = 4
 BCID_MAX_VARIABLES = 100
 #: shaving is repeated, at most this many rounds, while a round narrows some box by
 #: more than SHAVE_GAIN of a width (3BCID's fixpoint, cut short)
@@ -118,9 +120,10 @@ class SolverOptions:
         The X-Taylor linear relaxation (:mod:`cuik.core.xtaylor`: 2n LPs per box,
         with safe bounds) after interval Newton, on the boxes Newton did not
         certify (square systems).
-    shave_rounds : int
-        CID rounds per box, at most, while a round still narrows a box by more
-        than :data:`SHAVE_GAIN` of a width (3BCID's fixpoint, cut short).
+    shave_rounds : int, optional
+        Shaving rounds per box, at most, while a round still narrows a box by more
+        than :data:`SHAVE_GAIN` of a width (3BCID's fixpoint, cut short). Default:
+        :data:`BCID_ROUNDS` for 3BCID and ACID, :data:`SHAVE_ROUNDS` for CID.
     propagation_budget : int
         Contractor calls per propagation run, per contractor.
     manifold : bool
@@ -139,7 +142,7 @@ class SolverOptions:
     newton_method: str = "gauss-seidel"
     grouped: bool | None = None
     lp: bool = False
-    shave_rounds: int = SHAVE_ROUNDS
+    shave_rounds: int | None = None
     propagation_budget: int = PROPAGATION_BUDGET
     shave_method: str | None = None
     manifold: bool = True
@@ -313,6 +316,8 @@ class _Run:
         # the compiled loop shaves by 3BCID up to BCID_MAX_VARIABLES unknowns; the numpy
         # loop by CID, up to SHAVE_MAX_VARIABLES (3BCID there would cost more than it saves)
         self.shave_method = opts.shave_method or "3bcid"
+        self.shave_rounds = opts.shave_rounds if opts.shave_rounds is not None else \
+            (SHAVE_ROUNDS if self.shave_method == "cid" else BCID_ROUNDS)
         self.compiled_only_shaving = slices is None
         if slices is None:
             slices = BCID_SLICES if n <= BCID_MAX_VARIABLES else 0
@@ -367,6 +372,8 @@ class _Run:
             return self._search(*compiled)
         if self.compiled_only_shaving:  # the numpy loop's default: CID on small systems, else none
             self.slices = DEFAULT_SHAVE if len(self.w0) <= SHAVE_MAX_VARIABLES else 0
+            if self.options.shave_rounds is None:
+                self.shave_rounds = SHAVE_ROUNDS
             self.shaving = CIDShaving(self.prop, self.slices, max_steps=self.budget) if self.slices else None
         opts, stats, stack = self.options, self.stats, self.stack
         last_report = self.t0
@@ -414,7 +421,7 @@ class _Run:
         """The loop, compiled: :func:`cuik.core.kernel.search` on the stack, in calls of
         about :data:`SEARCH_CALL_SECONDS` each, the limits and progress checked between."""
         opts, stats, newton = self.options, self.stats, self.newton
-        iopts = np.array([self.budget, self.slices, opts.shave_rounds if self.shaving is not None else 0,
+        iopts = np.array([self.budget, self.slices, self.shave_rounds if self.shaving is not None else 0,
                           NEWTON_STEPS, int(newton is not None),
                           int(newton is not None and newton.GAUSS_SEIDEL), int(opts.bisect), 0,
                           SHAVE_METHODS.index(self.shave_method)], dtype=np.int64)
@@ -511,7 +518,7 @@ class _Run:
         B = lo.shape[0]
         prop, budget, newton, eps = self.prop, self.budget, self.newton, self.options.epsilon
         lo, hi = prop.run(lo, hi, max_steps=budget)
-        for _ in range(self.options.shave_rounds if self.shaving is not None else 0):
+        for _ in range(self.shave_rounds if self.shaving is not None else 0):
             alive = ~np.any(lo > hi, axis=1)
             if not alive.any():
                 break

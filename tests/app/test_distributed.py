@@ -53,7 +53,7 @@ def client():
 
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
         cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                           dashboard_address=None, silence_logs=logging.ERROR,
+                                           dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
                                            memory_limit="2GiB")
     c = distributed.Client(cluster, set_as_default=False)
     yield c
@@ -251,6 +251,13 @@ def test_cli_scheduler_flag(client, capsys):
     doc = json.loads(capsys.readouterr().out)
     assert code == 0 and len(doc["solutions"]) == 16
     assert doc["stats"]["workers"] == 2 and doc["stats"]["tasks"] >= 0
+
+
+@pytest.mark.parametrize("address", ["garbage", "tcp://127.0.0.1:port", "foo://127.0.0.1:1", " "])
+def test_cli_bad_scheduler_address(address, capsys):
+    code = main(["solve", str(MODELS / "equations" / "kin1.toml"), "--scheduler", address])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "--scheduler" in err
 
 
 def test_cli_unreachable_scheduler(capsys):
