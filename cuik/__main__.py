@@ -5,6 +5,7 @@ interrupted run (exit 3), not with a traceback; once the output is written, a
 late Ctrl-C no longer changes the exit status.
 """
 
+import signal
 import sys
 
 
@@ -19,11 +20,20 @@ def main(argv=None) -> int:
 
 
 def script() -> None:
-    """The console script: :func:`main`, then exit with its status."""
-    status = main()
-    import signal
+    """The console script: :func:`main`, then exit with its status.
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # output written: the exit status is the command's
+    A Ctrl-C that lands as the command returns (its output written) would otherwise
+    escape as a KeyboardInterrupt and end the process by the signal: it means
+    "interrupted" (3), or, once the command has returned, changes nothing.
+    """
+    status = 3
+    try:
+        try:
+            status = main()
+        finally:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)  # output written: the exit status is the command's
+    except KeyboardInterrupt:
+        pass
     sys.exit(status)
 
 
