@@ -51,6 +51,11 @@ def configure_slam_parser(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--closure-gap", type=_positive_int, metavar="K", default=None,
                         help="steps between two observations of a landmark that still make a local "
                              "cycle (default 2; with --no-closure)")
+    parser.add_argument("--outliers", choices=("reject", "minimal"), default="reject",
+                        help="a measurement that proves the map inconsistent: reject it, the newest "
+                             "(default), or drop the smallest set of closures, observations and odometry "
+                             "hypotheses that leaves the map consistent, revising earlier decisions "
+                             "(minimal)")
 
 
 def _positive_float(text: str) -> float:
@@ -91,6 +96,14 @@ def session_from_args(args, scenario):
         the scenario (:class:`~slam.select.SelectionError`).
     """
     from .online import SlamSession
+    return SlamSession(name=scenario.name, odometry_noise=scenario.odometry_noise,
+                       **session_options(args, scenario))
+
+
+def session_options(args, scenario) -> dict:
+    """The keyword arguments of :class:`~slam.online.SlamSession` (and of
+    :func:`slam.outliers.run_minimal`) that the flags ask for: arithmetic,
+    landmarks and the observations left out (errors as :func:`session_from_args`)."""
     from .select import DEFAULT_CLOSURE_GAP, SelectionError, closure_filter, observation_filter
     gap = getattr(args, "closure_gap", None)
     if gap is not None and not getattr(args, "no_closure", False):
@@ -103,9 +116,8 @@ def session_from_args(args, scenario):
         use_closure = closure_filter(scenario, no_closure=no_closure, closure_gap=gap)
     except SelectionError as exc:
         raise CuikInputError(str(exc), field=SELECTION_FLAGS[exc.argument]) from None
-    return SlamSession(name=scenario.name, reduction=not args.no_reduction,
-                       landmarks=not args.no_landmarks, odometry_noise=scenario.odometry_noise, use=use,
-                       use_closure=use_closure)
+    return {"reduction": not args.no_reduction, "landmarks": not args.no_landmarks, "use": use,
+            "use_closure": use_closure}
 
 
 def slam_parser() -> argparse.ArgumentParser:
@@ -249,25 +261,33 @@ def run_slam(args) -> int:
         from cuik.app.plotting import check_image_path
         _on_flag("--plot", check_image_path, args.plot)
     scenario = read_input(args.model, sigma=getattr(args, "sigma", None), steps=args.steps)
-    session = session_from_args(args, scenario)
+    minimal = getattr(args, "outliers", "reject") == "minimal"
+    session = None if minimal else session_from_args(args, scenario)
+    options = session_options(args, scenario) if minimal else {}
     if args.steps and args.steps > len(scenario.steps):
-        what = "poses" if scenario.pose_ids else "steps"
-        print(f"cuik: note: --steps {args.steps}: {args.model} has only {len(scenario.steps)} {what}; "
+        from cuik.app.report import plural
+        what = plural(len(scenario.steps), "pose" if scenario.pose_ids else "step")
+        print(f"cuik: note: --steps {args.steps}: {args.model} has only {what}; "
               f"running all of them", file=sys.stderr)
     todo = scenario.steps[: args.steps or len(scenario.steps)]
     timeout = getattr(args, "timeout", None)
     deadline = None if timeout is None else t0 + timeout
     stop = None
-    try:
-        for st in todo:
-            if deadline is not None and time.perf_counter() > deadline:
-                stop = "timeout"
-                break
-            session.add_step(st, noise=scenario.odometry_noise)
-    except KeyboardInterrupt:
-        # Ctrl-C: every contraction done so far was sound, so the boxes of the
-        # steps processed are still enclosures; report them rather than lose them
-        stop = "interrupted"
+    if minimal:
+        from .outliers import run_minimal
+        session = run_minimal(scenario, len(todo), deadline=deadline, **options)
+        stop = session.resolution.stopped
+    else:
+        try:
+            for st in todo:
+                if deadline is not None and time.perf_counter() > deadline:
+                    stop = "timeout"
+                    break
+                session.add_step(st, noise=scenario.odometry_noise)
+        except KeyboardInterrupt:
+            # Ctrl-C: every contraction done so far was sound, so the boxes of the
+            # steps processed are still enclosures; report them rather than lose them
+            stop = "interrupted"
     done = session.completed_steps   # a step cut short by Ctrl-C is not reported
     poses, lms, late = report_within(session, deadline=deadline, full=stop is None,
                                      tight=getattr(args, "tight", False), steps=done)
@@ -284,10 +304,15 @@ def run_slam(args) -> int:
                "stats": {"cycles": session.cycles, "seconds": round(seconds, 6),
                          "contractions": session.prop.steps, "reduction": not args.no_reduction,
                          "landmarks": not args.no_landmarks, "complete": status == EXIT_OK,
-                         "stopped": stop}}
+                         "stopped": stop, "outliers": "minimal" if minimal else "reject"}}
+        if minimal:
+            res = session.resolution
+            doc["stats"].update({"runs": res.rounds, "conflicts": len(res.conflicts),
+                                 "converged": res.converged})
         lines = [json.dumps(doc)]
     else:
-        lines = [f"scenario {scenario.name}: {done} steps, {session.cycles} cycles, "
+        from cuik.app.report import plural
+        lines = [f"scenario {scenario.name}: {plural(done, 'step')}, {plural(session.cycles, 'cycle')}, "
                  f"{'reduced' if not args.no_reduction else 'plain'} arithmetic, "
                  f"{'with' if not args.no_landmarks else 'without'} landmarks, {seconds:.3f} s",
                  f"{'frame':>12} {'x':>10} {'y':>10} {'theta':>9}   {'half-widths':<31} truth inside"]
@@ -296,11 +321,21 @@ def run_slam(args) -> int:
         for n, b in lms:
             lines.append(_row(n, b, truth.landmarks.get(n) if truth else None))
         for r in session.rejected:
-            what = f"closure to pose {r['closure']}" if r.get("closure") else f"landmark {r['landmark']}"
+            if r.get("closure"):
+                what = f"closure to pose {r['closure']}"
+            elif r.get("odometry") is not None:
+                what = f"odometry hypothesis {r['odometry'] + 1}"
+            else:
+                what = f"landmark {r['landmark']}"
             lines.append(f"rejected: step {r['step']}, {what}: {r['reason']}")
+        if minimal:
+            res = session.resolution
+            lines.append(f"outliers: minimal: {len(session.rejected)} measurements dropped, "
+                         f"{len(res.conflicts)} conflicts proved, {res.rounds} runs"
+                         + ("" if res.converged or stop else " (not converged: the runs' limit)"))
         if stop is not None:
             why = "interrupted" if stop == "interrupted" else "stopped by --timeout"
-            where = (f"after {done} of {len(todo)} steps" if done < len(todo)
+            where = (f"after {done} of {plural(len(todo), 'step')}" if done < len(todo)
                      else "in the final enclosures (the tree-path boxes reported where they were not done)")
             lines.append(f"{why} {where}")
     with sigint_held() as held:   # the whole document, or nothing: never half of it
@@ -319,7 +354,7 @@ def run_slam(args) -> int:
             seen = {n for n, _ in lms}
             sub = Truth(truth.poses[:done], {k: v for k, v in truth.landmarks.items() if k in seen})
         _on_flag("--plot", draw, [(poses, lms)], args.plot, truth=sub,
-                 title=f"{scenario.name}: {done} steps")
+                 title=f"{scenario.name}: {'1 step' if done == 1 else f'{done} steps'}")
     return status
 
 

@@ -16,7 +16,10 @@ line                                            meaning
                                                 matrix (a diagonal one in g2o's order,
                                                 ``a 0 0 b 0 c``, is read as GTSAM reads it)
 ``EDGE2 i k j amb n x y θ …`` (City10000)        pose ``j`` in the frame of ``i``, ``n``
-                                                hypotheses: the first one is read; no noise
+                                                hypotheses: the first one is the
+                                                measurement, the others the odometry's
+                                                :attr:`~slam.scenario.Step.hypotheses`
+                                                (a closure keeps its first); no noise
                                                 in the file: σ = (1/30, 1/30, 1/100), as
                                                 GTSAM's City10000 examples
 ``ODOMETRY i j x y θ C…`` (also ``EDGE``)        as ``EDGE_SE2``, with a covariance matrix
@@ -89,6 +92,7 @@ class PoseEdge:
     value: tuple[float, float, float]
     sigma: tuple[float, float, float]
     line: int
+    hypotheses: tuple = ()      # City10000: the other hypotheses of the measurement
 
 
 @dataclass
@@ -252,10 +256,10 @@ def parse_lines(path: str | Path) -> tuple[list[int], list[PoseEdge], list[Sight
             if k < 1 or len(args) != 5 + 3 * k:
                 r.fail(n, f"EDGE2 (City10000) takes 5 + 3·n values (i k j ambiguous n, then n hypotheses "
                           f"x y theta), got {len(args)}")
-            value = tuple(r.number(x, n, "measurement") for x in args[5:8])
+            values = [tuple(r.number(x, n, "measurement") for x in args[5 + 3 * h:8 + 3 * h]) for h in range(k)]
             as_pose(a, n)
             as_pose(b, n)
-            edges.append(PoseEdge(a, b, value, CITY10000_SIGMAS, n))
+            edges.append(PoseEdge(a, b, values[0], CITY10000_SIGMAS, n, tuple(values[1:])))
         elif tag in POSE_EDGE:
             layout, meaning = POSE_EDGE[tag]
             r.count(tag, args, 11, n, "i j x y theta and six noise numbers")
@@ -370,6 +374,7 @@ def read_pose_graph(path: str | Path, *, sigma: float = DEFAULT_SIGMA,
         st = steps[later - 1]
         if ra == later - 1 and rb == later and st.odometry is None:
             st.odometry, st.odometry_noise = e.value, bound
+            st.hypotheses = list(e.hypotheses)
         else:
             st.closures.append(Closure(min(ra, rb), e.value, bound, outgoing=ra == later))
     for s in sightings:

@@ -320,10 +320,19 @@ def _centre_angle(lo: np.ndarray, hi: np.ndarray) -> Box:
 
 
 def _intersect(a: Box, b: Box) -> Box:
+    """``a ∩ b`` (θ modulo 2π); ``a`` when they do not meet.
+
+    Two enclosures of the same frame that do not meet prove the measurements
+    inconsistent (a contradiction no cycle's propagation had found, e.g. wrong
+    closures kept): every box then encloses the empty feasible set, and the
+    first one is kept rather than an empty one.
+    """
     lo, hi = np.maximum(a[0], b[0]), np.minimum(a[1], b[1])
     tl, th = intersect_mod_2pi(np.array([a[0][2]]), np.array([a[1][2]]), np.array([b[0][2]]),
                                np.array([b[1][2]]))
     lo[2], hi[2] = tl[0], th[0]
+    if not np.all(lo <= hi):
+        return a
     return lo, hi
 
 

@@ -51,6 +51,26 @@ from cuik.kinematics.se2 import KIND_CODE, pose_prefixes
 from .scenario import POINT_KINDS, Closure, Observation, Scenario, Step
 
 REASON = "inconsistent with the map"
+#: the modes of :attr:`SlamSession.outliers`
+OUTLIER_MODES = ("reject", "minimal")
+
+
+def link_key(what: str, step: int, index: int) -> tuple[str, int, int]:
+    """The name of a measurement of a scenario: ``("odometry", k, h)`` for the
+    odometry's hypothesis ``h`` of step ``k`` (0: :attr:`Step.odometry`, ``h >= 1``:
+    ``Step.hypotheses[h - 1]``), ``("closure", k, i)`` for ``Step.closures[i]`` and
+    ``("observation", k, i)`` for ``Step.observations[i]`` (steps from 1).
+
+    Examples
+    --------
+    >>> link_key("closure", 8, 0)
+    ('closure', 8, 0)
+    """
+    if what not in ("odometry", "closure", "observation"):
+        raise ValueError(f"unknown measurement {what!r}")
+    return (what, int(step), int(index))
+#: the cycle bases of :attr:`SlamSession.cycle_basis`
+CYCLE_BASES = ("shortest", "tree")
 
 
 def pose_frame(k: int) -> str:
@@ -96,7 +116,11 @@ class LinkRecord:
     observations: ``Tx Ty Rz`` in the columns of x, y, θ).
 
     ``closure`` is the other pose of a pose-to-pose closure (its step number),
-    ``kind`` the kind of the link (:func:`link_elements`)."""
+    ``kind`` the kind of the link (:func:`link_elements`), ``value`` and
+    ``noise`` its measurement and half-widths. ``key`` names the measurement
+    in the scenario, the same in every run of it (:func:`link_key`);
+    ``droppable`` is True for a measurement that ``outliers="minimal"`` may
+    drop (:mod:`slam.outliers`)."""
 
     source: str
     target: str
@@ -107,6 +131,10 @@ class LinkRecord:
     kinds: tuple[str, ...] = ("Tx", "Ty", "Rz")
     kind: str = "pose"
     closure: int | None = None
+    key: tuple | None = None
+    value: tuple = ()
+    noise: tuple = ()
+    droppable: bool = False
 
     @property
     def is_pose_form(self) -> bool:
@@ -139,6 +167,27 @@ class SlamSession:
         Hang a new pose from the shallowest frame it is linked to (Prim's
         step of the breadth-first tree), so cycles stay short when the robot
         revisits places.
+    cycle_basis : str
+        The cycle a new link closes: ``"shortest"`` (default), the link and
+        the path with the fewest links between its ends over the accepted
+        links (:meth:`shortest_path`); ``"tree"``, the link and the tree path
+        through the deepest common ancestor of its ends
+        (:class:`~cuik.kinematics.KinematicGraph`). Each new cycle holds the new
+        link, which no earlier cycle does, so either way the cycles form a
+        basis of the graph's cycle space; the shortest ones are much shorter
+        on real loop-closure patterns (City10000, 1,000 poses: median 4 links
+        against 71), and a contraction costs O(length).
+    hypotheses : bool
+        Add the odometry's other hypotheses (:attr:`~slam.scenario.Step.hypotheses`,
+        City10000's ambiguous edges) as links beside it; the first one kept
+        hangs the pose, each other one closes a cycle of two links. False
+        (default): the first hypothesis only.
+    dropped : frozenset
+        Measurements left out, by :func:`link_key` (:mod:`slam.outliers`).
+    resolver : callable, optional
+        ``resolver(session, rec, cycle)`` is called when the cycle of a
+        droppable link ``rec`` proves the box empty, before the link is
+        rejected (:mod:`slam.outliers`: it records the conflict).
 
     Examples
     --------
@@ -154,19 +203,33 @@ class SlamSession:
     use_closure: Callable[[int, int], bool] | None = None
     landmarks: bool = True
     reparent: bool = True
+    cycle_basis: str = "shortest"
+    hypotheses: bool = False
+    dropped: frozenset = frozenset()
+    resolver: Callable | None = None
     odometry_noise: tuple = (0.25, 0.25, 0.0872664626)
     store: ConstraintStore = field(default_factory=ConstraintStore)
     graph: KinematicGraph = field(default_factory=lambda: KinematicGraph(pose_frame(1)))
     prop: Propagator = field(default_factory=Propagator)
     links: list[LinkRecord] = field(default_factory=list)
     rejected: list[dict] = field(default_factory=list)
+    rejected_keys: list[tuple] = field(default_factory=list)
     steps: int = 0
     cycles: int = 0
     step_seconds: list[float] = field(default_factory=list)
     point_landmarks: set[str] = field(default_factory=set)
+    #: the :class:`slam.outliers.Resolver` of a ``--outliers minimal`` run
+    resolution: object | None = None
 
     def __post_init__(self):
+        if self.cycle_basis not in CYCLE_BASES:
+            raise ValueError(f"cycle_basis is one of {', '.join(CYCLE_BASES)}, not {self.cycle_basis!r}")
         self.store.name = self.name
+        self._adjacency: dict[str, list[tuple[str, int]]] = {}
+        self._hung_from: set[str] = set()     # frames that some frame hangs from (or once did)
+        self.by_edge: dict[int, LinkRecord] = {}      # accepted links by graph edge
+        self.loop_edges: list[tuple[int, ...]] = []   # the edges of every accepted cycle
+        self.edge_loops: dict[int, list[int]] = {}    # edge -> the accepted cycles through it
         self._lo = np.zeros((1, 64))
         self._hi = np.zeros((1, 64))
         self.n = 0
@@ -209,7 +272,8 @@ class SlamSession:
         self.n -= count
 
     def _add_link(self, source: str, target: str, prefix: str, value, noise, step: int,
-                  landmark: str | None, kind: str = "pose", closure: int | None = None):
+                  landmark: str | None, kind: str = "pose", closure: int | None = None,
+                  key: tuple | None = None, droppable: bool = False):
         hanging = kind in POINT_KINDS and target not in self.graph.depth
         elements = link_elements(kind, value, noise, hanging=hanging)
         base, j = prefix, 1
@@ -220,9 +284,84 @@ class SlamSession:
         names = [self.store.variables[c].name for c in cols]
         chain = link(*((e[0], nm) for e, nm in zip(elements, names)))
         eid = len(self.graph.edges)
+        known_s, known_t = source in self.graph.depth, target in self.graph.depth
+        if known_s != known_t:               # the link hangs a new frame from a known one
+            self._hung_from.add(source if known_s else target)
         closed = self.graph.add_link(source, target, chain, name=prefix)
-        rec = LinkRecord(source, target, cols, step, landmark, eid, tuple(e[0] for e in elements), kind, closure)
+        if closed and self.cycle_basis == "shortest":
+            path = self.shortest_path(target, source)
+            if path is not None:
+                closed[0].steps = [(eid, True)] + path
+                closed[0].start = source
+        rec = LinkRecord(source, target, cols, step, landmark, eid, tuple(e[0] for e in elements), kind, closure,
+                         key, tuple(value), tuple(noise), droppable)
         return rec, closed
+
+    def _accept(self, rec: LinkRecord) -> None:
+        """Keep a link in the map (and in the graph of :meth:`shortest_path`)."""
+        self.links.append(rec)
+        self.by_edge[rec.edge] = rec
+        self._adjacency.setdefault(rec.source, []).append((rec.target, rec.edge))
+        self._adjacency.setdefault(rec.target, []).append((rec.source, rec.edge))
+
+    def shortest_path(self, start: str, goal: str) -> list[tuple[int, bool]] | None:
+        """The path with the fewest accepted links from frame ``start`` to ``goal``.
+
+        A breadth-first search from both ends at once (each side expands its
+        smaller frontier), so a short path costs little however large the map.
+
+        Returns
+        -------
+        list of (int, bool) or None
+            The graph's edge ids with their direction (True: from the edge's
+            source to its target), as :class:`~cuik.kinematics.graph.Cycle`
+            steps; None when no accepted links join the two frames.
+
+        Examples
+        --------
+        >>> from slam.simulate import lobby
+        >>> s = SlamSession.run(lobby(1), steps=3)
+        >>> [s.graph.edges[e].name for e, _ in s.shortest_path("1", "3")]
+        ['odo2', 'odo3']
+        """
+        if start == goal:
+            return []
+        adj = self._adjacency
+        if start not in adj or goal not in adj:
+            return None
+        # came[side][frame] = (previous frame, edge) on the way from that side's end
+        came = ({start: None}, {goal: None})
+        frontier = ([start], [goal])
+        meet = None
+        while frontier[0] and frontier[1] and meet is None:
+            side = 0 if len(frontier[0]) <= len(frontier[1]) else 1
+            nxt = []
+            for f in frontier[side]:
+                for other, eid in adj[f]:
+                    if other in came[side]:
+                        continue
+                    came[side][other] = (f, eid)
+                    if other in came[1 - side]:
+                        meet = other
+                        break
+                    nxt.append(other)
+                if meet is not None:
+                    break
+            frontier = (nxt, frontier[1]) if side == 0 else (frontier[0], nxt)
+        if meet is None:
+            return None
+        edges = self.graph.edges
+        head, f = [], meet
+        while came[0][f] is not None:          # start ... meet, collected backwards
+            prev, eid = came[0][f]
+            head.append((eid, edges[eid].source == prev))
+            f = prev
+        tail, f = [], meet
+        while came[1][f] is not None:          # meet ... goal
+            nxt_f, eid = came[1][f]
+            tail.append((eid, edges[eid].source == f))
+            f = nxt_f
+        return head[::-1] + tail
 
     def _withdraw(self, rec: LinkRecord) -> None:
         self.graph.remove_last_link()   # the edge and the cycle it closed
@@ -240,22 +379,26 @@ class SlamSession:
         with iv.quiet():  # numpy's warnings off once for the step
             self._add_step(step, noise)
 
-    def _closure_link(self, k: int, c: Closure, hang: bool = False):
+    def _closure_link(self, k: int, c: Closure, i: int, droppable: bool = True):
         here, there = pose_frame(k), pose_frame(c.other)
         src, dst = (here, there) if c.outgoing else (there, here)
         return self._add_link(src, dst, f"loop{k}.{c.other}" + ("r" if c.outgoing else ""), c.pose, c.noise,
-                              k, None, closure=c.other)
+                              k, None, closure=c.other, key=link_key("closure", k, i), droppable=droppable)
 
-    def _observe(self, k: int, o: Observation):
+    def _observe(self, k: int, o: Observation, i: int):
         return self._add_link(pose_frame(k), landmark_frame(o.landmark), f"obs{k}.{o.landmark}", o.pose,
-                              o.noise, k, o.landmark, kind=o.kind)
+                              o.noise, k, o.landmark, kind=o.kind, key=link_key("observation", k, i),
+                              droppable=True)
 
     def _closing(self, rec: LinkRecord, closed, what: dict) -> bool:
         """Close the cycle of ``rec``: keep it, or withdraw and report it."""
         if self._close(closed):
-            self.links.append(rec)
+            self._accept(rec)
             return True
+        if self.resolver is not None and rec.droppable:
+            self.resolver(self, rec, closed[0])      # records the conflict it proves
         self.rejected.append({**what, "reason": REASON})
+        self.rejected_keys.append(rec.key)
         self._withdraw(rec)
         return False
 
@@ -264,54 +407,85 @@ class SlamSession:
         self.steps += 1
         k = self.steps
         pose = pose_frame(k)
-        closures = [c for c in step.closures if 1 <= c.other < k]
+        closures = [(i, c) for i, c in enumerate(step.closures) if 1 <= c.other < k]
         if len(closures) != len(step.closures):
             raise ValueError(f"step {k} has a closure to a pose that is not earlier")
+        closures = [(i, c) for i, c in closures if link_key("closure", k, i) not in self.dropped]
+        odometry = []         # the hypotheses of the odometry kept: (h, value)
+        if k > 1 and step.odometry is not None:
+            odometry = [(0, step.odometry)]
+            if self.hypotheses:
+                odometry += list(enumerate(step.hypotheses, start=1))
+            odometry = [(h, v) for h, v in odometry if link_key("odometry", k, h) not in self.dropped]
+        odo_noise = step.odometry_noise or noise or self.odometry_noise
+        accepted = []
         if k > 1:
-            if step.odometry is not None:
-                rec, _ = self._add_link(pose_frame(k - 1), pose, f"odo{k}", step.odometry,
-                                        step.odometry_noise or noise or self.odometry_noise, k, None)
-                self.links.append(rec)
+            if odometry:
+                h, v = odometry[0]
+                rec, _ = self._add_link(pose_frame(k - 1), pose, f"odo{k}" + (f"h{h}" if h else ""), v,
+                                        odo_noise, k, None, key=link_key("odometry", k, h),
+                                        droppable=len(odometry) > 1 or bool(step.hypotheses and self.hypotheses))
+                self._accept(rec)
             elif closures:
-                rec, _ = self._closure_link(k, closures[0])   # hangs the pose: no cycle
-                self.links.append(rec)
+                i, c = closures[0]
+                rec, _ = self._closure_link(k, c, i, droppable=False)   # hangs the pose: no cycle
+                self._accept(rec)
                 closures = closures[1:]
             else:
                 raise ValueError(f"step {k} has no odometry and no closure to an earlier pose")
-        accepted = []
-        for c in closures:
+            for h, v in odometry[1:]:     # the other hypotheses: each closes a cycle of two links
+                rec, closed = self._add_link(pose_frame(k - 1), pose, f"odo{k}h{h}", v, odo_noise, k, None,
+                                             key=link_key("odometry", k, h), droppable=True)
+                self._closing(rec, closed, {"step": k, "landmark": None, "odometry": h})
+        for i, c in closures:
             if self.use_closure is not None and not self.use_closure(k, c.other):
                 continue
-            rec, closed = self._closure_link(k, c)
+            rec, closed = self._closure_link(k, c, i)
             if self._closing(rec, closed, {"step": k, "landmark": None, "closure": c.other}):
                 accepted.append(rec)
         known, new = [], []
-        for o in step.observations if self.landmarks else ():
+        for i, o in enumerate(step.observations) if self.landmarks else ():
             if self.use is not None and not self.use(k, o.landmark):
                 continue
-            (known if landmark_frame(o.landmark) in self.graph.depth else new).append(o)
-        for o in known:
-            rec, closed = self._observe(k, o)
+            if link_key("observation", k, i) in self.dropped:
+                continue
+            (known if landmark_frame(o.landmark) in self.graph.depth else new).append((i, o))
+        for i, o in known:
+            rec, closed = self._observe(k, o, i)
             if self._closing(rec, closed, {"step": k, "landmark": o.landmark}):
                 accepted.append(rec)
         if self.reparent and accepted:
             ends = [r.target if r.source == pose else r.source for r in accepted]
             best, end = min(zip(accepted, ends), key=lambda re: self.graph.depth[re[1]])
             if self.graph.depth[end] + 1 < self.graph.depth[pose]:
-                self.graph.reparent(pose, end, best.edge)
+                self._reparent(pose, end, best.edge)
         again = []
-        for o in new:
+        for i, o in new:
             if landmark_frame(o.landmark) in self.graph.depth:   # seen twice from this pose
-                again.append(o)
+                again.append((i, o))
                 continue
-            rec, _ = self._observe(k, o)
-            self.links.append(rec)
+            rec, _ = self._observe(k, o, i)
+            self._accept(rec)
             if o.kind in POINT_KINDS:
                 self.point_landmarks.add(o.landmark)
-        for o in again:
-            rec, closed = self._observe(k, o)
+        for i, o in again:
+            rec, closed = self._observe(k, o, i)
             self._closing(rec, closed, {"step": k, "landmark": o.landmark})
         self.step_seconds.append(time.perf_counter() - t0)
+
+    def _reparent(self, frame: str, parent: str, edge: int) -> None:
+        """:meth:`~cuik.kinematics.KinematicGraph.reparent`, in O(1) for a leaf of the
+        tree (a new pose, before the landmarks it sees first are hung from it);
+        the graph's own method updates the depths of a subtree in O(frames)."""
+        self._hung_from.add(parent)
+        if frame in self._hung_from:
+            self.graph.reparent(frame, parent, edge)
+            return
+        e = self.graph.edges[edge]
+        if {e.source, e.target} != {frame, parent}:
+            raise ValueError(f"link {e.name!r} does not join {frame!r} and {parent!r}")
+        self.graph.parent[frame] = (parent, edge)
+        self.graph.depth[frame] = self.graph.depth[parent] + 1
 
     def _close(self, closed) -> bool:
         """Add the loops of the new cycles and propagate from them; False (and the
@@ -334,6 +508,11 @@ class SlamSession:
             return False
         self._lo[:, : self.n], self._hi[:, : self.n] = lo, hi
         self.cycles += len(closed)
+        for cycle in closed:
+            edges = tuple(e for e, _ in cycle.steps)
+            for e in set(edges):
+                self.edge_loops.setdefault(e, []).append(len(self.loop_edges))
+            self.loop_edges.append(edges)
         return True
 
     # -- whole runs ---------------------------------------------------------------------

@@ -83,12 +83,18 @@ class Closure:
 class Step:
     """One time slice: the odometry from the previous pose (None for step 1, or
     for a step linked by closures only), the observations made from the new
-    pose and its closures to earlier poses."""
+    pose and its closures to earlier poses.
+
+    ``hypotheses`` are other values of the odometry, with its bounds (the
+    ambiguous edges of City10000: the measurement is one of them): a run uses
+    the first value only, unless it weighs them all (``cuik slam --outliers
+    minimal``, :mod:`slam.outliers`)."""
 
     odometry: Triple | None
     odometry_noise: Triple | None
     observations: list[Observation] = field(default_factory=list)
     closures: list[Closure] = field(default_factory=list)
+    hypotheses: list[Triple] = field(default_factory=list)
 
 
 @dataclass
@@ -271,9 +277,10 @@ def parse_scenario(data: dict, file: Path) -> Scenario:
         where = f"steps[{k}]"
         if not isinstance(raw, dict):
             raise ModelError("a step must be a table", file=str(file), field=where)
-        check_fields(raw, {"odometry", "odometry_noise", "observations", "closures"}, file=file, where=where)
+        check_fields(raw, {"odometry", "odometry_noise", "odometry_hypotheses", "observations", "closures"},
+                     file=file, where=where)
         if k == 0:
-            for f in ("odometry", "odometry_noise", "closures"):
+            for f in ("odometry", "odometry_noise", "odometry_hypotheses", "closures"):
                 if f in raw:
                     raise ModelError("step 1 is the reference frame: it has no odometry and no closures",
                                      file=str(file),
@@ -285,6 +292,14 @@ def parse_scenario(data: dict, file: Path) -> Scenario:
                 if "odometry_noise" in raw else None
             if odo is None and odn is not None:
                 raise ModelError("odometry_noise without odometry", file=str(file), field=f"{where}.odometry_noise")
+        hyps = []
+        if "odometry_hypotheses" in raw:
+            hw = f"{where}.odometry_hypotheses"
+            if odo is None:
+                raise ModelError("odometry_hypotheses without odometry", file=str(file), field=hw)
+            if not isinstance(raw["odometry_hypotheses"], list):
+                raise ModelError("expected an array of [x, y, theta]", file=str(file), field=hw)
+            hyps = [_measure(h, file=file, field=f"{hw}[{j}]") for j, h in enumerate(raw["odometry_hypotheses"])]
         cl_raw = raw.get("closures", [])
         if not isinstance(cl_raw, list):
             raise ModelError("expected an array of closures", file=str(file), field=f"{where}.closures")
@@ -305,7 +320,7 @@ def parse_scenario(data: dict, file: Path) -> Scenario:
                                  field=f"{ow}.landmark")
             names.add(ob.landmark)
             observations.append(ob)
-        steps.append(Step(odo, odn, observations, closures))
+        steps.append(Step(odo, odn, observations, closures, hyps))
 
     def fail(k, j, message):
         raise ModelError(message, file=str(file), field=f"steps[{k}].observations[{j}]")
@@ -386,6 +401,8 @@ def to_toml(s: Scenario) -> str:
             out.append(f"odometry = {_arr(st.odometry)}")
         if st.odometry_noise is not None:
             out.append(f"odometry_noise = {_arr(st.odometry_noise)}")
+        if st.hypotheses:
+            out.append("odometry_hypotheses = [" + ", ".join(_arr(h) for h in st.hypotheses) + "]")
         if st.closures:
             cl = []
             for c in st.closures:

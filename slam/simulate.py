@@ -26,7 +26,8 @@ Presets
 ``city``
     A random drive through a grid of 20 m blocks, 2 m per step, landmarks at
     the corners and middles of the blocks; 1,000 steps by default, with many
-    revisits (the long benchmark).
+    revisits (the long benchmark). With ``closures=True``, a pose-to-pose
+    closure at every revisit of a place (a Manhattan-style pose graph).
 """
 
 from __future__ import annotations
@@ -178,8 +179,15 @@ def eight(seed: int = 1, sensor: str = "pose", closures: bool = False) -> Scenar
                  closures={k: k - 2 * per for k in range(2 * per, 4 * per)} if closures else None)
 
 
-def city(seed: int = 1, steps: int = 1000, blocks: int = 8, sensor: str = "pose") -> Scenario:
-    """A random drive through a grid of blocks (see the module docstring)."""
+def city(seed: int = 1, steps: int = 1000, blocks: int = 8, sensor: str = "pose", closures: bool = False,
+         closure_gap: int = 10) -> Scenario:
+    """A random drive through a grid of blocks (see the module docstring).
+
+    With ``closures``, a pose at the place of an earlier one (more than
+    ``closure_gap`` steps before) measures its relative pose to the latest such
+    visit (a pose-to-pose loop closure with the odometry's bounds): a
+    Manhattan-style pose graph.
+    """
     rng = np.random.default_rng(seed + 20_000)
     size, stride = 20.0, 2.0
     per_edge = int(size / stride)
@@ -212,8 +220,18 @@ def city(seed: int = 1, steps: int = 1000, blocks: int = 8, sensor: str = "pose"
                 break
         node = (node[0] + dirs[heading][0], node[1] + dirs[heading][1])
     visible = _closest(poses, landmarks, 3, 9.0)
+    loops = None
+    if closures:
+        loops, seen = {}, {}
+        for k, p in enumerate(poses):
+            place = (round(p[0], 6), round(p[1], 6))
+            earlier = [j for j in seen.get(place, []) if j < k - closure_gap]
+            if earlier:
+                loops[k] = earlier[-1]
+            seen.setdefault(place, []).append(k)
     return build("city", poses, landmarks, visible,
-                 (0.1, 0.1, math.radians(2.0)), (0.02, 0.02, math.radians(0.5)), seed, sensor=sensor)
+                 (0.1, 0.1, math.radians(2.0)), (0.02, 0.02, math.radians(0.5)), seed, sensor=sensor,
+                 closures=loops)
 
 
 PRESETS: dict[str, Callable[..., Scenario]] = {"lobby": lobby, "eight": eight, "city": city}

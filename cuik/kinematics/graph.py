@@ -72,12 +72,17 @@ class KinematicGraph:
     depth: dict[str, int] = field(default_factory=dict)
     cycles: list[Cycle] = field(default_factory=list)
     frames: list[str] = field(default_factory=list)
+    #: the members of ``frames`` (a set, so that adding a link costs O(1), not O(frames))
+    _frame_set: set[str] = field(default_factory=set, repr=False, compare=False)
 
     def __post_init__(self):
+        self._frame_set.update(self.frames)
         if self.root not in self.parent:
             self.parent[self.root] = None
             self.depth[self.root] = 0
-            self.frames.append(self.root)
+            if self.root not in self._frame_set:
+                self.frames.append(self.root)
+                self._frame_set.add(self.root)
 
     # -- building --------------------------------------------------------------
     def add_link(self, source: str, target: str, chain: Sequence[Elementary],
@@ -86,8 +91,9 @@ class KinematicGraph:
         eid = len(self.edges)
         self.edges.append(Edge(source, target, tuple(chain), name or f"{source}->{target}"))
         for frame in (source, target):
-            if frame not in self.frames:
+            if frame not in self._frame_set:
                 self.frames.append(frame)
+                self._frame_set.add(frame)
         known_s, known_t = source in self.depth, target in self.depth
         if known_s and not known_t:
             self._attach(target, source, eid)
@@ -192,9 +198,10 @@ class KinematicGraph:
             del self.parent[f]
             del self.depth[f]
         for f in (edge.source, edge.target):
-            if f != self.root and f in self.frames and f not in self.depth \
+            if f != self.root and f in self._frame_set and f not in self.depth \
                     and not any(f in (e.source, e.target) for e in self.edges):
                 self.frames.remove(f)
+                self._frame_set.discard(f)
         return edge
 
     def reparent(self, frame: str, parent: str, edge_id: int) -> None:

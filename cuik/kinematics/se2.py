@@ -334,7 +334,22 @@ def pose_suffixes(kind, vlo, vhi):
     >>> S = pose_suffixes(kind, v, v)
     >>> [round(float(b[0, 0]), 9) for b in S[2:]]
     [1.0, 1.0, 1.0, 1.0]
+
+    With numba (the compiled backend of :mod:`cuik.core.kernel`), the scan runs
+    compiled (:mod:`cuik.kinematics.se2_kernel`: the same formulas, a suffix that
+    contains this one).
     """
+    import sys
+
+    from .se2_kernel import compiled
+    fast = compiled(sys.modules[__name__])
+    if fast is not None:
+        return fast(kind, vlo, vhi)
+    return _pose_suffixes_numpy(kind, vlo, vhi)
+
+
+def _pose_suffixes_numpy(kind, vlo, vhi):
+    """:func:`pose_suffixes` on the numpy path (one :func:`rotate` per rotation)."""
     n, B = vlo.shape
     tlo, thi = np.zeros((n + 1, B)), np.zeros((n + 1, B))
     xlo, xhi = np.zeros((n + 1, B)), np.zeros((n + 1, B))

@@ -125,14 +125,15 @@ def test_ctrl_c_inside_a_step_reports_the_steps_done(where, tmp_path, capsys, mo
     path = tmp_path / "eight.toml"
     path.write_text(to_toml(sc), encoding="utf-8")
     calls = {"n": 0}
-    target = SlamSession if where == "_close" else type(SlamSession().graph)
+    target = SlamSession
+    where = "_close" if where == "_close" else "_reparent"
     original = getattr(target, where)
 
     def interrupted(self, *args, **kwargs):
         calls["n"] += 1
-        if calls["n"] == 20:
-            if where == "reparent":      # half done: the parent changed, the depths not yet
-                self.parent[args[0]] = (args[1], args[2])
+        if calls["n"] == (20 if where == "_close" else 5):
+            if where == "_reparent":      # half done: the parent changed, the depths not yet
+                self.graph.parent[args[0]] = (args[1], args[2])
             raise KeyboardInterrupt
         return original(self, *args, **kwargs)
     monkeypatch.setattr(target, where, interrupted)

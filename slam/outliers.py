@@ -1,0 +1,625 @@
+"""Outliers: the smallest set of measurements whose removal leaves a consistent map.
+
+Place recognition makes wrong loop closures, and data association wrong
+observations. ``cuik slam`` rejects a measurement whose cycle proves the box
+empty (:class:`~slam.online.SlamSession`, ``--outliers reject``, the default):
+the newest link of a contradiction is dropped, whichever was wrong. A false
+closure that nothing contradicted when it came is kept, and every correct one
+that contradicts it later is rejected in its place.
+
+``--outliers minimal`` (:func:`run_minimal`) finds instead the smallest set of
+measurements to drop (by weight; :func:`weights`), revising earlier
+decisions:
+
+1. The run goes online as usual. When the cycle of a droppable measurement
+   ``X`` empties the box, a **conflict** is extracted (:func:`find_conflict`):
+   a set of measurements, ``X`` among them, whose links alone are proved
+   inconsistent by a fresh network of their own (:func:`infeasible`, the same
+   contractors from the measured ranges). It is searched in the cycles around
+   ``X``'s (a region grown cycle by cycle through shared links, then the whole
+   map) and made minimal by QuickXplain (:func:`quickxplain`): dropping any
+   one of its measurements leaves the rest not proved inconsistent.
+2. ``X`` is rejected and the run goes on. At its end, the drop set is made:
+   every conflict is proved, so no set of correct measurements holds a whole
+   one; the drop set is a minimum-weight **hitting set** of the conflicts
+   found so far (:func:`hitting_set`, an exact integer program), which holds
+   at least one measurement of each.
+3. If the drop set is what the run left out (the set it started without, and
+   the measurements it rejected), the run is the answer. Otherwise an earlier decision changed (a closure kept long ago is
+   to be dropped, a rejected one comes back): the whole run is made again,
+   without the new drop set. Each run that meets a contradiction finds a
+   conflict the drop set it started without did not hit (all of its
+   measurements were in), so the conflicts grow from run to run and this
+   ends (:data:`MAX_ROUNDS` runs at most).
+
+When it ends, the run without the drop set ``H`` was not proved inconsistent
+and ``H`` is a minimum-weight hitting set of proved conflicts; any set of
+measurements whose removal leaves a feasible map hits each of them, so it
+weighs at least as much as ``H``: **no more measurements are dropped than there
+are wrong ones** (by weight), whenever the rest is feasible, e.g. holds the
+truth. Which ones, among sets of the same weight, follows the ties of
+:func:`weights`: the newest first, as ``reject`` does.
+
+What may be dropped: pose-to-pose closures, landmark observations, and the
+hypotheses of an ambiguous odometry (City10000's edges with two
+measurements, :attr:`~slam.scenario.Step.hypotheses`: both are links, at least
+one is kept). The odometry of a step without other hypotheses is trusted, and
+so is the closure that hangs a pose without odometry.
+
+The functions :func:`inject_false_closures` and :func:`scores` serve the
+tests and ``benchmarks/bench_slam_outliers.py``: closures planted at random
+between poses, with measurements the truth violates, and the precision and
+recall of a run's rejections against them.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cuik.kinematics import KinematicGraph
+
+from .online import REASON, LinkRecord, SlamSession, link_key
+from .scenario import Closure, Scenario
+
+#: how many times a conflict's region grows (cycle by cycle) before the whole
+#: map is probed
+REGION_ROUNDS = 4
+#: links in a region beyond which the whole map is probed at once
+REGION_LINKS = 4000
+#: the weight of a measurement in :func:`hitting_set` (integers: the ties below
+#: are exact)
+UNIT = 1_000_000
+#: a measurement dropped already weighs this much less (keep decisions)
+STAY = 1_000
+#: the newest measurement weighs up to this much less (drop the newest first)
+NEWEST = 999
+#: the first hypothesis of an odometry weighs this much more than the others
+HYPOTHESIS = 1
+#: runs of :func:`run_minimal` at most
+MAX_ROUNDS = 30
+
+
+@dataclass
+class Spec:
+    """A measurement as a link, enough to build it again in a fresh network."""
+
+    key: tuple | None
+    source: str
+    target: str
+    kind: str
+    value: tuple
+    noise: tuple
+    droppable: bool
+    order: int          # the link's place in the run (its graph edge)
+
+
+def spec_of(rec: LinkRecord) -> Spec:
+    """The :class:`Spec` of a link of a session."""
+    return Spec(rec.key, rec.source, rec.target, rec.kind, rec.value, rec.noise, rec.droppable, rec.edge)
+
+
+def infeasible(specs: list[Spec], *, reduction: bool = True) -> bool:
+    """True when the links of ``specs`` alone are proved inconsistent.
+
+    A fresh :class:`~slam.online.SlamSession` is built from them as a run
+    builds its map: in the order of :attr:`Spec.order` (the run's), rooted at
+    the source of the first, each link hanging a new frame or closing its
+    shortest cycle, propagated as it comes; a link with no end in the map yet
+    waits until one is. The links of a whole run, in its order, thus make the
+    same map as the run, with the same cycles and propagations. The
+    contractors are sound, so True is a proof that no configuration satisfies
+    every bound; False says only that none was found (links never joined to
+    the root are not used).
+
+    Examples
+    --------
+    >>> a = Spec(None, "1", "2", "pose", (1.0, 0.0, 0.0), (0.1, 0.1, 0.01), False, 0)
+    >>> b = Spec(None, "1", "2", "pose", (2.0, 0.0, 0.0), (0.1, 0.1, 0.01), True, 1)
+    >>> infeasible([a, b]), infeasible([a, Spec(None, "1", "2", "pose", (1.05, 0.0, 0.0),
+    ...                                          (0.1, 0.1, 0.01), True, 1)])
+    (True, False)
+    """
+    specs = sorted(specs, key=lambda sp: sp.order)
+    if not specs:
+        return False
+    root = specs[0].source
+    s = SlamSession(name="probe", reduction=reduction, reparent=False, graph=KinematicGraph(root))
+    known = {root}
+    pending = list(range(len(specs)))
+    progress = True
+    while pending and progress:
+        progress = False
+        later = []
+        for j in pending:
+            sp = specs[j]
+            if sp.source not in known and sp.target not in known:
+                later.append(j)
+                continue
+            progress = True
+            rec, closed = s._add_link(sp.source, sp.target, f"p{j}", sp.value, sp.noise, 0, None, kind=sp.kind)
+            if closed and not s._close(closed):
+                return True
+            s._accept(rec)
+            known.update((sp.source, sp.target))
+        pending = later
+    return False
+
+
+def quickxplain(background: list, candidates: list, inconsistent) -> list:
+    """A minimal subset ``X`` of ``candidates`` with ``background + X`` inconsistent.
+
+    Junker's QuickXplain: ``O(k log n)`` calls of ``inconsistent`` for a
+    conflict of ``k`` among ``n`` candidates. It assumes ``background +
+    candidates`` is inconsistent; minimal means that without any one element
+    of ``X`` the call says consistent.
+
+    Examples
+    --------
+    >>> quickxplain([], [1, 2, 3, 4, 5], lambda xs: {2, 4} <= set(xs))
+    [2, 4]
+    """
+    if inconsistent(background):
+        return []
+
+    def qx(base, changed, cands):
+        if changed and inconsistent(base):
+            return []
+        if len(cands) == 1:
+            return list(cands)
+        half = len(cands) // 2
+        c1, c2 = cands[:half], cands[half:]
+        d2 = qx(base + c1, bool(c1), c2)
+        d1 = qx(base + d2, bool(d2), c1)
+        return d1 + d2
+
+    return qx(list(background), False, list(candidates))
+
+
+@dataclass
+class ConflictSearch:
+    """What :func:`find_conflict` did: its probes and how far its region grew."""
+
+    probes: int = 0
+    rounds: int = 0
+    links: int = 0
+    seconds: float = 0.0
+
+
+def find_conflict(session: SlamSession, rec: LinkRecord, cycle, *, rounds: int = REGION_ROUNDS,
+                  max_links: int = REGION_LINKS, log: ConflictSearch | None = None,
+                  cache: dict | None = None) -> set | None:
+    """A minimal proved conflict holding the link ``rec``, whose ``cycle`` has just
+    emptied the box of ``session`` (before ``rec`` is withdrawn).
+
+    The region starts as the links of ``cycle`` and grows by every accepted
+    cycle through one of its links, up to ``rounds`` times or ``max_links``
+    links, then the whole map; at each size, the region and ``rec`` are probed
+    alone (:func:`infeasible`). The first region proved inconsistent is cut to
+    a minimal conflict by :func:`quickxplain` over its droppable links (the
+    trusted ones always in).
+
+    Returns
+    -------
+    set of tuple or None
+        The keys (:func:`~slam.online.link_key`) of the conflict's
+        measurements; None when not even the whole map and ``rec`` alone were
+        proved inconsistent (the online propagation, which had the map's
+        contracted ranges, did better than a fresh one).
+    """
+    log = log if log is not None else ConflictSearch()
+    cache = cache if cache is not None else {}
+    t0 = time.perf_counter()
+    links = {e for e, _ in cycle.steps if e in session.by_edge}
+    me = spec_of(rec)
+
+    def cached(specs):
+        """:func:`infeasible`, remembered by the measurements in their order (the same
+        measurements in the same order build the same network, in any run)."""
+        key = tuple(sp.key for sp in specs)
+        if key not in cache:
+            log.probes += 1
+            cache[key] = infeasible(specs, reduction=session.reduction)
+        return cache[key]
+
+    def probe(specs):
+        return cached(sorted([me] + specs, key=lambda sp: sp.order))
+
+    region = None
+    for r in range(rounds + 2):
+        log.rounds = r
+        if r == rounds + 1 or len(links) > max_links:
+            links = set(session.by_edge)        # the whole map
+        specs = [spec_of(session.by_edge[e]) for e in links]
+        if probe(specs):
+            region = specs
+            break
+        if len(links) == len(session.by_edge):
+            break
+        grown = set(links)
+        for e in links:
+            for loop in session.edge_loops.get(e, ()):
+                grown.update(x for x in session.loop_edges[loop] if x in session.by_edge)
+        if grown == links:                       # no cycle leads further: the whole map next
+            grown = set(session.by_edge)
+        links = grown
+    log.links = len(links)
+    if region is None:
+        log.seconds += time.perf_counter() - t0
+        return None
+    if log.rounds == 0:
+        # the cycle alone: without any one of its links the rest is a path, never
+        # inconsistent, so its droppable links are a minimal conflict already
+        log.seconds += time.perf_counter() - t0
+        return {sp.key for sp in [me] + region if sp.droppable} or None
+    fixed = [sp for sp in region if not sp.droppable]
+    cands = sorted((sp for sp in region if sp.droppable), key=lambda sp: -sp.order)   # newest first
+    if rec.droppable:
+        cands = [me] + cands
+        me_in = None
+    else:
+        me_in = me
+
+    def inconsistent(specs):
+        pool = ([me_in] if me_in is not None else []) + specs
+        return bool(pool) and cached(sorted(pool, key=lambda sp: sp.order))
+
+    conflict = quickxplain(fixed, cands, inconsistent)
+    log.seconds += time.perf_counter() - t0
+    keys = {sp.key for sp in conflict if sp.droppable}
+    return keys or None
+
+
+def _minimal_sets(conflicts: list[set]) -> list[frozenset]:
+    """The conflicts without duplicates and without those that hold another one
+    (a set that hits the smaller one hits the larger)."""
+    out: list[frozenset] = []
+    by_key: dict = {}
+    for c in sorted({frozenset(c) for c in conflicts if c}, key=len):
+        if any(o <= c for k in c for o in by_key.get(k, ())):
+            continue
+        out.append(c)
+        for k in c:
+            by_key.setdefault(k, []).append(c)
+    return out
+
+
+def _components(conflicts: list[frozenset], groups: list[set]) -> list[tuple[list, list]]:
+    """The conflicts and groups cut into independent parts (no key shared)."""
+    parent: dict = {}
+
+    def find(x):
+        while parent.setdefault(x, x) != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    def join(items):
+        items = list(items)
+        for x in items[1:]:
+            a, b = find(items[0]), find(x)
+            if a != b:
+                parent[a] = b
+
+    keys = {k for c in conflicts for k in c}
+    for c in conflicts:
+        join(c)
+    groups = [g for g in groups if len(g) > 1 and set(g) <= keys]
+    for g in groups:
+        join(g)
+    parts: dict = {}
+    for c in conflicts:
+        parts.setdefault(find(next(iter(c))), ([], []))[0].append(c)
+    for g in groups:
+        parts[find(next(iter(g)))][1].append(g)
+    return list(parts.values())
+
+
+def _solve(conflicts: list[frozenset], groups: list[set], weight: dict) -> set:
+    from scipy.optimize import Bounds, LinearConstraint, milp
+    if all(len(c) == 1 for c in conflicts) and not groups:
+        return {k for c in conflicts for k in c}
+    keys = sorted({k for c in conflicts for k in c}, key=repr)
+    index = {k: i for i, k in enumerate(keys)}
+    rows, lo, hi = [], [], []
+    for c in conflicts:
+        row = np.zeros(len(keys))
+        row[[index[k] for k in c]] = 1.0
+        rows.append(row)
+        lo.append(1.0)
+        hi.append(np.inf)
+    for g in groups:
+        row = np.zeros(len(keys))
+        row[[index[k] for k in g]] = 1.0
+        rows.append(row)
+        lo.append(-np.inf)
+        hi.append(len(g) - 1.0)
+    c = np.array([float(weight[k]) for k in keys])
+    res = milp(c, constraints=LinearConstraint(np.array(rows), lo, hi), integrality=np.ones(len(keys)),
+               bounds=Bounds(0, 1), options={"mip_rel_gap": 0.0, "presolve": True})
+    if res.x is None:
+        raise RuntimeError(f"no hitting set: {res.message}")
+    return {k for k, x in zip(keys, res.x) if x > 0.5}
+
+
+def hitting_set(conflicts: list[set], weight: dict, *, groups: list[set] = (), memo: dict | None = None) -> set:
+    """The minimum-weight set that holds a member of every conflict.
+
+    An exact 0-1 integer program (scipy's ``milp``, HiGHS, with no optimality
+    gap): ``min Σ w_i x_i`` such that ``Σ_{i ∈ C} x_i ≥ 1`` for every conflict
+    ``C``, and ``Σ_{i ∈ G} x_i ≤ |G| - 1`` for every group ``G`` (at least one
+    member of each group kept: the hypotheses of one odometry). A conflict that
+    holds another is left out (hitting the smaller hits it), and the program is
+    cut into its independent parts (conflicts that share no key), each solved
+    alone: the minimum of the whole is the union of the parts' minima.
+
+    Parameters
+    ----------
+    conflicts : list of set
+        Sets of hashable keys.
+    weight : dict
+        Key -> positive integer weight.
+    groups : list of set, optional
+        Sets of keys of which one at least stays out of the answer (a group
+        counts when all its keys are in some conflict).
+    memo : dict, optional
+        The parts solved already, by their conflicts, groups and weights.
+
+    Examples
+    --------
+    >>> sorted(hitting_set([{"a", "b"}, {"a", "c"}], {"a": 3, "b": 2, "c": 2}))
+    ['a']
+    >>> sorted(hitting_set([{"a", "b"}, {"a", "c"}], {"a": 5, "b": 2, "c": 2}))
+    ['b', 'c']
+    >>> sorted(hitting_set([{"a", "b"}, {"a", "c"}], {"a": 5, "b": 2, "c": 2}, groups=[{"b", "c"}]))
+    ['a']
+    >>> sorted(hitting_set([{"a", "b"}, {"a", "b", "c"}, {"d"}], {"a": 3, "b": 2, "c": 1, "d": 1}))
+    ['b', 'd']
+    """
+    out: set = set()
+    for part, part_groups in _components(_minimal_sets(conflicts), list(groups)):
+        keys = {k for c in part for k in c}
+        key = (frozenset(part), frozenset(frozenset(g) for g in part_groups),
+               frozenset((k, weight[k]) for k in keys))
+        if memo is not None and key in memo:
+            out |= memo[key]
+            continue
+        best = _solve(part, part_groups, weight)
+        if memo is not None:
+            memo[key] = best
+        out |= best
+    return out
+
+
+def weights(keys, dropped: set, steps: int) -> dict:
+    """The integer weight of every key for :func:`hitting_set`: :data:`UNIT`
+    each (every measurement counts as one), less :data:`STAY` for one dropped
+    already (among sets of the same size, the one that changes least) and
+    less up to :data:`NEWEST` for the newest (then the newest first, as
+    ``--outliers reject`` drops the newest link of a contradiction); the
+    first hypothesis of an odometry weighs :data:`HYPOTHESIS` more than the
+    others (the one a run without them reads, kept on a tie)."""
+    out = {}
+    for k in keys:
+        w = UNIT - (STAY if k in dropped else 0)
+        w -= int(NEWEST * min(max(k[1], 0), steps) / max(steps, 1))
+        if k[0] == "odometry":      # the odometry's first hypothesis is the one read by default
+            w += HYPOTHESIS * (k[2] == 0)
+        out[k] = w
+    return out
+
+
+@dataclass
+class Resolver:
+    """The state of a ``--outliers minimal`` run across its runs (see the
+    module docstring): the conflicts found and the drop set.
+
+    Called by the session (:attr:`~slam.online.SlamSession.resolver`) when the
+    cycle of a droppable link ``rec`` empties the box.
+    """
+
+    steps: int
+    conflicts: list[set] = field(default_factory=list)
+    dropped: set = field(default_factory=set)
+    groups: list[set] = field(default_factory=list)
+    unexplained: set = field(default_factory=set)
+    rounds: int = 0
+    converged: bool = False
+    stopped: str | None = None
+    search: ConflictSearch = field(default_factory=ConflictSearch)
+    seconds: float = 0.0
+    cache: dict = field(default_factory=dict, repr=False)
+    memo: dict = field(default_factory=dict, repr=False)
+
+    def __call__(self, session: SlamSession, rec: LinkRecord, cycle) -> None:
+        conflict = find_conflict(session, rec, cycle, log=self.search, cache=self.cache)
+        if conflict is None:           # not proved: reject it, for good
+            conflict = {rec.key}
+            self.unexplained.add(rec.key)
+        self.conflicts.append(conflict)
+        # the session rejects rec and goes on; the drop set is made at the end of the run
+
+    def resolve(self) -> set:
+        """The drop set: a minimum-weight hitting set of the conflicts found so far
+        (the ties kept as they were)."""
+        keys = {k for c in self.conflicts for k in c}
+        self.dropped = hitting_set(self.conflicts, weights(keys, self.dropped, self.steps),
+                                   groups=[g for g in self.groups if g & keys], memo=self.memo)
+        return self.dropped
+
+
+def hypothesis_groups(scenario: Scenario, steps: int) -> list[set]:
+    """The keys of the odometry hypotheses of every ambiguous step (a group of
+    :func:`hitting_set`: one of them at least is kept)."""
+    out = []
+    for k, st in enumerate(scenario.steps[:steps], start=1):
+        if st.hypotheses and st.odometry is not None:
+            out.append({link_key("odometry", k, h) for h in range(len(st.hypotheses) + 1)})
+    return out
+
+
+def describe(scenario: Scenario, key: tuple) -> dict:
+    """The ``rejected`` entry of a dropped measurement (as the session reports one)."""
+    what, k, i = key
+    st = scenario.steps[k - 1]
+    if what == "closure":
+        return {"step": k, "landmark": None, "closure": st.closures[i].other, "reason": REASON}
+    if what == "observation":
+        return {"step": k, "landmark": st.observations[i].landmark, "reason": REASON}
+    return {"step": k, "landmark": None, "odometry": i, "reason": REASON}
+
+
+def run_minimal(scenario: Scenario, steps: int | None = None, *, deadline: float | None = None,
+                max_rounds: int = MAX_ROUNDS, **options) -> SlamSession:
+    """Run ``scenario`` with ``--outliers minimal`` (see the module docstring).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The measurements.
+    steps : int, optional
+        The first ``steps`` steps only (default all).
+    deadline : float, optional
+        A :func:`time.perf_counter` time: no step starts after it.
+    max_rounds : int
+        Runs at most; the last one is returned (its ``resolution.converged``
+        is False when it still met a contradiction).
+    **options
+        Those of :class:`~slam.online.SlamSession` (``reduction``,
+        ``landmarks``, ``use``, ``use_closure``...).
+
+    Returns
+    -------
+    SlamSession
+        The last run: the run of the measurements less the drop set, which is
+        its ``rejected`` (in the scenario's order, each as :func:`describe`
+        writes it) and ``rejected_keys``. Its ``resolution`` is the
+        :class:`Resolver` (``dropped``, ``conflicts``, ``rounds``, ``seconds``
+        of all the runs, ``stopped``: None, ``"timeout"`` or ``"interrupted"``).
+        A run stopped by the deadline or Ctrl-C is a run of its first steps
+        without the drop set known when it started: its boxes enclose every
+        configuration of those measurements, as sound as any run's.
+
+    Examples
+    --------
+    >>> from slam.simulate import eight
+    >>> sc, planted = inject_false_closures(eight(1, closures=True), 1, seed=3)
+    >>> s = run_minimal(sc)
+    >>> s.resolution.dropped == planted, s.resolution.rounds
+    (True, 1)
+    """
+    n = min(steps or len(scenario.steps), len(scenario.steps))
+    state = Resolver(n, groups=hypothesis_groups(scenario, n))
+    t0 = time.perf_counter()
+    while True:
+        start = frozenset(state.dropped)
+        session = SlamSession(name=scenario.name, odometry_noise=scenario.odometry_noise, hypotheses=True,
+                              dropped=start, resolver=state, **options)
+        try:
+            for st in scenario.steps[:n]:
+                if deadline is not None and time.perf_counter() > deadline:
+                    state.stopped = "timeout"
+                    break
+                session.add_step(st, noise=scenario.odometry_noise)
+        except KeyboardInterrupt:
+            state.stopped = "interrupted"
+        state.rounds += 1
+        left_out = set(start) | set(session.rejected_keys)
+        if state.stopped or set(state.resolve()) == left_out or state.rounds >= max_rounds:
+            break
+    done = session.completed_steps
+    state.converged = state.stopped is None and set(state.dropped) == left_out
+    session.rejected = [describe(scenario, k) for k in sorted(left_out) if k[1] <= done]
+    session.rejected_keys = sorted(left_out)
+    session.resolution = state
+    state.seconds = time.perf_counter() - t0
+    return session
+
+
+# -- planted outliers and scores ------------------------------------------------------------
+
+def _violates(truth_a, truth_b, value, noise) -> bool:
+    from .simulate import relative
+    r = relative(truth_a, truth_b)
+    d = (r[0] - value[0], r[1] - value[1], math.remainder(r[2] - value[2], 2 * math.pi))
+    return any(abs(e) > b for e, b in zip(d, noise))
+
+
+def inject_false_closures(scenario: Scenario, count: int, *, seed: int = 0, truth=None, span: float = 10.0,
+                          min_gap: int = 5, noise=None) -> tuple[Scenario, set]:
+    """A copy of ``scenario`` with ``count`` false pose-to-pose closures planted.
+
+    Each joins two poses drawn at random (at least ``min_gap`` steps apart), with
+    a measurement drawn uniformly (``x, y`` in ``[-span, span]`` m, ``θ`` in
+    ``[-π, π)``) and the odometry's bounds (or ``noise``), redrawn until the
+    truth violates its bounds: a planted closure is wrong, whatever the map
+    says (the "random outliers" of the robust pose-graph literature).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        With ground truth (``scenario.truth``) or ``truth`` (poses by step).
+    count : int
+        How many closures.
+    seed : int
+        Of the draws.
+
+    Returns
+    -------
+    scenario, planted
+        The copy, and the :func:`~slam.online.link_key` of every planted closure.
+
+    Examples
+    --------
+    >>> from slam.simulate import eight
+    >>> sc, planted = inject_false_closures(eight(1), 3, seed=1)
+    >>> len(planted), sum(len(st.closures) for st in sc.steps)
+    (3, 3)
+    """
+    poses = truth if truth is not None else (scenario.truth.poses if scenario.truth else None)
+    if poses is None:
+        raise ValueError("planting false closures needs the truth")
+    n = len(scenario.steps)
+    if n <= min_gap + 1:
+        raise ValueError(f"{n} steps: too few for closures {min_gap} steps apart")
+    rng = np.random.default_rng(seed)
+    out = copy.deepcopy(scenario)
+    bound = tuple(noise or scenario.odometry_noise)
+    planted = set()
+    for _ in range(count):
+        while True:
+            b = int(rng.integers(min_gap + 1, n + 1))            # steps from 1
+            a = int(rng.integers(1, b - min_gap + 1))
+            value = (float(rng.uniform(-span, span)), float(rng.uniform(-span, span)),
+                     float(rng.uniform(-math.pi, math.pi)))
+            if _violates(poses[a - 1], poses[b - 1], value, bound):
+                break
+        st = out.steps[b - 1]
+        st.closures.append(Closure(a, value, bound))
+        planted.add(link_key("closure", b, len(st.closures) - 1))
+    return out, planted
+
+
+def scores(rejected: set, planted: set) -> tuple[float, float]:
+    """``(precision, recall)`` of the rejected keys against the planted ones
+    (precision 1 when nothing is rejected, recall 1 when nothing is planted).
+
+    Examples
+    --------
+    >>> scores({1, 2, 3}, {2, 3, 4, 5})
+    (0.6666666666666666, 0.5)
+    """
+    hit = len(rejected & planted)
+    return (hit / len(rejected) if rejected else 1.0, hit / len(planted) if planted else 1.0)
+
+
+def rejected_keys(session: SlamSession) -> set:
+    """The keys (:func:`~slam.online.link_key`) of the measurements a run
+    rejected, in either mode."""
+    if session.resolution is not None:
+        return set(session.resolution.dropped)
+    return set(session.rejected_keys)
