@@ -65,7 +65,6 @@ from slam.online import SlamSession, link_key  # noqa: E402
 from slam.outliers import inject_false_closures, rejected_keys, run_minimal, scores  # noqa: E402
 from slam.simulate import city, compose, relative  # noqa: E402
 
-
 #: a robust factor is rejected by GTSAM when its whitened squared residual exceeds the χ²
 #: quantile of 3 degrees of freedom at 99.73 % (the probability of ±3σ: Mahalanobis gating)
 CHI2_GATE = 14.156

@@ -25,7 +25,8 @@ decisions:
    found so far (:func:`hitting_set`, an exact integer program), which holds
    at least one measurement of each.
 3. If the drop set is what the run left out (the set it started without, and
-   the measurements it rejected), the run is the answer. Otherwise an earlier decision changed (a closure kept long ago is
+   the measurements it rejected), the run is the answer. Otherwise an earlier
+   decision changed (a closure kept long ago is
    to be dropped, a rejected one comes back): the whole run is made again,
    without the new drop set. Each run that meets a contradiction finds a
    conflict the drop set it started without did not hit (all of its
