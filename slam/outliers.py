@@ -8,7 +8,7 @@ closure that nothing contradicted when it came is kept, and every correct one
 that contradicts it later is rejected in its place.
 
 ``--outliers minimal`` (:func:`run_minimal`) finds instead the smallest set of
-measurements to drop (by weight; :func:`weights`), revising earlier
+measurements to drop (the ties broken by :func:`weights`), revising earlier
 decisions:
 
 1. The run goes online as usual. When the cycle of a droppable measurement
@@ -21,7 +21,7 @@ decisions:
    one of its measurements leaves the rest not proved inconsistent.
 2. ``X`` is rejected and the run goes on. At its end, the drop set is made:
    every conflict is proved, so no set of correct measurements holds a whole
-   one; the drop set is a minimum-weight **hitting set** of the conflicts
+   one; the drop set is a smallest **hitting set** of the conflicts
    found so far (:func:`hitting_set`, an exact integer program), which holds
    at least one measurement of each.
 3. If the drop set is what the run left out (the set it started without, and
@@ -34,12 +34,12 @@ decisions:
    ends (:data:`MAX_ROUNDS` runs at most).
 
 When it ends, the run without the drop set ``H`` was not proved inconsistent
-and ``H`` is a minimum-weight hitting set of proved conflicts; any set of
-measurements whose removal leaves a feasible map hits each of them, so it
-weighs at least as much as ``H``: **no more measurements are dropped than there
-are wrong ones** (by weight), whenever the rest is feasible, e.g. holds the
-truth. Which ones, among sets of the same weight, follows the ties of
-:func:`weights`: the newest first, as ``reject`` does.
+and ``H`` is a smallest hitting set of proved conflicts; any set of
+measurements whose removal leaves a feasible map hits each of them, so it is
+at least as large as ``H``: **no more measurements are dropped than there are
+wrong ones**, whenever the rest is feasible, e.g. holds the truth. Which
+ones, among sets of the same size, follows the ties of :func:`weights`: the
+newest first, as ``reject`` does.
 
 What may be dropped: pose-to-pose closures, landmark observations, and the
 hypotheses of an ambiguous odometry (City10000's edges with two
@@ -72,14 +72,12 @@ from .scenario import Closure, Scenario
 REGION_ROUNDS = 4
 #: links in a region beyond which the whole map is probed at once
 REGION_LINKS = 4000
-#: the weight of a measurement in :func:`hitting_set` (integers: the ties below
-#: are exact)
-UNIT = 1_000_000
-#: a measurement dropped already weighs this much less (keep decisions)
-STAY = 1_000
-#: the newest measurement weighs up to this much less (drop the newest first)
-NEWEST = 999
-#: the first hypothesis of an odometry weighs this much more than the others
+#: among drop sets of the same size (:func:`weights`): a measurement dropped already
+#: costs this much less (keep decisions)
+STAY = 1_000_000
+#: the newest measurement costs up to this much less (drop the newest first)
+NEWEST = 1_000
+#: the first hypothesis of an odometry costs this much more than the others
 HYPOTHESIS = 1
 #: runs of :func:`run_minimal` at most
 MAX_ROUNDS = 30
@@ -289,7 +287,7 @@ def _minimal_sets(conflicts: list[set]) -> list[frozenset]:
     return out
 
 
-def _components(conflicts: list[frozenset], groups: list[set]) -> list[tuple[list, list]]:
+def _components(conflicts: list[frozenset], groups: list[tuple[frozenset, int]]) -> list[tuple[list, list]]:
     """The conflicts and groups cut into independent parts (no key shared)."""
     parent: dict = {}
 
@@ -306,25 +304,67 @@ def _components(conflicts: list[frozenset], groups: list[set]) -> list[tuple[lis
             if a != b:
                 parent[a] = b
 
-    keys = {k for c in conflicts for k in c}
     for c in conflicts:
         join(c)
-    groups = [g for g in groups if len(g) > 1 and set(g) <= keys]
-    for g in groups:
+    for g, _ in groups:
         join(g)
     parts: dict = {}
     for c in conflicts:
         parts.setdefault(find(next(iter(c))), ([], []))[0].append(c)
-    for g in groups:
-        parts[find(next(iter(g)))][1].append(g)
+    for g, limit in groups:
+        root = find(next(iter(g)))
+        if root in parts:
+            parts[root][1].append((g, limit))
     return list(parts.values())
 
 
-def _solve(conflicts: list[frozenset], groups: list[set], weight: dict) -> set:
+#: seconds for the exact program of :func:`hitting_set`, per part (then its best answer)
+MILP_SECONDS = 60.0
+
+
+def _milp(cost, rows, lo, hi, seconds=None):
+    """``min cost·x`` over 0-1 vectors with ``lo ≤ rows·x ≤ hi``; ``(x, proved)``."""
     from scipy.optimize import Bounds, LinearConstraint, milp
+    options = {"mip_rel_gap": 0.0, "presolve": True}
+    if seconds is not None:
+        options["time_limit"] = seconds
+    res = milp(np.asarray(cost, dtype=float), constraints=LinearConstraint(np.array(rows), lo, hi),
+               integrality=np.ones(len(cost)), bounds=Bounds(0, 1), options=options)
+    return (None, False) if res.x is None else (res.x > 0.5, res.status == 0)
+
+
+def _swap_ties(pick: set, conflicts: list[frozenset], groups, tie: dict) -> set:
+    """Lower ``Σ tie`` over hitting sets of the same size by swaps: a key out, a
+    cheaper one in, while every conflict and group still holds."""
+    pick = set(pick)
+    holding: dict = {}
+    for c in conflicts:
+        for k in c:
+            holding.setdefault(k, []).append(c)
+    keys = sorted(holding, key=lambda k: (tie[k], repr(k)))
+    changed = True
+    while changed:
+        changed = False
+        for a in sorted(pick, key=lambda k: (-tie[k], repr(k))):
+            for b in keys:
+                if tie[b] >= tie[a]:
+                    break
+                if b in pick:
+                    continue
+                trial = pick - {a} | {b}
+                if all(c & trial for c in holding[a]) and all(len(g & trial) <= lim for g, lim in groups):
+                    pick, changed = trial, True
+                    break
+            if changed:
+                break
+    return pick
+
+
+def _solve(conflicts: list[frozenset], groups: list[tuple[frozenset, int]], tie: dict) -> tuple[set, bool]:
+    """:func:`hitting_set` on one part: ``(set, proved smallest)``."""
     if all(len(c) == 1 for c in conflicts) and not groups:
-        return {k for c in conflicts for k in c}
-    keys = sorted({k for c in conflicts for k in c}, key=repr)
+        return {k for c in conflicts for k in c}, True
+    keys = sorted({k for c in conflicts for k in c} | {k for g, _ in groups for k in g}, key=repr)
     index = {k: i for i, k in enumerate(keys)}
     rows, lo, hi = [], [], []
     for c in conflicts:
@@ -333,83 +373,101 @@ def _solve(conflicts: list[frozenset], groups: list[set], weight: dict) -> set:
         rows.append(row)
         lo.append(1.0)
         hi.append(np.inf)
-    for g in groups:
+    for g, limit in groups:
         row = np.zeros(len(keys))
         row[[index[k] for k in g]] = 1.0
         rows.append(row)
         lo.append(-np.inf)
-        hi.append(len(g) - 1.0)
-    c = np.array([float(weight[k]) for k in keys])
-    res = milp(c, constraints=LinearConstraint(np.array(rows), lo, hi), integrality=np.ones(len(keys)),
-               bounds=Bounds(0, 1), options={"mip_rel_gap": 0.0, "presolve": True})
-    if res.x is None:
-        raise RuntimeError(f"no hitting set: {res.message}")
-    return {k for k, x in zip(keys, res.x) if x > 0.5}
+        hi.append(float(limit))
+    x, proved = _milp(np.ones(len(keys)), rows, lo, hi, MILP_SECONDS)    # the fewest drops
+    if x is None:
+        raise RuntimeError("no hitting set (a group whose every member is proved wrong alone)")
+    pick = {k for k, v in zip(keys, x) if v}
+    return _swap_ties(pick, conflicts, groups, tie), proved
 
 
-def hitting_set(conflicts: list[set], weight: dict, *, groups: list[set] = (), memo: dict | None = None) -> set:
-    """The minimum-weight set that holds a member of every conflict.
+def hitting_set(conflicts: list[set], tie: dict, *, groups: list[set] = (), memo: dict | None = None,
+                proved: list | None = None) -> set:
+    """A smallest set that holds a member of every conflict, the ties broken by ``tie``.
 
-    An exact 0-1 integer program (scipy's ``milp``, HiGHS, with no optimality
-    gap): ``min Σ w_i x_i`` such that ``Σ_{i ∈ C} x_i ≥ 1`` for every conflict
-    ``C``, and ``Σ_{i ∈ G} x_i ≤ |G| - 1`` for every group ``G`` (at least one
-    member of each group kept: the hypotheses of one odometry). A conflict that
-    holds another is left out (hitting the smaller hits it), and the program is
-    cut into its independent parts (conflicts that share no key), each solved
-    alone: the minimum of the whole is the union of the parts' minima.
+    A 0-1 integer program (scipy's ``milp``, HiGHS, no optimality gap): the
+    fewest keys such that ``Σ_{i ∈ C} x_i ≥ 1`` for every conflict ``C`` and
+    ``Σ_{i ∈ G} x_i ≤ |G| - 1`` for every group ``G`` (one member at least
+    kept: the hypotheses of one odometry); then, among the sets of that size,
+    ``Σ tie_i x_i`` is lowered by swaps (a key out, a cheaper one in: a local
+    minimum of the ties, not a proved one). A part that the program does not
+    prove within :data:`MILP_SECONDS` keeps its best answer, and ``proved``
+    (a list given by the caller) gets False. Before that, the problem is reduced: a conflict that holds another is left
+    out (hitting the smaller hits it), the key of a conflict of one is taken
+    (and the conflicts it hits left out), and what remains is cut into its
+    independent parts (no key shared), each solved alone.
 
     Parameters
     ----------
     conflicts : list of set
         Sets of hashable keys.
-    weight : dict
-        Key -> positive integer weight.
+    tie : dict
+        Key -> integer cost among sets of the same size (:func:`weights`).
     groups : list of set, optional
-        Sets of keys of which one at least stays out of the answer (a group
-        counts when all its keys are in some conflict).
+        Sets of keys of which one at least stays out of the answer.
     memo : dict, optional
-        The parts solved already, by their conflicts, groups and weights.
+        The parts solved already, by their conflicts, groups and costs.
+    proved : list, optional
+        Gets ``False`` appended when a part's smallest size was not proved.
 
     Examples
     --------
-    >>> sorted(hitting_set([{"a", "b"}, {"a", "c"}], {"a": 3, "b": 2, "c": 2}))
+    >>> sorted(hitting_set([{"a", "b"}, {"a", "c"}], {"a": 9, "b": 0, "c": 0}))
     ['a']
-    >>> sorted(hitting_set([{"a", "b"}, {"a", "c"}], {"a": 5, "b": 2, "c": 2}))
+    >>> sorted(hitting_set([{"a", "b"}, {"c", "d"}], {"a": 2, "b": 1, "c": 1, "d": 2}))
     ['b', 'c']
-    >>> sorted(hitting_set([{"a", "b"}, {"a", "c"}], {"a": 5, "b": 2, "c": 2}, groups=[{"b", "c"}]))
+    >>> sorted(hitting_set([{"a", "b"}, {"a", "c"}], {"a": 0, "b": 0, "c": 0}, groups=[{"a", "b"}]))
     ['a']
-    >>> sorted(hitting_set([{"a", "b"}, {"a", "b", "c"}, {"d"}], {"a": 3, "b": 2, "c": 1, "d": 1}))
+    >>> sorted(hitting_set([{"a", "b"}, {"a", "b", "c"}, {"d"}], {"a": 1, "b": 0, "c": 0, "d": 0}))
     ['b', 'd']
     """
+    todo = _minimal_sets(conflicts)
     out: set = set()
-    for part, part_groups in _components(_minimal_sets(conflicts), list(groups)):
-        keys = {k for c in part for k in c}
-        key = (frozenset(part), frozenset(frozenset(g) for g in part_groups),
-               frozenset((k, weight[k]) for k in keys))
-        if memo is not None and key in memo:
-            out |= memo[key]
-            continue
-        best = _solve(part, part_groups, weight)
-        if memo is not None:
-            memo[key] = best
-        out |= best
+    while True:              # conflicts of one key: that key is in every answer
+        single = {k for c in todo for k in c if len(c) == 1}
+        if not single:
+            break
+        out |= single
+        todo = [c for c in todo if not c & single]
+    limits = []
+    for g in groups:
+        g = frozenset(g)
+        if len(g) > 1:
+            limits.append((g - out, len(g) - 1 - len(g & out)))
+    limits = [(g, lim) for g, lim in limits if g and lim < len(g)]
+    for part, part_groups in _components(todo, limits):
+        keys = {k for c in part for k in c} | {k for g, _ in part_groups for k in g}
+        key = (frozenset(part), frozenset(part_groups), frozenset((k, tie[k]) for k in keys))
+        if memo is None or key not in memo:
+            best = _solve(part, part_groups, tie)
+            if memo is not None:
+                memo[key] = best
+        else:
+            best = memo[key]
+        out |= best[0]
+        if not best[1] and proved is not None:
+            proved.append(False)
     return out
 
 
 def weights(keys, dropped: set, steps: int) -> dict:
-    """The integer weight of every key for :func:`hitting_set`: :data:`UNIT`
-    each (every measurement counts as one), less :data:`STAY` for one dropped
-    already (among sets of the same size, the one that changes least) and
-    less up to :data:`NEWEST` for the newest (then the newest first, as
-    ``--outliers reject`` drops the newest link of a contradiction); the
-    first hypothesis of an odometry weighs :data:`HYPOTHESIS` more than the
-    others (the one a run without them reads, kept on a tie)."""
+    """The cost of every key among drop sets of the same size (:func:`hitting_set`):
+    :data:`STAY` for a key not in ``dropped`` (the set that changes least
+    first), then up to :data:`NEWEST` for the oldest (the newest first, as
+    ``--outliers reject`` drops the newest link of a contradiction), and
+    :data:`HYPOTHESIS` for the first hypothesis of an odometry (the one a run
+    without them reads, kept on a tie)."""
     out = {}
     for k in keys:
-        w = UNIT - (STAY if k in dropped else 0)
-        w -= int(NEWEST * min(max(k[1], 0), steps) / max(steps, 1))
-        if k[0] == "odometry":      # the odometry's first hypothesis is the one read by default
-            w += HYPOTHESIS * (k[2] == 0)
+        w = 0 if k in dropped else STAY
+        w += NEWEST - int(NEWEST * min(max(k[1], 0), steps) / max(steps, 1))
+        if k[0] == "odometry" and k[2] == 0:
+            w += HYPOTHESIS
         out[k] = w
     return out
 
@@ -430,6 +488,7 @@ class Resolver:
     unexplained: set = field(default_factory=set)
     rounds: int = 0
     converged: bool = False
+    smallest: bool = True
     stopped: str | None = None
     search: ConflictSearch = field(default_factory=ConflictSearch)
     seconds: float = 0.0
@@ -444,12 +503,15 @@ class Resolver:
         self.conflicts.append(conflict)
         # the session rejects rec and goes on; the drop set is made at the end of the run
 
-    def resolve(self) -> set:
-        """The drop set: a minimum-weight hitting set of the conflicts found so far
-        (the ties kept as they were)."""
+    def resolve(self, left_out: set) -> set:
+        """The drop set: a smallest hitting set of the conflicts found so far, the
+        ties by :func:`weights` (the set the last run left out first: when it
+        is as small as any, it is the answer, and the runs end)."""
         keys = {k for c in self.conflicts for k in c}
-        self.dropped = hitting_set(self.conflicts, weights(keys, self.dropped, self.steps),
-                                   groups=[g for g in self.groups if g & keys], memo=self.memo)
+        proved: list = []
+        self.dropped = hitting_set(self.conflicts, weights(keys, left_out, self.steps),
+                                   groups=[g for g in self.groups if g & keys], memo=self.memo, proved=proved)
+        self.smallest = not proved
         return self.dropped
 
 
@@ -530,7 +592,7 @@ def run_minimal(scenario: Scenario, steps: int | None = None, *, deadline: float
             state.stopped = "interrupted"
         state.rounds += 1
         left_out = set(start) | set(session.rejected_keys)
-        if state.stopped or set(state.resolve()) == left_out or state.rounds >= max_rounds:
+        if state.stopped or set(state.resolve(left_out)) == left_out or state.rounds >= max_rounds:
             break
     done = session.completed_steps
     state.converged = state.stopped is None and set(state.dropped) == left_out

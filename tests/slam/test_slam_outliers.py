@@ -49,11 +49,17 @@ def test_quickxplain_and_hitting_set_on_known_sets():
     # conflicts {2, 4}: the minimal subset of a set whose inconsistency needs both
     assert quickxplain([], list(range(10)), lambda xs: {2, 7} <= set(xs)) == [2, 7]
     assert quickxplain([7], list(range(10)), lambda xs: {2, 7} <= set(xs)) == [2]
-    # {a, b}, {a, c}: 'a' alone hits both (weight 3 < 2 + 2 is false: b and c cost 4)
-    assert hitting_set([{"a", "b"}, {"a", "c"}], {"a": 3, "b": 2, "c": 2}) == {"a"}
-    assert hitting_set([{"a", "b"}, {"a", "c"}], {"a": 5, "b": 2, "c": 2}) == {"b", "c"}
-    # a group keeps one of its members out: both hypotheses cannot go
-    assert hitting_set([{"h0", "h1"}, {"h0", "c"}], {"h0": 1, "h1": 5, "c": 5}, groups=[{"h0", "h1"}]) == {"h0"}
+    # the fewest keys first: 'a' alone hits {a, b} and {a, c}, whatever the ties
+    assert hitting_set([{"a", "b"}, {"a", "c"}], {"a": 9, "b": 0, "c": 0}) == {"a"}
+    # then the cheapest of the sets of that size
+    assert hitting_set([{"a", "b"}, {"c", "d"}], {"a": 2, "b": 1, "c": 1, "d": 2}) == {"b", "c"}
+    # a conflict of one is taken; a conflict holding another is hit through it
+    assert hitting_set([{"a"}, {"a", "b"}, {"b", "c"}, {"b", "c", "d"}], {k: 0 for k in "abcd"}) in ({"a", "b"},
+                                                                                                   {"a", "c"})
+    # a group keeps one of its members: h0 and h1, the cheapest pair, cannot both go
+    tie = {"h0": 0, "h1": 0, "c": 5, "d": 5}
+    assert hitting_set([{"h0", "c"}, {"h1", "d"}], tie) == {"h0", "h1"}
+    assert hitting_set([{"h0", "c"}, {"h1", "d"}], tie, groups=[{"h0", "h1"}]) in ({"h0", "d"}, {"c", "h1"})
 
 
 def test_infeasible_is_a_proof_on_a_closed_form_cycle():
