@@ -1,7 +1,8 @@
 """cuik on GTSAM's datasets, read directly, beside GTSAM on the same measurements.
 
 Run ``python benchmarks/bench_slam_datasets.py [NAME ...] [--data DIR]`` (names:
-``city1k``, ``city3k``, ``w100``, ``victoria1k``; default all). ``DIR`` is GTSAM's
+``city1k``, ``city3k``, ``w100``, ``victoria1k``, ``city10k``, ``victoria``;
+default all). ``DIR`` is GTSAM's
 ``Data`` folder (default: the installed wheel's). GTSAM is optional
 (``pip install gtsam``): without it the datasets cannot be found unless
 ``--data`` is given, and only cuik's figures are printed.
@@ -39,6 +40,8 @@ DATASETS = {
     "city3k": ("T1_city10000_04.txt", 3000, "ISAM2_GT_city10000.txt"),
     "w100": ("w100.graph", None, None),
     "victoria1k": ("victoria_park.txt", 1000, None),
+    "city10k": ("T1_city10000_04.txt", 10000, "ISAM2_GT_city10000.txt"),
+    "victoria": ("victoria_park.txt", None, None),
 }
 
 

@@ -356,14 +356,22 @@ class _Run:
         opts = self.options
         if opts.max_boxes is not None and self.stats["boxes_processed"] >= opts.max_boxes:
             return Status.BOX_LIMIT
-        if opts.timeout is not None:
-            # every box found or left is reported, which takes time too (JSON: about a
-            # microsecond a number): the loop leaves that time, up to half the timeout
-            boxes = self.stack.count + len(self.sol_lo)
-            reserve = min(0.5 * opts.timeout, REPORT_SECONDS_PER_NUMBER * 2 * len(self.w0) * boxes)
-            if time.perf_counter() - self.t0 >= opts.timeout - reserve:
-                return Status.TIME_LIMIT
+        # every box found or left is reported, which takes time too (JSON: about a
+        # microsecond a number): the loop leaves that time, up to half the timeout
+        deadline = self._search_deadline()
+        if deadline is not None and time.perf_counter() >= deadline:
+            return Status.TIME_LIMIT
         return None
+
+    def _search_deadline(self) -> float | None:
+        """When the loop must stop (:meth:`_limit_reached`'s time, its reserve for the
+        report taken as half the timeout at most); None without a timeout."""
+        timeout = self.options.timeout
+        if timeout is None:
+            return None
+        boxes = self.stack.count + len(self.sol_lo)
+        reserve = min(0.5 * timeout, REPORT_SECONDS_PER_NUMBER * 2 * len(self.w0) * boxes)
+        return self.t0 + timeout - reserve
 
     def _branch_and_prune(self) -> Status | None:
         """The loop; returns why it stopped early, or None when every box was processed."""
@@ -558,7 +566,7 @@ class _Run:
         if self.xtaylor is not None:
             todo = np.nonzero(~certified & ~np.any(lo > hi, axis=1) & ~np.all(hi - lo <= eps, axis=1))[0]
             if len(todo):
-                lo[todo], hi[todo] = self.xtaylor.contract(lo[todo], hi[todo])
+                lo[todo], hi[todo] = self.xtaylor.contract(lo[todo], hi[todo], deadline=self._search_deadline())
                 lo[todo], hi[todo] = prop.run(lo[todo], hi[todo], max_steps=budget)
         return lo, hi, certified, jac
 

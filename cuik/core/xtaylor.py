@@ -32,6 +32,8 @@ solver returns.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from . import interval as iv
@@ -74,8 +76,14 @@ class XTaylor:
         self.variables = np.arange(newton.n)
         self.lps = 0  # LPs solved over the contractor's life
 
-    def contract(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Contract every finite, non-degenerate box of the batch ``(B, n)`` (in place)."""
+    def contract(self, lo: np.ndarray, hi: np.ndarray,
+                 deadline: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Contract every finite, non-degenerate box of the batch ``(B, n)`` (in place).
+
+        Past ``deadline`` (a :func:`time.perf_counter` time, checked between LPs) the
+        boxes left are returned as they are: the LP only narrows, so stopping early is
+        sound, and a batch of boxes with 2n LPs each cannot overrun a timeout.
+        """
         from scipy.optimize import linprog  # imported when an LP is first needed
 
         jl, jh = self.newton.jacobian(lo, hi)
@@ -91,6 +99,8 @@ class XTaylor:
             for k in range(self.n):
                 if not w[k] > 0:
                     continue
+                if deadline is not None and time.perf_counter() >= deadline:
+                    return lo, hi
                 for sign in (1.0, -1.0):
                     c = np.zeros(self.n)
                     c[k] = sign
