@@ -19,7 +19,7 @@ import networkx as nx
 import numpy as np
 
 from cuik.core import interval as iv
-from cuik.kinematics import FULL_CIRCLE, Elementary, inverse
+from cuik.kinematics import FULL_CIRCLE, Elementary, inverse, se2, se2_kernel
 from cuik.kinematics.se2 import (
     KIND_CODE,
     RZ,
@@ -224,8 +224,132 @@ def _path_boxes_batched(kind, vlo, vhi):
     return lo, hi
 
 
+class _Paths:
+    """Paths from the root as nodes of a forest, over the links of a session.
+
+    Node ``i`` is the path of node ``up[i]`` (``-1``: the empty path) followed by
+    the link ``link[i]`` (an index into ``session.links``), forward (source to
+    target) if ``fwd[i]``; ``size[i]`` is the number of elementary transforms of
+    its chain. Paths that share a beginning share its nodes, so the paths of all
+    frames take ``O(frames)`` memory and Python work, not ``O(frames × depth)``.
+    """
+
+    def __init__(self):
+        self.up: list[int] = []
+        self.link: list[int] = []
+        self.fwd: list[bool] = []
+        self.size: list[int] = []
+
+    def add(self, up: int, link: int, forward: bool, elements: int) -> int:
+        """A new node: the path ``up`` then ``link``; returns its id."""
+        self.up.append(up)
+        self.link.append(link)
+        self.fwd.append(forward)
+        self.size.append((self.size[up] if up >= 0 else 0) + elements)
+        return len(self.up) - 1
+
+    def length(self, node: int) -> int:
+        return self.size[node] if node >= 0 else 0
+
+    def steps(self, node: int) -> list[tuple[int, bool]]:
+        """``(link, forward)`` from the root to the end of path ``node``."""
+        out = []
+        while node >= 0:
+            out.append((self.link[node], self.fwd[node]))
+            node = self.up[node]
+        return out[::-1]
+
+
+class _LinkTable:
+    """The elementary transforms of every link of a session, as arrays.
+
+    Link ``l`` is ``el_kind[q]`` (:data:`~cuik.kinematics.se2.KIND_CODE`) of the
+    store column ``el_col[q]`` for ``el_off[l] <= q < el_off[l + 1]``; inverted,
+    it is the reversed chain with every parameter negated. Built once per call,
+    in place of an :class:`~cuik.kinematics.Elementary` per step of every path.
+    """
+
+    def __init__(self, links: list[LinkRecord]):
+        self.index = {id(rec): j for j, rec in enumerate(links)}
+        kinds, cols, off = [], [], [0]
+        for rec in links:
+            kinds.extend(KIND_CODE[k] for k in rec.kinds)
+            cols.extend(rec.cols)
+            off.append(len(kinds))
+        self.el_kind = np.array(kinds, dtype=np.int64)
+        self.el_col = np.array(cols, dtype=np.int64)
+        self.el_off = np.array(off, dtype=np.int64)
+
+    def elements(self, link: int) -> int:
+        return int(self.el_off[link + 1] - self.el_off[link])
+
+    def chain(self, steps) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The kind codes, store columns and signs of the chain of ``(link, forward)`` steps."""
+        kind, col, sign = [], [], []
+        for link, forward in steps:
+            a, b = int(self.el_off[link]), int(self.el_off[link + 1])
+            q = range(a, b) if forward else range(b - 1, a - 1, -1)
+            kind.extend(self.el_kind[q])
+            col.extend(self.el_col[q])
+            sign.extend([1 if forward else -1] * (b - a))
+        return np.array(kind, dtype=np.int64), np.array(col, dtype=np.int64), np.array(sign)
+
+
+def _compiled(compiled: bool | None) -> bool:
+    """Whether to run the compiled kernels (:mod:`cuik.kinematics.se2_kernel`):
+    ``compiled`` if given, else when the compiled backend is on."""
+    if compiled is None:
+        return se2_kernel.paths_compiled(se2)
+    return bool(compiled)
+
+
+def _products(session: SlamSession, table: _LinkTable, nodes: _Paths, ends: list[int], *,
+              deadline: float | None = None, compiled: bool | None = None) -> list[Box | None]:
+    """The boxes of the paths ``ends`` (nodes of ``nodes``), in batches of :data:`BATCH`
+    paths sorted by length (see :func:`path_products`); ``None`` for a path not computed
+    before ``deadline``."""
+    out: list[Box | None] = [None] * len(ends)
+    lengths = [nodes.length(e) for e in ends]
+    order = sorted(range(len(ends)), key=lambda i: lengths[i])
+    lo_box, hi_box = session.lo[0], session.hi[0]
+    fast = _compiled(compiled)
+    if fast:
+        arrays = (table.el_off, table.el_kind, table.el_col, np.ascontiguousarray(lo_box),
+                  np.ascontiguousarray(hi_box), np.array(nodes.up, dtype=np.int64),
+                  np.array(nodes.link, dtype=np.int64), np.array(nodes.fwd, dtype=np.bool_))
+    for start in range(0, len(order), BATCH):
+        if _past(deadline):
+            break
+        idx = order[start:start + BATCH]
+        for i in idx:
+            if not lengths[i]:
+                out[i] = (np.zeros(3), np.zeros(3))
+        idx = [i for i in idx if lengths[i]]
+        if not idx:
+            continue
+        # a shorter chain is padded in front with Tx(0) to the batch's longest
+        n = max(lengths[i] for i in idx)
+        if fast:
+            lo, hi = se2_kernel.chain_boxes(*arrays, np.array([ends[i] for i in idx]), np.full(len(idx), n))
+        else:
+            kind = np.full((n, len(idx)), TX)
+            vlo = np.zeros((n, len(idx)))
+            vhi = np.zeros((n, len(idx)))
+            for j, i in enumerate(idx):
+                k, cols, sign = table.chain(nodes.steps(ends[i]))
+                m = len(k)
+                a, b = lo_box[cols], hi_box[cols]
+                kind[n - m:, j] = k
+                vlo[n - m:, j] = np.where(sign > 0, a, -b)
+                vhi[n - m:, j] = np.where(sign > 0, b, -a)
+            lo, hi = _path_boxes_batched(kind, vlo, vhi)
+        for j, i in enumerate(idx):
+            out[i] = (lo[j].copy(), hi[j].copy())
+    return out
+
+
 def path_products(session: SlamSession, paths: list[list[tuple[LinkRecord, bool]]], *,
-                  deadline: float | None = None) -> list[Box | None]:
+                  deadline: float | None = None, compiled: bool | None = None) -> list[Box | None]:
     """:func:`path_product` of many paths, computed together.
 
     With the reductions, the paths are sorted by length and cut into batches of
@@ -244,6 +368,12 @@ def path_products(session: SlamSession, paths: list[list[tuple[LinkRecord, bool]
     deadline : float, optional
         A :func:`time.perf_counter` time: no batch (or, without the reductions,
         no path) is started after it, and the paths not computed are ``None``.
+    compiled : bool, optional
+        Run each batch in one compiled call
+        (:func:`cuik.kinematics.se2_kernel.chain_boxes`: the same formulas, the
+        same boxes) or, if False, on numpy (:func:`_path_boxes_batched`, the
+        reference); default: compiled when the compiled backend is on
+        (:func:`cuik.core.kernel.backend`).
     """
     if not session.reduction:
         out0: list[Box | None] = [None] * len(paths)
@@ -252,60 +382,64 @@ def path_products(session: SlamSession, paths: list[list[tuple[LinkRecord, bool]
                 break
             out0[i] = path_product(session, steps)
         return out0
-    out: list[Box | None] = [None] * len(paths)
-    chains = []
+    links = list(session.links)
+    known = {id(rec) for rec in links}
     for steps in paths:
-        chain = [e for rec, fw in steps for e in _link_chain(rec, fw)]
-        chains.append(chain)
-    order = sorted(range(len(paths)), key=lambda i: len(chains[i]))
-    lo_box, hi_box = session.lo[0], session.hi[0]
-    for start in range(0, len(order), BATCH):
-        if _past(deadline):
-            break
-        idx = [i for i in order[start:start + BATCH]]
-        empty = [i for i in idx if not chains[i]]
-        for i in empty:
-            out[i] = (np.zeros(3), np.zeros(3))
-        idx = [i for i in idx if chains[i]]
-        if not idx:
-            continue
-        n = max(len(chains[i]) for i in idx)
-        kind = np.full((n, len(idx)), TX)
-        vlo = np.zeros((n, len(idx)))
-        vhi = np.zeros((n, len(idx)))
-        for j, i in enumerate(idx):
-            ch = chains[i]
-            m = len(ch)
-            cols = np.array([e.value for e in ch])
-            sign = np.array([e.sign for e in ch])
-            a, b = lo_box[cols], hi_box[cols]
-            kind[n - m:, j] = [KIND_CODE[e.kind] for e in ch]
-            vlo[n - m:, j] = np.where(sign > 0, a, -b)
-            vhi[n - m:, j] = np.where(sign > 0, b, -a)
-        lo, hi = _path_boxes_batched(kind, vlo, vhi)
-        for j, i in enumerate(idx):
-            out[i] = (lo[j].copy(), hi[j].copy())
-    return out
+        for rec, _ in steps:
+            if id(rec) not in known:     # a link of the caller's, not the session's
+                known.add(id(rec))
+                links.append(rec)
+    table = _LinkTable(links)
+    nodes = _Paths()
+    ends = []
+    for steps in paths:
+        node = -1
+        for rec, forward in steps:
+            link = table.index[id(rec)]
+            node = nodes.add(node, link, forward, table.elements(link))
+        ends.append(node)
+    return _products(session, table, nodes, ends, deadline=deadline, compiled=compiled)
 
 
-def _weight(session: SlamSession, rec: LinkRecord) -> float:
-    lo, hi = session.link_box(rec)
-    w = hi - lo
-    length = math.hypot(0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]))
-    return float(w[0] + w[1] + w[2] * max(1.0, length))
-
-
-def map_graph(session: SlamSession) -> nx.MultiGraph:
+def map_graph(session: SlamSession, link_boxes: tuple[np.ndarray, np.ndarray] | None = None) -> nx.MultiGraph:
     """The accepted links as an undirected multigraph weighted by their error.
 
     An edge holds its :class:`~slam.online.LinkRecord` (``rec``) and its weight
     ``w_x + w_y + w_θ·max(1, |t|)`` (the link's widths and its length).
+    ``link_boxes`` are the links' boxes if known (:func:`_link_boxes`).
     """
+    llo, lhi = _link_boxes(session) if link_boxes is None else link_boxes
     g = nx.MultiGraph()
     g.add_node(pose_frame(1))
-    for rec in session.links:
-        g.add_edge(rec.source, rec.target, rec=rec, weight=_weight(session, rec))
+    # the weight in Python floats: the roundings of numpy's float64
+    for rec, (lx, ly, lt), (hx, hy, ht) in zip(session.links, llo.tolist(), lhi.tolist()):
+        length = math.hypot(0.5 * (lx + hx), 0.5 * (ly + hy))
+        g.add_edge(rec.source, rec.target, rec=rec, weight=(hx - lx) + (hy - ly) + (ht - lt) * max(1.0, length))
     return g
+
+
+def _link_boxes(session: SlamSession) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`~slam.online.SlamSession.link_box` of every link, as arrays ``(links, 3)``.
+
+    A ``Tx Ty Rz`` link's box is its variables; the others are the pose form of
+    their chains (:func:`~cuik.kinematics.se2.pose_prefixes`), one call for all
+    the links of the same kinds (its columns are independent: the same boxes).
+    """
+    links = session.links
+    lo0, hi0 = session.lo[0], session.hi[0]
+    llo, lhi = np.zeros((len(links), 3)), np.zeros((len(links), 3))
+    groups: dict[tuple[str, ...], list[int]] = {}
+    for j, rec in enumerate(links):
+        groups.setdefault(rec.kinds, []).append(j)
+    for kinds, rows in groups.items():
+        cols = np.array([links[j].cols for j in rows], dtype=np.int64)
+        if kinds == ("Tx", "Ty", "Rz"):
+            llo[rows], lhi[rows] = lo0[cols], hi0[cols]
+            continue
+        kind = np.array([KIND_CODE[k] for k in kinds])
+        tl, th, xl, xh, yl, yh = (p[-1] for p in pose_prefixes(kind, lo0[cols].T, hi0[cols].T))
+        llo[rows], lhi[rows] = np.stack([xl, yl, tl], axis=1), np.stack([xh, yh, th], axis=1)
+    return llo, lhi
 
 
 def _centre_angle(lo: np.ndarray, hi: np.ndarray) -> Box:
@@ -334,16 +468,6 @@ def _intersect(a: Box, b: Box) -> Box:
     if not np.all(lo <= hi):
         return a
     return lo, hi
-
-
-def _tree_steps(session: SlamSession, frame: str, by_edge: dict[int, LinkRecord]):
-    steps = []
-    for eid, forward in session.graph.path_from_root(frame):
-        rec = by_edge.get(eid)
-        if rec is None:
-            return None
-        steps.append((rec, forward))
-    return steps
 
 
 def _move(box: Box, rec_box: Box, forward: bool) -> Box:
@@ -461,7 +585,8 @@ def tree_enclosures(session: SlamSession) -> dict[str, Box]:
     return {f: _centre_angle(*b) for f, b in boxes.items()}
 
 
-def enclosures(session: SlamSession, *, sweeps: int = 2, tree: bool = True) -> dict[str, Box]:
+def enclosures(session: SlamSession, *, sweeps: int = 2, tree: bool = True,
+               compiled: bool | None = None) -> dict[str, Box]:
     """Boxes ``(lo, hi)`` of ``(x, y, θ)`` for every frame reached from pose 1.
 
     Parameters
@@ -473,6 +598,11 @@ def enclosures(session: SlamSession, *, sweeps: int = 2, tree: bool = True) -> d
         their links (with the reductions only).
     tree : bool
         Intersect the path of least error with the path in the expansion tree.
+    compiled : bool, optional
+        Compute the products and the sweeps compiled
+        (:mod:`cuik.kinematics.se2_kernel`) or, if False, on numpy (the
+        reference, the same boxes); default: compiled when the compiled backend
+        is on (:func:`cuik.core.kernel.backend`).
 
     Returns
     -------
@@ -485,23 +615,117 @@ def enclosures(session: SlamSession, *, sweeps: int = 2, tree: bool = True) -> d
     -----
     Cost: one Dijkstra over the map (``O(E log V)``) and one product per frame
     along its path (``O(depth)``), plus ``sweeps`` passes over the links. The
-    products of all frames are computed in batches (:func:`path_products`), so
-    the numpy calls number ``O(depth)`` per batch of paths, not per frame.
-    :func:`bounded_enclosures` is the same under a deadline.
+    paths are kept as a forest of shared beginnings (``O(frames)`` Python work);
+    the products, ``O(frames × depth)`` arithmetic, run compiled, one call per
+    batch of :data:`BATCH` paths (on numpy: ``O(depth)`` numpy calls per batch),
+    and so do the sweeps, one call per pass. :func:`bounded_enclosures` is the
+    same under a deadline.
     """
-    return bounded_enclosures(session, sweeps=sweeps, tree=tree)[0]
+    return bounded_enclosures(session, sweeps=sweeps, tree=tree, compiled=compiled)[0]
+
+
+def _tree_paths(session: SlamSession, table: _LinkTable, nodes: _Paths,
+                last: dict[str, tuple[str, int, bool]]):
+    """The paths in the expansion tree, added to ``nodes`` as they are asked for.
+
+    Returns a function of a frame: ``(node, same)``, ``node`` the node of the
+    frame's tree path (``-1`` for the empty path, None when a link on it is not
+    an accepted link: a step cut short by Ctrl-C) and ``same`` True when that
+    path is the path of least error, whose last steps are ``last`` (frame ->
+    ``(previous frame, link, forward)``). Both are memoised along the tree: a
+    path is its parent's and one step, equal to the path of least error when
+    the parent's is and the last steps agree.
+    """
+    graph = session.graph
+    by_edge = {r.edge: r for r in session.links}
+    node: dict[str, int | None] = {}
+    same: dict[str, bool] = {}
+
+    def resolve(frame: str) -> tuple[int | None, bool]:
+        chain, x = [], frame
+        while x not in node:
+            up = graph.parent.get(x, False)
+            if up is None or up is False or len(chain) > len(graph.parent):
+                # the root (the empty path: the root's own path of least error), or a
+                # frame off the tree or on a broken chain of parents (no path)
+                node[x], same[x] = (-1, x not in last) if up is None else (None, False)
+                break
+            chain.append(x)
+            x = up[0]
+        for y in reversed(chain):
+            u, eid = graph.parent[y]
+            rec = by_edge.get(eid)
+            if node[u] is None or rec is None:
+                node[y], same[y] = None, False
+                continue
+            forward = graph.edges[eid].source == u
+            link = table.index[id(rec)]
+            node[y] = nodes.add(node[u], link, forward, table.elements(link))
+            same[y] = same[u] and last.get(y) == (u, link, forward)
+        return node[frame], same[frame]
+
+    return resolve
+
+
+def _intersect_rows(alo, ahi, blo, bhi):
+    """:func:`_intersect` of the rows of ``(a, b)`` (arrays ``(n, 3)``), at once."""
+    lo, hi = np.maximum(alo, blo), np.minimum(ahi, bhi)
+    lo[:, 2], hi[:, 2] = intersect_mod_2pi(alo[:, 2], ahi[:, 2], blo[:, 2], bhi[:, 2])
+    ok = np.all(lo <= hi, axis=1)[:, None]
+    return np.where(ok, lo, alo), np.where(ok, hi, ahi)
+
+
+def _centre_angles(lo, hi):
+    """:func:`_centre_angle` of the rows of ``(lo, hi)`` (arrays ``(n, 3)``), at once."""
+    lo, hi = lo.copy(), hi.copy()
+    with iv.quiet():
+        k = -np.floor((0.5 * (lo[:, 2] + hi[:, 2]) + math.pi) / (2 * math.pi))
+    rows = np.flatnonzero(np.isfinite(k) & (k != 0))
+    if rows.size:
+        lo[rows, 2], hi[rows, 2] = shift_2pi(lo[rows, 2], hi[rows, 2], k[rows])
+    return lo, hi
+
+
+def _sweeps_compiled(session: SlamSession, boxes: dict[str, Box], root: str, sweeps: int,
+                     deadline: float | None, link_boxes: tuple[np.ndarray, np.ndarray]) -> bool:
+    """The sweeps of :func:`bounded_enclosures`, one compiled call
+    (:func:`~cuik.kinematics.se2_kernel.sweep_links`) per pass, or per 256 links
+    under a deadline; ``boxes`` updated. False when the deadline stopped them."""
+    names = list(boxes)
+    index = {f: i for i, f in enumerate(names)}
+    blo = np.array([boxes[f][0] for f in names], dtype=np.float64).reshape(-1, 3)
+    bhi = np.array([boxes[f][1] for f in names], dtype=np.float64).reshape(-1, 3)
+    src = np.array([index.get(r.source, -1) for r in session.links], dtype=np.int64)
+    dst = np.array([index.get(r.target, -1) for r in session.links], dtype=np.int64)
+    llo, lhi = link_boxes
+    has = np.ones(len(names), dtype=np.bool_)
+    step = 256 if deadline is not None else max(len(src), 1)
+    complete = True
+    for _ in range(sweeps):
+        for start in range(0, len(src), step):
+            if _past(deadline):
+                complete = False
+                break
+            se2_kernel.sweep_links(src, dst, llo, lhi, index.get(root, -1), has, blo, bhi,
+                                   start, min(start + step, len(src)))
+        if not complete:
+            break
+    for i, f in enumerate(names):
+        boxes[f] = (blo[i], bhi[i])
+    return complete
 
 
 def bounded_enclosures(session: SlamSession, *, sweeps: int = 2, tree: bool = True,
                        deadline: float | None = None,
-                       base: dict[str, Box] | None = None) -> tuple[dict[str, Box], bool]:
+                       base: dict[str, Box] | None = None,
+                       compiled: bool | None = None) -> tuple[dict[str, Box], bool]:
     """:func:`enclosures`, stopped at a deadline with what is sound so far.
 
     Parameters
     ----------
     session : SlamSession
         The run (not changed).
-    sweeps, tree
+    sweeps, tree, compiled
         As :func:`enclosures`.
     deadline : float, optional
         A :func:`time.perf_counter` time, checked between batches of paths and
@@ -519,53 +743,86 @@ def bounded_enclosures(session: SlamSession, *, sweeps: int = 2, tree: bool = Tr
     complete : bool
         False when the deadline stopped the work.
     """
-    g = map_graph(session)
+    link_boxes = _link_boxes(session)
+    g = map_graph(session, link_boxes)
     root = pose_frame(1)
-    dist, paths = nx.single_source_dijkstra(g, root, weight="weight")
-    by_edge = {r.edge: r for r in session.links}
-    boxes: dict[str, Box] = {}
+    # the predecessor of a frame on its path of least error is pred[frame][0] (the
+    # path nx.single_source_dijkstra gives), and the frames come in the order of
+    # its paths: the order in which they were settled
+    pred, dist = nx.dijkstra_predecessor_and_distance(g, root, weight="weight")
+    table = _LinkTable(session.links)
+    nodes = _Paths()
+    end: dict[str, int] = {}
+    last: dict[str, tuple[str, int, bool]] = {}
+    for frame in dist:
+        if not pred[frame]:
+            end[frame] = -1
+            continue
+        a = pred[frame][0]
+        rec = min(g.get_edge_data(a, frame).values(), key=lambda d: d["weight"])["rec"]
+        link = table.index[id(rec)]
+        last[frame] = (a, link, rec.source == a)
+        end[frame] = nodes.add(end[a], link, rec.source == a, table.elements(link))
+    tree_path = _tree_paths(session, table, nodes, last)
     first: dict[str, int] = {}
     second: list[tuple[str, int]] = []
-    todo: list[list[tuple[LinkRecord, bool]]] = []
-    for frame, nodes in paths.items():
-        steps = []
-        for a, b in zip(nodes[:-1], nodes[1:]):
-            data = min(g.get_edge_data(a, b).values(), key=lambda d: d["weight"])
-            rec = data["rec"]
-            steps.append((rec, rec.source == a))
-        first[frame] = len(todo)
-        todo.append(steps)
+    ends: list[int] = []
+    for frame in dist:
+        first[frame] = len(ends)
+        ends.append(end[frame])
         if tree and frame in session.graph.depth:
-            ts = _tree_steps(session, frame, by_edge)
-            if ts is not None and ts != steps:
-                second.append((frame, len(todo)))
-                todo.append(ts)
-    products = path_products(session, todo, deadline=deadline)   # every path at once (batched)
+            tn, same = tree_path(frame)
+            if tn is not None and not same:
+                second.append((frame, len(ends)))
+                ends.append(tn)
+    if session.reduction:
+        products = _products(session, table, nodes, ends, deadline=deadline, compiled=compiled)
+    else:
+        steps = [[(session.links[link], fw) for link, fw in nodes.steps(e)] for e in ends]
+        products = path_products(session, steps, deadline=deadline)
     complete = all(p is not None for p in products)
+    boxes: dict[str, Box] = {}
     for frame, i in first.items():
         if products[i] is not None:
             boxes[frame] = products[i]
+    both = []
     for frame, i in second:
         if products[i] is not None:
-            boxes[frame] = products[i] if frame not in boxes else _intersect(boxes[frame], products[i])
+            if frame in boxes:
+                both.append((frame, i))
+            else:
+                boxes[frame] = products[i]
+    if both:
+        lo, hi = _intersect_rows(np.array([boxes[f][0] for f, _ in both]), np.array([boxes[f][1] for f, _ in both]),
+                                 np.array([products[i][0] for _, i in both]),
+                                 np.array([products[i][1] for _, i in both]))
+        for j, (frame, _) in enumerate(both):
+            boxes[frame] = (lo[j], hi[j])
     if not complete:
         for frame, b in (base or {}).items():
             boxes[frame] = b if frame not in boxes else _intersect(boxes[frame], b)
     if session.reduction and complete:
-        for _ in range(sweeps):
-            for j, rec in enumerate(session.links):
-                if j % 256 == 0 and _past(deadline):
-                    complete = False
+        if _compiled(compiled):
+            complete = _sweeps_compiled(session, boxes, root, sweeps, deadline, link_boxes)
+        else:
+            for _ in range(sweeps):
+                for j, rec in enumerate(session.links):
+                    if j % 256 == 0 and _past(deadline):
+                        complete = False
+                        break
+                    if rec.source in boxes and rec.target in boxes:
+                        lb = session.link_box(rec)
+                        if rec.target != root:
+                            boxes[rec.target] = _intersect(boxes[rec.target], _move(boxes[rec.source], lb, True))
+                        if rec.source != root:
+                            boxes[rec.source] = _intersect(boxes[rec.source], _move(boxes[rec.target], lb, False))
+                if not complete:
                     break
-                if rec.source in boxes and rec.target in boxes:
-                    lb = session.link_box(rec)
-                    if rec.target != root:
-                        boxes[rec.target] = _intersect(boxes[rec.target], _move(boxes[rec.source], lb, True))
-                    if rec.source != root:
-                        boxes[rec.source] = _intersect(boxes[rec.source], _move(boxes[rec.target], lb, False))
-            if not complete:
-                break
-    return {f: _centre_angle(*b) for f, b in boxes.items()}, complete
+    if not boxes:
+        return {}, complete
+    names = list(boxes)
+    lo, hi = _centre_angles(np.array([boxes[f][0] for f in names]), np.array([boxes[f][1] for f in names]))
+    return {f: (lo[i].copy(), hi[i].copy()) for i, f in enumerate(names)}, complete
 
 
 def _named(session: SlamSession, boxes: dict[str, Box], steps: int | None = None):
@@ -574,10 +831,10 @@ def _named(session: SlamSession, boxes: dict[str, Box], steps: int | None = None
     last = session.steps if steps is None else steps
     poses = [(str(k), boxes[pose_frame(k)]) for k in range(1, last + 1) if pose_frame(k) in boxes]
     lms = []
-    seen = []
+    seen: dict[str, None] = {}       # the landmarks in the order first seen
     for rec in session.links:
-        if rec.landmark is not None and rec.landmark not in seen:
-            seen.append(rec.landmark)
+        if rec.landmark is not None:
+            seen.setdefault(rec.landmark, None)
     for name in seen:
         if landmark_frame(name) in boxes:
             lo, hi = boxes[landmark_frame(name)]
