@@ -15,17 +15,26 @@ from . import interval as iv
 SPLIT = 0.4551
 
 #: a box is "wide" while some variable spans more than this fraction of its initial
-#: range (contraction has learned little about it): it is then split along its
-#: relatively widest variable, not by smear
-WIDE = 0.75
+#: range: it is then split along its relatively widest variable, not by smear. Off
+#: (infinite) by default: with :data:`NARROW` below, smear from the first box needs
+#: fewer boxes (Kin1: 49 against 67 with 0.75; cyclohexane, the 3-RPR and Neveu1 the
+#: same; ``benchmarks/bench_engine.py``)
+WIDE = np.inf
+
+#: a variable chosen by smear whose width, relative to its initial range, is below
+#: NARROW times another splittable variable's gives way to the relatively widest one:
+#: smear-sum-relative weighs each equation's variables against each other only, so a
+#: variable alone in its equations scores high however narrow it is, and would be
+#: split down to epsilon while another stays wide (the compiled loop does the same)
+NARROW = 1e-6
 
 
 def bisection_scores(lo, hi, jac, w0=None):
     """Which variable to split.
 
-    While some variable is wider than :data:`WIDE` of its initial range ``w0``,
-    the relatively widest one: there the interval Jacobian overestimates so much
-    that it says little. Then *smear-sum-relative* where the Jacobian is finite,
+    While some variable is wider than :data:`WIDE` of its initial range ``w0``
+    (never, by default), the relatively widest one. Else *smear-sum-relative*
+    where the Jacobian is finite,
     ``score_j = Σ_i |J_ij| w_j / Σ_k |J_ik| w_k`` with ``|J_ij|`` the magnitude of
     the interval derivative and ``w`` the widths (Kearfott's smear heuristic);
     else the widest variable.
@@ -52,9 +61,23 @@ def bisection_scores(lo, hi, jac, w0=None):
 
 
 def bisect(lo, hi, jac, epsilon, free=(), w0=None):
-    """Split every box in two along its best variable (:func:`bisection_scores`),
-    at :data:`SPLIT` of its width; both halves share the cut, so no point is lost.
-    Returns the ``2B`` children (right halves first)."""
+    """Split every box in two along its best variable (:func:`bisection_scores`;
+    given ``w0``, the relatively widest one instead where that choice is
+    :data:`NARROW` times narrower, relatively), at :data:`SPLIT` of its width; both
+    halves share the cut, so no point is lost. Returns the ``2B`` children (right
+    halves first).
+
+    Examples
+    --------
+    Smear picks ``x`` (it alone moves the first equation), but ``x`` is a
+    millionth as wide as ``y``, relatively: ``y`` is split.
+
+    >>> lo, hi = np.array([[0.0, 0.0]]), np.array([[1e-9, 2.0]])
+    >>> jac = (np.array([[[1.0, 0.0], [1.0, 1e-12]]]), np.array([[[1.0, 0.0], [1.0, 1e-12]]]))
+    >>> clo, chi = bisect(lo, hi, jac, 1e-12, w0=np.array([1.0, 2.0]))
+    >>> chi[1].tolist()
+    [1e-09, 0.9102]
+    """
     scores = bisection_scores(lo, hi, jac, w0)
     # a variable at resolution (``epsilon``: a float, or one per box and variable)
     # is never split while another is wider
@@ -62,6 +85,14 @@ def bisect(lo, hi, jac, epsilon, free=(), w0=None):
     scores[:, list(free)] = -np.inf
     var = np.argmax(scores, axis=1)
     rows = np.arange(len(lo))
+    if w0 is not None:
+        with np.errstate(all="ignore"):
+            relw = (hi - lo) / np.where(np.isfinite(w0) & (w0 > 0), w0, 1.0)
+        relw = np.where(np.isfinite(relw) & (scores > -np.inf), relw, -np.inf)
+        widest = np.argmax(relw, axis=1)
+        most = relw[rows, widest]
+        narrow = (scores[rows, var] > -np.inf) & (most > 0) & (relw[rows, var] < NARROW * most)
+        var = np.where(narrow, widest, var)
     a, b = lo[rows, var], hi[rows, var]
     with np.errstate(invalid="ignore", over="ignore"):
         cut = a + SPLIT * (b - a)

@@ -1643,6 +1643,12 @@ def _midpoint(a, b):
     return _min(_max(m, a), b)
 
 
+#: a variable chosen by smear whose relative width is below NARROW times the largest
+#: relative width of a splittable variable gives way to that one (:func:`_split_variable`;
+#: :data:`cuik.core.bisection.NARROW`, the same)
+NARROW = 1e-6
+
+
 @_jit
 def _split_variable(lo, hi, res, jl, jh, has_jac, w0, free, wide_ratio, score, w):
     """The variable to bisect, as :func:`cuik.core.bisection.bisect` picks it."""
@@ -1697,6 +1703,21 @@ def _split_variable(lo, hi, res, jl, jh, has_jac, w0, free, wide_ratio, score, w
     for j in range(1, n):
         if score[j] > score[best]:
             best = j
+    # smear-sum-relative weighs each equation's variables against each other, not
+    # against the rest: a variable alone in its equations scores high however narrow
+    # it is. Chosen far narrower (relatively) than another splittable variable, it
+    # would be split down to epsilon while the other stays wide: split that one.
+    widest, most = -1, 0.0
+    for j in range(n):
+        if score[j] > -INF:
+            d = w0[j] if (abs(w0[j]) < INF and w0[j] > 0) else 1.0
+            r = w[j] / d
+            if abs(r) < INF and r > most:
+                widest, most = j, r
+    if widest >= 0 and score[best] > -INF:
+        d = w0[best] if (abs(w0[best]) < INF and w0[best] > 0) else 1.0
+        if w[best] / d < NARROW * most:
+            best = widest
     return best
 
 

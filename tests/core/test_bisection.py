@@ -1,0 +1,43 @@
+"""Bisection: the variable chosen, and the degenerate choice smear makes alone."""
+
+import numpy as np
+
+from cuik.app.loading import load_model
+from cuik.core.bisection import NARROW, bisect
+from tests.helpers import MODELS
+
+
+def _jacobian(rows):
+    j = np.array([rows], dtype=float)
+    return j, j
+
+
+def test_smear_chooses_the_variable_that_moves_the_equations():
+    # f1 = x + 1e-3 y, f2 = x + y on x, y both of width 1: x moves both
+    lo, hi = np.zeros((1, 2)), np.ones((1, 2))
+    clo, chi = bisect(lo, hi, _jacobian([[1.0, 1e-3], [1.0, 1.0]]), 1e-9, w0=np.ones(2))
+    assert chi[1, 0] < 1.0 and chi[1, 1] == 1.0
+
+
+def test_a_narrow_smear_choice_gives_way_to_the_widest_variable():
+    # x alone moves f1, so smear-sum-relative scores it ~1 + 0.5 however narrow it
+    # is; at a relative width NARROW times y's or less, y is split instead
+    for ratio, split_y in ((0.1 * NARROW, True), (10 * NARROW, False)):
+        lo, hi = np.zeros((1, 2)), np.array([[ratio, 1.0]])
+        clo, chi = bisect(lo, hi, _jacobian([[1.0, 0.0], [1.0, 1.0]]), 0.0, w0=np.ones(2))
+        assert (chi[1, 1] < 1.0) == split_y and (chi[1, 0] < ratio) == (not split_y)
+
+
+def test_kin1_at_a_tiny_epsilon_ends_with_its_16_solutions():
+    # on the compiled loop, smear alone split five angles down to 1e-14 while the
+    # sixth stayed wide (28,000 boxes and a time limit); the published count is 16.
+    # (The numpy loop, without the compiled loop's ε-inflation, leaves boxes at
+    # the rounding level uncertified there: not this test's subject.)
+    from cuik.core import kernel
+    from cuik.core.solver import Solver
+
+    store = load_model(MODELS / "equations" / "kin1.toml", solvable=True).store
+    with kernel.use("numba"):
+        result = Solver(store).with_options(epsilon=1e-14, max_boxes=3000).solve()
+    assert result.status.value == "solved"
+    assert len(result.solutions) == 16 and all(c.certified for c in result.solutions)
