@@ -2,6 +2,7 @@
 
     python benchmarks/bench_distributed.py                    # Eco10 of IBEX's suite
     python benchmarks/bench_distributed.py FILE --workers 1,2,4 --json out.json
+    python benchmarks/bench_distributed.py --repeat 3       # interleaved rounds, the fastest of each
 
 First a short throw-away run fills the compiled kernel's disk cache. Then each
 configuration runs in a process of its own, one after the other: the serial solve
@@ -176,6 +177,9 @@ def main() -> None:
     ap.add_argument("--limit", type=float, default=1200.0, help="seconds allowed for each run")
     ap.add_argument("--json", help="write every run (task logs included) to this file")
     ap.add_argument("--cold", action="store_true", help="no warm-up run first (the compiled kernel's disk cache)")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="rounds of every configuration, interleaved (serial, 1, 2, serial, ...); the fastest run "
+                         "of each is kept (this machine's speed drifts by 10-15 %% between runs)")
     ap.add_argument("--child", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child is not None:
@@ -188,13 +192,19 @@ def main() -> None:
     if not args.cold:  # numba compiles to a disk cache on first use: not a cost of the first run only
         subprocess.run([sys.executable, "-m", "cuik", "solve", args.model, "--timeout", "15", "--json"], cwd=ROOT,
                        capture_output=True, timeout=args.limit)
-    runs = [run_child(args.model, 0, args.limit)]
+    best: dict[int, dict] = {}
+    for _ in range(max(1, args.repeat)):
+        for w in [0] + counts:  # interleaved: a drift of the machine's speed hits every configuration
+            run = run_child(args.model, w, args.limit)
+            if w not in best or run["seconds"] < best[w]["seconds"]:
+                best[w] = run
+    runs = [best[0]] + [best[w] for w in counts]
     serial = runs[0]
+    rounds = f", the fastest of {args.repeat} interleaved rounds" if args.repeat > 1 else ""
     print(f"  serial     {serial['seconds']:7.2f} s  {len(serial['clusters'])} clusters "
-          f"({sum(c for *_, c in serial['clusters'])} certified), {serial['stats']['boxes_processed']} boxes")
-    for w in counts:
-        run = run_child(args.model, w, args.limit)
-        runs.append(run)
+          f"({sum(c for *_, c in serial['clusters'])} certified), {serial['stats']['boxes_processed']} boxes{rounds}")
+    for run in runs[1:]:
+        w = run["workers"]
         same = "same clusters" if same_clusters(serial, run) else "CLUSTERS DIFFER"
         print(f"  {w:2d} worker{'s' if w > 1 else ' '} {run['seconds']:7.2f} s  speed-up"
               f" {serial['seconds'] / run['seconds']:.2f}x over serial  {run['stats']['tasks']} tasks  {same}"
