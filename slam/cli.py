@@ -35,6 +35,9 @@ def configure_slam_parser(parser: argparse.ArgumentParser) -> None:
                         help="plain interval arithmetic, without the paper's overestimation reductions")
     parser.add_argument("--tight", action="store_true",
                         help="narrow the final boxes by CID on the frames' poses (slow: small maps only)")
+    parser.add_argument("--hull", choices=("auto", "on", "off"), default="auto",
+                        help="narrow the final boxes by bound tightening on the links' linear relaxation, "
+                             "close to the feasible set's hull (auto, the default: maps of at most 24 frames)")
     parser.add_argument("--steps", type=_positive_int, metavar="K",
                         help="the first K steps only (of a pose graph: its first K poses)")
     parser.add_argument("--sigma", type=_positive_float, metavar="K", default=None,
@@ -289,8 +292,9 @@ def run_slam(args) -> int:
             # steps processed are still enclosures; report them rather than lose them
             stop = "interrupted"
     done = session.completed_steps   # a step cut short by Ctrl-C is not reported
+    hull = {"auto": None, "on": True, "off": False}[getattr(args, "hull", "auto")]
     poses, lms, late = report_within(session, deadline=deadline, full=stop is None,
-                                     tight=getattr(args, "tight", False), steps=done)
+                                     tight=getattr(args, "tight", False), hull=hull, steps=done)
     stop = stop or late
     status = EXIT_OK if stop is None else EXIT_LIMIT
     seconds = time.perf_counter() - t0

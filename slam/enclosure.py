@@ -845,7 +845,25 @@ def _named(session: SlamSession, boxes: dict[str, Box], steps: int | None = None
     return poses, lms
 
 
-def report(session: SlamSession, *, tight: bool = False,
+#: the final boxes of maps of at most this many frames are narrowed by bound tightening
+#: by default (:func:`slam.hull_bound.hull_bounds`, ``hull=None``): its cost grows
+#: faster than the map (CPU: the lobby's 16 frames 1.2 s, the eight's 62 frames 40 s)
+HULL_FRAMES = 24
+
+
+def _hull_wanted(session: SlamSession, boxes: dict, hull: bool | None) -> bool:
+    """``hull`` itself, or (None) whether the map is small enough for bound tightening
+    by default (:data:`HULL_FRAMES`)."""
+    return hull if hull is not None else 1 < len(boxes) <= HULL_FRAMES
+
+
+def _hull(session: SlamSession, boxes: dict, seconds: float | None = None):
+    """:func:`slam.hull_bound.hull_bounds` (within ``seconds`` of CPU, if given): ``(boxes, done)``."""
+    from .hull_bound import hull_bounds
+    return hull_bounds(session, boxes, seconds=None if seconds is None else max(seconds, 0.0), with_status=True)
+
+
+def report(session: SlamSession, *, tight: bool = False, hull: bool | None = None,
            **options) -> tuple[list[tuple[str, Box]], list[tuple[str, Box]]]:
     """``(poses, landmarks)``: lists of ``(name, box)`` in the scenario's names.
 
@@ -856,6 +874,11 @@ def report(session: SlamSession, *, tight: bool = False,
     tight : bool
         Narrow the boxes further by CID on the frames' poses
         (:func:`slam.tight.tight_enclosures`; seconds on the lobby, for small maps).
+    hull : bool, optional
+        Narrow every frame's box by bound tightening on the links' linear
+        relaxation (:func:`slam.hull_bound.hull_bounds`: within 5 % of the
+        hull on the lobby, about a second). Default (None): on maps of at
+        most :data:`HULL_FRAMES` frames.
     **options
         Those of :func:`enclosures`.
 
@@ -874,6 +897,8 @@ def report(session: SlamSession, *, tight: bool = False,
     (['1', '2', '3', '4', '5', '6', '7', '8'], 8)
     """
     boxes = enclosures(session, **options)
+    if _hull_wanted(session, boxes, hull):
+        boxes = _hull(session, boxes)[0]
     if tight:
         from .tight import tight_enclosures
         boxes = tight_enclosures(session, boxes)
@@ -881,12 +906,13 @@ def report(session: SlamSession, *, tight: bool = False,
 
 
 def report_within(session: SlamSession, *, deadline: float | None = None, full: bool = True,
-                  tight: bool = False, steps: int | None = None, **options):
+                  tight: bool = False, hull: bool | None = None, steps: int | None = None, **options):
     """:func:`report` under a deadline and Ctrl-C: what is sound and done in time.
 
     First the cheap :func:`tree_enclosures` (``O(frames)``, with Ctrl-C held
     back until they are done), then, if ``full`` and time remains, the
-    enclosures of :func:`bounded_enclosures` and ``--tight``'s. A deadline or
+    enclosures of :func:`bounded_enclosures`, the bound tightening (``hull``) and
+    ``--tight``'s. A deadline or
     a Ctrl-C in these later stages keeps what they had made sound so far (at
     worst the cheap boxes).
 
@@ -898,7 +924,7 @@ def report_within(session: SlamSession, *, deadline: float | None = None, full: 
         A :func:`time.perf_counter` time.
     full : bool
         False: the cheap boxes only (the online run was already stopped).
-    tight : bool
+    tight, hull
         As :func:`report`.
     steps : int, optional
         Report the poses of the first ``steps`` steps only (those completed,
@@ -938,7 +964,11 @@ def report_within(session: SlamSession, *, deadline: float | None = None, full: 
             boxes = full_boxes
             if not complete:
                 stop = "timeout"
-            elif tight:
+            elif _hull_wanted(session, boxes, hull):
+                boxes, done = _hull(session, boxes, None if deadline is None else deadline - time.perf_counter())
+                # its own budget spent is no limit reached (the boxes are sound either way)
+                stop = None if done or not _past(deadline) else "timeout"
+            if stop is None and tight:
                 from .tight import tight_enclosures
                 boxes, done = tight_enclosures(session, boxes, deadline=deadline, with_status=True)
                 stop = None if done else "timeout"

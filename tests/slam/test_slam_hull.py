@@ -161,3 +161,29 @@ def test_certified_bound_holds_for_any_multipliers():
                 for _ in range(3):
                     y = rng.exponential(1.0, len(b_up)) * (rng.random(len(b_up)) < 0.2)
                     assert _certified_max(g, sign, y, M_lo, M_hi, b_up, rel.lo, rel.hi) >= sign * truth
+
+
+def test_cuik_slam_reports_the_lobby_near_its_hull_by_default(capsys):
+    # the shipped lobby: `cuik slam` narrows the final boxes by bound tightening by
+    # default (a small map), `--hull off` does not; every box within 1.1x the hull
+    # found by local optimisation (a lower bound of the true hull's width)
+    import json
+
+    from cuik.__main__ import main
+    from slam.scenario import read_scenario
+    from tests.helpers import MODELS
+
+    path = MODELS / "slam" / "lobby.toml"
+    widths = {}
+    for flag in ("auto", "off"):
+        assert main(["slam", str(path), "--json", "--hull", flag]) == 0
+        doc = json.loads(capsys.readouterr().out)
+        widths[flag] = {p["name"]: (p["x"][1] - p["x"][0], p["y"][1] - p["y"][0]) for p in doc["poses"]}
+    sc = read_scenario(path)
+    s = SlamSession.run(sc)
+    start = {pose_frame(k + 1): p for k, p in enumerate(sc.truth.poses)}
+    start.update({landmark_frame(n): p for n, p in sc.truth.landmarks.items()})
+    for r in hull_ratios(s, enclosures(s), start, [pose_frame(k) for k in range(2, len(sc.truth.poses) + 1)]):
+        wx, wy = widths["auto"][r["frame"]]
+        assert wx <= 1.1 * r["hull_x"] and wy <= 1.1 * r["hull_y"], r
+    assert widths["off"]["5"][1] > 1.5 * widths["auto"]["5"][1]   # y of pose 5: 1.9x the hull without
