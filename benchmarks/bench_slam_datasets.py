@@ -55,7 +55,7 @@ def _width(box):
     return max(hi[0] - lo[0], hi[1] - lo[1])
 
 
-def run(name: str, data: Path) -> dict:
+def run(name: str, data: Path, marginals: bool = True) -> dict:
     file, steps, truth_file = DATASETS[name]
     sc = read_pose_graph(data / file, max_poses=steps)
     edges = sum((st.odometry is not None) + len(st.closures) for st in sc.steps)
@@ -75,12 +75,13 @@ def run(name: str, data: Path) -> dict:
            "width_median": statistics.median(widths), "width_max": max(widths),
            "theta_median": statistics.median(thetas)}
     if ref.gtsam_or_none() is not None:
-        g = ref.solve(sc, 3.0, marginals=True, isam2=True)
-        mw = g["marginal_widths"][1:]
-        out.update({"gtsam_lm_s": g["seconds"], "isam2_s": g["isam2_seconds"],
-                    "gtsam_width_median": statistics.median(mw), "gtsam_width_max": max(mw),
-                    "gtsam_theta_median": statistics.median(g["marginal_theta_widths"][1:]),
-                    "feasible": g["max_residual_ratio"]})
+        g = ref.solve(sc, 3.0, marginals=marginals, isam2=marginals)
+        out.update({"gtsam_lm_s": g["seconds"], "feasible": g["max_residual_ratio"]})
+        if marginals:
+            mw = g["marginal_widths"][1:]
+            out.update({"isam2_s": g["isam2_seconds"],
+                        "gtsam_width_median": statistics.median(mw), "gtsam_width_max": max(mw),
+                        "gtsam_theta_median": statistics.median(g["marginal_theta_widths"][1:])})
         inside = sum(contains(b, g["poses"][int(n) - 1], 1e-12 if n == "1" else 0.0) for n, b in poses)
         inside += sum(contains(b, g["landmarks"][n]) for n, b in lms)
         out["lm_inside"] = f"{inside}/{len(poses) + len(lms)}"
@@ -97,15 +98,17 @@ def table(rows: list[dict]) -> str:
             "GTSAM LM s / iSAM2 s | LM within bounds (max residual/bound) | LM in every box | truth in every box |")
     lines = [head, "|" + "---|" * 11]
     for r in rows:
-        g = "gtsam_lm_s" in r
+        g = "gtsam_width_median" in r
         lines.append(
             f"| {r['name']} | {r['poses']} / {r['edges']} ({r['closures']}, {r['sightings']}) | {r['online_s']:.1f} | "
             f"{r['final_s']:.1f} | {r['step_median_ms']:.2f} / {r['step_max_ms']:.0f} | "
             f"{r['width_median']:.1f} / {r['width_max']:.1f}"
             + (f" ({r['gtsam_width_median']:.1f} / {r['gtsam_width_max']:.1f})" if g else "") + " | "
             f"{r['theta_median']:.2f}" + (f" ({r['gtsam_theta_median']:.2f})" if g else "") + " | "
-            + (f"{r['gtsam_lm_s']:.3f} / {r['isam2_s']:.2f} | {r['feasible']:.2f} | {r['lm_inside']} | "
-               f"{r.get('truth_inside', '-')} |" if g else "- | - | - | - |"))
+            + (f"{r['gtsam_lm_s']:.3f} / {r['isam2_s']:.2f} | " if g else
+               (f"{r['gtsam_lm_s']:.3f} / - | " if "gtsam_lm_s" in r else "- | "))
+            + (f"{r['feasible']:.2f} | {r['lm_inside']} | {r.get('truth_inside', '-')} |" if "lm_inside" in r
+               else "- | - | - |"))
     return "\n".join(lines)
 
 
@@ -113,6 +116,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("names", nargs="*", help=f"datasets (default all): {', '.join(DATASETS)}")
     ap.add_argument("--data", type=Path, help="GTSAM's Data folder (default: the installed wheel's)")
+    ap.add_argument("--no-marginals", action="store_true",
+                    help="GTSAM's LM estimate only, without its marginals and iSAM2 (they take most of an hour "
+                         "on City10000's 10,000 poses)")
     args = ap.parse_args(argv)
     for n in args.names:
         if n not in DATASETS:
@@ -125,7 +131,7 @@ def main(argv=None) -> int:
             return 1
     rows = []
     for name in args.names or list(DATASETS):
-        r = run(name, data)
+        r = run(name, data, marginals=not args.no_marginals)
         rows.append(r)
         print(r, flush=True)
     print(table(rows))
