@@ -47,6 +47,7 @@ SIMULATED = {"lobby1": lambda: lobby(1), "lobby2": lambda: lobby(2), "lobby3": l
              "eight": lambda: eight(1), "city": lambda: city(1, steps=1000)}
 #: datasets in GTSAM's Data folder: name -> (file, poses read)
 DATASETS = {"city1k": ("T1_city10000_04.txt", 1000), "victoria1k": ("victoria_park.txt", 1000),
+            "victoria300": ("victoria_park.txt", 300),
             "w100": ("w100.graph", None)}
 #: maps with more poses than this are sampled
 SMALL = 50
