@@ -72,7 +72,9 @@ def test_limit_exit_3(capsys):
 
 
 def test_timeout_exit_3(capsys):
-    code, out, _ = run(["solve", str(MODELS / "equations" / "kin1.toml"), "--json", "--timeout", "0.1"], capsys)
+    # Kin1 without shaving takes about 30,000 boxes (half a second): 0.1 s stops it
+    code, out, _ = run(["solve", str(MODELS / "equations" / "kin1.toml"), "--json", "--timeout", "0.1", "--shave", "0"],
+                       capsys)
     doc = json.loads(out)
     assert code == 3 and doc["unfinished"]
 
