@@ -77,7 +77,8 @@ def test_a_false_closure_contradicted_when_it_comes_is_the_one_rejected():
         assert truth_inside(s, sc) == (48, 48)
 
 
-@pytest.mark.parametrize("seed", [1, 2, 3])
+# seeds 2 and 3 take 10-16 s each: in the slow run
+@pytest.mark.parametrize("seed", [1, pytest.param(2, marks=pytest.mark.slow), pytest.param(3, marks=pytest.mark.slow)])
 def test_a_false_closure_kept_when_it_came_is_dropped_not_the_correct_ones(seed):
     """The closure from pose 3 to pose 22 is 2 m off: nothing contradicts it when it comes
     (the odometry from 3 to 22 is loose), so it is kept; the second lap's closures and
@@ -96,7 +97,9 @@ def test_a_false_closure_kept_when_it_came_is_dropped_not_the_correct_ones(seed)
                for a, b in zip(report(s)[0], report(clean)[0]))
 
 
-@pytest.mark.parametrize("seed, k", [(1, 10), (2, 30), (3, 10)])
+# (1, 10) and (3, 10) take 30-60 s each: in the slow run
+@pytest.mark.parametrize("seed, k", [pytest.param(1, 10, marks=pytest.mark.slow), (2, 30),
+                                     pytest.param(3, 10, marks=pytest.mark.slow)])
 def test_a_wrong_odometry_hypothesis_is_dropped(seed, k):
     """City10000's ambiguous edges: the odometry has two hypotheses, and here the wrong
     one (1.8 m and 0.4 rad off) is read first. With it as the odometry, correct closures
