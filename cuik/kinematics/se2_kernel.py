@@ -41,6 +41,11 @@ import math
 
 import numpy as np
 
+# the NaN rules of np.minimum / np.maximum / np.fmin / np.fmax, shared with the engine kernel
+from cuik.core.kernel_ops import _fmax, _fmin
+from cuik.core.kernel_ops import _max as _nmax
+from cuik.core.kernel_ops import _min as _nmin
+
 try:  # numba is optional (the ``fast`` extra)
     import numba
 except ImportError:  # pragma: no cover - exercised only without numba
@@ -88,26 +93,6 @@ def check_constants(se2) -> list[str]:
              "REL_PERIOD": (REL_PERIOD, iv._REL_PERIOD), "ABS_PERIOD": (ABS_PERIOD, iv._ABS_PERIOD),
              "INV_TWO_PI": (INV_TWO_PI, iv._INV_TWO_PI), "PI": (PI, np.pi)}
     return [name for name, (a, b) in pairs.items() if a != b]
-
-
-@_jit
-def _nmin(a, b):
-    """``np.minimum``: NaN propagates."""
-    if a != a:
-        return a
-    if b != b:
-        return b
-    return a if a < b else b
-
-
-@_jit
-def _nmax(a, b):
-    """``np.maximum``: NaN propagates."""
-    if a != a:
-        return a
-    if b != b:
-        return b
-    return a if a > b else b
 
 
 @_jit
@@ -274,26 +259,6 @@ def check_path_constants(se2) -> list[str]:
              "TWO_PI_HI": (TWO_PI_HI, se2.TWO_PI_HI), "TWO_PI": (TWO_PI, 2 * np.pi),
              "FOUR_PI": (FOUR_PI, 4 * np.pi)}
     return check_constants(se2) + [name for name, (a, b) in pairs.items() if a != b]
-
-
-@_jit
-def _fmin(a, b):
-    """``np.fmin``: a NaN operand is ignored."""
-    if a != a:
-        return b
-    if b != b:
-        return a
-    return a if a < b else b
-
-
-@_jit
-def _fmax(a, b):
-    """``np.fmax``: a NaN operand is ignored."""
-    if a != a:
-        return b
-    if b != b:
-        return a
-    return a if a > b else b
 
 
 @_jit
