@@ -46,7 +46,7 @@ STRATEGIES = {
     "+3BCID 10x2": dict(shave_slices=10, shave_method="3bcid", shave_rounds=2),
     "+ACID 10": dict(shave_slices=10, shave_method="acid"),
     "+CID 16x2": dict(shave_slices=16, shave_method="cid"),
-    "default (3BCID 32x4)": dict(),
+    "default (3BCID 32x4; 10x2 to 4 unknowns)": dict(),
     "default +X-Taylor LP": dict(lp=True),
 }
 

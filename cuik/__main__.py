@@ -2,9 +2,11 @@
 
 A Ctrl-C while the command's modules are still being imported ends it as an
 interrupted run (exit 3), not with a traceback; once the output is written, a
-late Ctrl-C no longer changes the exit status.
+late Ctrl-C no longer changes the exit status. Where a Ctrl-C is delivered, and
+why some places must wait, is :mod:`cuik.app.interrupts`.
 """
 
+import os
 import signal
 import sys
 
@@ -26,14 +28,21 @@ def script() -> None:
     escape as a KeyboardInterrupt and end the process by the signal: it means
     "interrupted" (3), or, once the command has returned, changes nothing.
     """
-    status = 3
+    status, interrupts = 3, None
     try:
         try:
+            from cuik.app import interrupts
+            interrupts.install()
             status = main()
         finally:
             signal.signal(signal.SIGINT, signal.SIG_IGN)  # output written: the exit status is the command's
     except KeyboardInterrupt:
         pass
+    # every interrupt has been handled: the status says so, not a stale flag of CPython's
+    if interrupts is not None and not interrupts.clear_stale_flag() and interrupts.interrupted():
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
     sys.exit(status)
 
 

@@ -31,7 +31,7 @@ import numpy as np
 
 from cuik.app.models import Model, check_fields, interval, number, short, vector
 from cuik.app.models import name as name_field
-from cuik.core.errors import ModelError
+from cuik.core.errors import ModelError, caused_by_interrupt
 from cuik.core.store import ConstraintStore
 from cuik.kinematics import FULL_CIRCLE, PLANAR_KINDS, Elementary, KinematicGraph, add_loops, link
 
@@ -247,6 +247,8 @@ def _load_yourdfpy(file: Path, model: Path):
             return yourdfpy.URDF.load(str(file), load_meshes=False, build_scene_graph=False,
                                       load_collision_meshes=False, build_collision_scene_graph=False)
     except Exception as exc:  # yourdfpy raises many kinds
+        if caused_by_interrupt(exc):  # a Ctrl-C inside its parser, wrapped: still a Ctrl-C
+            raise KeyboardInterrupt from exc
         raise ModelError(f"cannot read URDF {file.name}: {short(str(exc), 120)}", file=str(model), field="urdf") \
             from None
     finally:

@@ -118,6 +118,12 @@ def add_solving_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--shave", type=shave_slices, metavar="K", help="CID shaving with K slices per variable (0: off)")
 
 
+def add_relax_flag(p: argparse.ArgumentParser) -> None:
+    """``--relax``: Cuik's linear relaxation of quadratic systems (``docs/cli.md``)."""
+    p.add_argument("--relax", action="store_true",
+                   help="linear relaxation of a quadratic system, 2n LPs a box (SolverOptions.relax)")
+
+
 def add_worker_flags(p: argparse.ArgumentParser) -> None:
     """``--workers N`` and ``--scheduler ADDRESS``: the solve on a Dask cluster (``docs/distributed.md``)."""
     p.add_argument("--workers", type=positive_int, metavar="N",

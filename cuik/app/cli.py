@@ -13,9 +13,10 @@ import sys
 import time
 from typing import Sequence
 
-from cuik.core.errors import CuikInputError
+from cuik.core.errors import CuikInputError, caused_by_interrupt
 
-from .arguments import ArgumentParser, UsageError, VersionAction, add_solving_flags, add_worker_flags
+from .arguments import (ArgumentParser, UsageError, VersionAction, add_relax_flag, add_solving_flags,
+                        add_worker_flags)
 from .exit_codes import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_LIMIT, EXIT_OK, exit_code
 
 
@@ -31,12 +32,14 @@ def build_parser() -> ArgumentParser:
     p = sub.add_parser("solve", help="branch-and-prune on an equations, linkage or urdf model")
     p.add_argument("model", help="the model file (TOML, or Minibex .bch)")
     add_solving_flags(p)
+    add_relax_flag(p)
     p.add_argument("--plot", metavar="FILE", help="draw the solutions (.png or .svg), where the model kind can")
     add_worker_flags(p)
 
     p = sub.add_parser("compare", help="the model without and with bisection, side by side")
     p.add_argument("model", help="the model file (TOML, or Minibex .bch)")
     add_solving_flags(p)
+    add_relax_flag(p)
 
     p = sub.add_parser("equations", help="print the loop equations a model compiles to, and its unknowns")
     p.add_argument("model", help="the model file (TOML, or Minibex .bch)")
@@ -66,6 +69,8 @@ def solver_options(args, model):
         opts["timeout"] = args.timeout
     if getattr(args, "shave", None) is not None:
         opts["shave_slices"] = args.shave
+    if getattr(args, "relax", False):
+        opts["relax"] = True
     if opts.get("timeout") is not None:
         opts["timeout"] = remaining(opts["timeout"], args)
     return SolverOptions(**opts)
@@ -246,6 +251,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:
         return EXIT_OK
     except Exception as exc:  # a bug, not bad input: say so in one line
+        if caused_by_interrupt(exc):  # a Ctrl-C that Python wrapped (see caused_by_interrupt)
+            print("cuik: interrupted", file=sys.stderr)
+            return EXIT_LIMIT
         if os.environ.get("CUIK_DEBUG"):
             raise
         print(f"cuik: internal error: {type(exc).__name__}: {exc} (set CUIK_DEBUG=1 for the traceback)",

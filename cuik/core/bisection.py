@@ -20,6 +20,9 @@ SPLIT = 0.4551
 #: fewer boxes (Kin1: 49 against 67 with 0.75; cyclohexane, the 3-RPR and Neveu1 the
 #: same; ``benchmarks/bench_engine.py``)
 WIDE = np.inf
+#: ... but 3/4 when the box is not shaved: HC4 + Newton alone leaves boxes that smear
+#: scores badly while they are wide (Kin1: 715 boxes with it, 30,049 without)
+WIDE_UNSHAVED = 0.75
 
 #: a variable chosen by smear whose width, relative to its initial range, is below
 #: NARROW times another splittable variable's gives way to the relatively widest one:
@@ -29,11 +32,11 @@ WIDE = np.inf
 NARROW = 1e-6
 
 
-def bisection_scores(lo, hi, jac, w0=None):
+def bisection_scores(lo, hi, jac, w0=None, wide=WIDE):
     """Which variable to split.
 
-    While some variable is wider than :data:`WIDE` of its initial range ``w0``
-    (never, by default), the relatively widest one. Else *smear-sum-relative*
+    While some variable is wider than ``wide`` of its initial range ``w0``
+    (never, by default: :data:`WIDE`), the relatively widest one. Else *smear-sum-relative*
     where the Jacobian is finite,
     ``score_j = Σ_i |J_ij| w_j / Σ_k |J_ik| w_k`` with ``|J_ij|`` the magnitude of
     the interval derivative and ``w`` the widths (Kearfott's smear heuristic);
@@ -55,12 +58,12 @@ def bisection_scores(lo, hi, jac, w0=None):
     if w0 is not None:
         with np.errstate(all="ignore"):
             relw = w / np.where(np.isfinite(w0) & (w0 > 0), w0, 1.0)
-        wide = np.max(np.where(np.isfinite(relw), relw, 0.0), axis=1) > WIDE
-        scores = np.where(wide[:, None], np.where(np.isfinite(relw), relw, 1e300), scores)
+        is_wide = np.max(np.where(np.isfinite(relw), relw, 0.0), axis=1) > wide
+        scores = np.where(is_wide[:, None], np.where(np.isfinite(relw), relw, 1e300), scores)
     return scores
 
 
-def bisect(lo, hi, jac, epsilon, free=(), w0=None):
+def bisect(lo, hi, jac, epsilon, free=(), w0=None, wide=WIDE):
     """Split every box in two along its best variable (:func:`bisection_scores`;
     given ``w0``, the relatively widest one instead where that choice is
     :data:`NARROW` times narrower, relatively), at :data:`SPLIT` of its width; both
@@ -78,7 +81,7 @@ def bisect(lo, hi, jac, epsilon, free=(), w0=None):
     >>> chi[1].tolist()
     [1e-09, 0.9102]
     """
-    scores = bisection_scores(lo, hi, jac, w0)
+    scores = bisection_scores(lo, hi, jac, w0, wide)
     # a variable at resolution (``epsilon``: a float, or one per box and variable)
     # is never split while another is wider
     scores = np.where((hi - lo) > epsilon, scores, -np.inf)

@@ -46,3 +46,31 @@ class ModelError(CuikInputError):
 
 class ExpressionError(CuikInputError):
     """An equation string that does not parse or uses something not allowed."""
+
+
+def caused_by_interrupt(exc: BaseException | None) -> bool:
+    """True when ``exc`` is a KeyboardInterrupt or was raised while handling one
+    (its ``__cause__`` or ``__context__`` chain holds one).
+
+    Python wraps some exceptions: a Ctrl-C inside a ``__set_name__`` (a class being
+    built while a module is imported) comes out as a ``RuntimeError``, and it means
+    "interrupted", not a bug.
+
+    Examples
+    --------
+    >>> try:
+    ...     try:
+    ...         raise KeyboardInterrupt
+    ...     except KeyboardInterrupt as inner:
+    ...         raise RuntimeError("wrapped") from inner
+    ... except RuntimeError as exc:
+    ...     caused_by_interrupt(exc), caused_by_interrupt(ValueError())
+    (True, False)
+    """
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False

@@ -25,14 +25,16 @@ import numpy as np
 
 from . import interval as iv
 from . import kernel
-from .bisection import SPLIT, WIDE, bisect
+from .bisection import SPLIT, WIDE, WIDE_UNSHAVED, bisect
 from .cid import CIDShaving
 from .clusters import group_boxes, make_clusters
+from .errors import caused_by_interrupt
 from .inequality import InequalityCheck
 from .manifold import ManifoldCover, ParametricKrawczyk
 from .newton import MAX_CONDITION, NEWTON, Krawczyk
 from .polish import polish
 from .propagate import Propagator
+from .quadratic_relaxation import QuadraticRelaxation
 from .result import SolveResult, Status
 from .store import ConstraintStore
 from .xtaylor import XTaylor
@@ -65,6 +67,13 @@ SHAVE_MAX_VARIABLES = 12
 BCID_SLICES = 32
 BCID_ROUNDS = 4
 BCID_MAX_VARIABLES = 100
+#: ... but systems of at most BCID_SMALL_SYSTEM unknowns with BCID_SMALL_SLICES slices in
+#: BCID_SMALL_ROUNDS rounds (IBEX's 3BCID default, 10 slices): there a bisection costs
+#: less than the finer shaving saves (measured, 3-RPR: the same 11 boxes in 2.4 ms
+#: instead of 8.4 ms; cyclohexane: 55 boxes in 10 ms instead of 39 in 30 ms)
+BCID_SMALL_SYSTEM = 4
+BCID_SMALL_SLICES = 10
+BCID_SMALL_ROUNDS = 2
 #: shaving is repeated, at most this many rounds, while a round narrows some box by
 #: more than SHAVE_GAIN of a width (3BCID's fixpoint, cut short)
 SHAVE_ROUNDS = 2
@@ -101,7 +110,8 @@ class SolverOptions:
     shave_slices : int, optional
         CID shaving with this many slices per variable after each propagation
         (0: off). Default: on the compiled loop, :data:`BCID_SLICES` (3BCID) for
-        systems of at most :data:`BCID_MAX_VARIABLES` unknowns; on the numpy loop,
+        systems of at most :data:`BCID_MAX_VARIABLES` unknowns (:data:`BCID_SMALL_SLICES`
+        for at most :data:`BCID_SMALL_SYSTEM`); on the numpy loop,
         :data:`DEFAULT_SHAVE` (CID) for at most :data:`SHAVE_MAX_VARIABLES`; else off.
     shave_method : {"cid", "3bcid", "acid"}, optional
         How the slices are used (the compiled loop only; the numpy loop shaves by CID):
@@ -120,10 +130,19 @@ class SolverOptions:
         The X-Taylor linear relaxation (:mod:`cuik.core.xtaylor`: 2n LPs per box,
         with safe bounds) after interval Newton, on the boxes Newton did not
         certify (square systems).
+    relax : bool
+        Cuik's linear relaxation of a quadratic system
+        (:mod:`cuik.core.quadratic_relaxation`): every equation linear in its
+        monomials, each square bounded by its secant and tangents, each product by
+        McCormick's inequalities on the box, then 2n LPs per box with safe bounds;
+        after interval Newton, on the boxes it did not certify. Only where every
+        constraint is a polynomial of degree at most 2 (elsewhere off); runs in the
+        numpy loop, as ``lp`` does.
     shave_rounds : int, optional
         Shaving rounds per box, at most, while a round still narrows a box by more
         than :data:`SHAVE_GAIN` of a width (3BCID's fixpoint, cut short). Default:
-        :data:`BCID_ROUNDS` for 3BCID and ACID, :data:`SHAVE_ROUNDS` for CID.
+        :data:`BCID_ROUNDS` for 3BCID and ACID (:data:`BCID_SMALL_ROUNDS` for systems of
+        at most :data:`BCID_SMALL_SYSTEM` unknowns), :data:`SHAVE_ROUNDS` for CID.
     propagation_budget : int
         Contractor calls per propagation run, per contractor.
     manifold : bool
@@ -142,6 +161,7 @@ class SolverOptions:
     newton_method: str = "gauss-seidel"
     grouped: bool | None = None
     lp: bool = False
+    relax: bool = False
     shave_rounds: int | None = None
     propagation_budget: int = PROPAGATION_BUDGET
     shave_method: str | None = None
@@ -219,6 +239,10 @@ class Solver:
     def manifold_test(self) -> ParametricKrawczyk | None:
         """The parametric Krawczyk test of the primary equations (fewer than the unknowns only)."""
         return self._compile(("manifold",), lambda: ParametricKrawczyk.from_store(self.store))
+
+    def relaxation(self) -> QuadraticRelaxation | None:
+        """The linear relaxation of the constraints (None unless all are quadratic)."""
+        return self._compile(("relaxation",), lambda: QuadraticRelaxation.from_store(self.store))
 
     def inequalities(self) -> InequalityCheck | None:
         """The proof of the store's inequalities on a box (None without inequalities)."""
@@ -316,15 +340,18 @@ class _Run:
         # the compiled loop shaves by 3BCID up to BCID_MAX_VARIABLES unknowns; the numpy
         # loop by CID, up to SHAVE_MAX_VARIABLES (3BCID there would cost more than it saves)
         self.shave_method = opts.shave_method or "3bcid"
+        small = n <= BCID_SMALL_SYSTEM
         self.shave_rounds = opts.shave_rounds if opts.shave_rounds is not None else \
-            (SHAVE_ROUNDS if self.shave_method == "cid" else BCID_ROUNDS)
+            (SHAVE_ROUNDS if self.shave_method == "cid" else BCID_SMALL_ROUNDS if small else BCID_ROUNDS)
         self.compiled_only_shaving = slices is None
         if slices is None:
-            slices = BCID_SLICES if n <= BCID_MAX_VARIABLES else 0
+            slices = BCID_SMALL_SLICES if small else BCID_SLICES if n <= BCID_MAX_VARIABLES else 0
         self.slices = slices
         self.shaving = CIDShaving(self.prop, self.slices, max_steps=self.budget) if self.slices else None
+        self.wide = WIDE if self.slices else WIDE_UNSHAVED   # see cuik.core.bisection
         self.newton = solver.newton()
         self.xtaylor = XTaylor(self.newton) if opts.lp and self.newton is not None else None
+        self.relax = solver.relaxation() if opts.relax else None
         read = set()
         for c in self.prop.contractors:
             read.update(np.asarray(c.variables).tolist())
@@ -383,6 +410,7 @@ class _Run:
             if self.options.shave_rounds is None:
                 self.shave_rounds = SHAVE_ROUNDS
             self.shaving = CIDShaving(self.prop, self.slices, max_steps=self.budget) if self.slices else None
+        self.wide = WIDE if self.slices else WIDE_UNSHAVED   # see cuik.core.bisection
         opts, stats, stack = self.options, self.stats, self.stack
         last_report = self.t0
         while stack.count:
@@ -412,7 +440,7 @@ class _Run:
         """``(fused program, Newton programs)`` when the whole loop can run compiled
         (:func:`cuik.core.kernel.search`): a square system whose every contractor and
         Newton operator has a program, without the LP or inequalities; else None."""
-        if self.xtaylor is not None or self.ineq is not None:
+        if self.xtaylor is not None or self.ineq is not None or self.relax is not None:
             return None
         if self.newton is None and getattr(self, "cover", None) is not None:
             return None  # fewer equations than unknowns: the manifold test runs in the numpy loop
@@ -433,7 +461,7 @@ class _Run:
                           NEWTON_STEPS, int(newton is not None),
                           int(newton is not None and newton.GAUSS_SEIDEL), int(opts.bisect), 0,
                           SHAVE_METHODS.index(self.shave_method)], dtype=np.int64)
-        fopts = np.array([self.prop.ratio, SHAVE_GAIN, opts.epsilon, MAX_CONDITION, SPLIT, WIDE,
+        fopts = np.array([self.prop.ratio, SHAVE_GAIN, opts.epsilon, MAX_CONDITION, SPLIT, self.wide,
                           RESOLUTION_ULPS], dtype=np.float64)
         lo, hi = self.stack.pop(self.stack.count)
         count, chunk, last_report = len(lo), SEARCH_FIRST_CALL, self.t0
@@ -459,7 +487,7 @@ class _Run:
             except (KeyboardInterrupt, SystemError) as exc:
                 # a SIGINT that arrives while compiled code runs can surface as a
                 # SystemError ("returned a result with an exception set") around it
-                if not isinstance(exc, KeyboardInterrupt) and not _interrupt_in(exc):
+                if not isinstance(exc, KeyboardInterrupt) and not caused_by_interrupt(exc):
                     raise
                 # the call does not change its input stack: what it did not return is redone
                 stats["interrupted"] = True
@@ -509,7 +537,7 @@ class _Run:
         children = None
         if rest.any():
             children = bisect(lo[rest], hi[rest], None if jac is None else (jac[0][rest], jac[1][rest]),
-                              _resolution(lo[rest], hi[rest], opts.epsilon), self.free, self.w0)
+                              _resolution(lo[rest], hi[rest], opts.epsilon), self.free, self.w0, self.wide)
         # commit only once nothing can raise any more (an interrupt re-pushes the batch)
         if found:
             self.cover.add(found)
@@ -567,6 +595,11 @@ class _Run:
             todo = np.nonzero(~certified & ~np.any(lo > hi, axis=1) & ~np.all(hi - lo <= eps, axis=1))[0]
             if len(todo):
                 lo[todo], hi[todo] = self.xtaylor.contract(lo[todo], hi[todo], deadline=self._search_deadline())
+                lo[todo], hi[todo] = prop.run(lo[todo], hi[todo], max_steps=budget)
+        if self.relax is not None:
+            todo = np.nonzero(~certified & ~np.any(lo > hi, axis=1) & ~np.all(hi - lo <= eps, axis=1))[0]
+            if len(todo):
+                lo[todo], hi[todo] = self.relax.contract(lo[todo], hi[todo], deadline=self._search_deadline())
                 lo[todo], hi[todo] = prop.run(lo[todo], hi[todo], max_steps=budget)
         return lo, hi, certified, jac
 
@@ -649,17 +682,6 @@ class _Run:
             status = Status.INFEASIBLE
         return SolveResult(status, self.store.names, clusters, unfinished, stats,
                            self.options.bisect, self.options.epsilon, **extra)
-
-
-def _interrupt_in(exc: BaseException) -> bool:
-    """True when ``exc`` was caused by a KeyboardInterrupt (directly or in its context)."""
-    seen = set()
-    while exc is not None and id(exc) not in seen:
-        if isinstance(exc, KeyboardInterrupt):
-            return True
-        seen.add(id(exc))
-        exc = exc.__cause__ or exc.__context__
-    return False
 
 
 def _inequality_only(contractor) -> bool:

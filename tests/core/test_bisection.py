@@ -3,7 +3,8 @@
 import numpy as np
 
 from cuik.app.loading import load_model
-from cuik.core.bisection import NARROW, bisect
+from cuik.core.bisection import NARROW, WIDE_UNSHAVED, bisect
+from cuik.core.solver import Solver
 from tests.helpers import MODELS
 
 
@@ -26,6 +27,24 @@ def test_a_narrow_smear_choice_gives_way_to_the_widest_variable():
         lo, hi = np.zeros((1, 2)), np.array([[ratio, 1.0]])
         clo, chi = bisect(lo, hi, _jacobian([[1.0, 0.0], [1.0, 1.0]]), 0.0, w0=np.ones(2))
         assert (chi[1, 1] < 1.0) == split_y and (chi[1, 0] < ratio) == (not split_y)
+
+
+def test_without_shaving_a_wide_box_is_split_along_its_relatively_widest_variable():
+    # smear picks x (it moves both equations); y still spans 0.9 of its range
+    lo, hi = np.zeros((1, 2)), np.array([[0.5, 0.9]])
+    jac = _jacobian([[1.0, 1e-3], [1.0, 1.0]])
+    _, chi = bisect(lo, hi, jac, 1e-9, w0=np.ones(2))                       # shaved: smear
+    assert chi[1, 0] < 0.5 and chi[1, 1] == 0.9
+    _, chi = bisect(lo, hi, jac, 1e-9, w0=np.ones(2), wide=WIDE_UNSHAVED)   # not shaved
+    assert chi[1, 0] == 0.5 and chi[1, 1] < 0.9
+
+
+def test_the_solver_uses_the_wide_box_rule_only_without_shaving():
+    from cuik.core.bisection import WIDE
+    from cuik.core.solver import _Run
+    store = load_model(MODELS / "equations" / "kin1.toml").store
+    assert _Run(Solver(store, shave_slices=0), None, None).wide == WIDE_UNSHAVED
+    assert _Run(Solver(store), None, None).wide == WIDE
 
 
 def test_kin1_at_a_tiny_epsilon_ends_with_its_16_solutions():
