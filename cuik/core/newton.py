@@ -233,3 +233,52 @@ class HansenSengupta(Krawczyk):
 
 #: the interval Newton operators, by name (``SolverOptions.newton_method``)
 NEWTON = {"gauss-seidel": HansenSengupta, "krawczyk": Krawczyk}
+
+
+#: a box Newton did not certify is "tight" when every width is at most TIGHT·(1 + |x|);
+#: the ε-inflations (δ, η) then tried on it, in order (the compiled loop's
+#: ``kernel_ops.TIGHT`` and ``INFLATIONS`` are the same)
+TIGHT = 1e-6
+INFLATIONS = ((0.1, 1e-12), (1.0, 1e-10))
+
+
+def certify_tight(newton: Krawczyk, lo, hi, certified):
+    """ε-inflation (Rump) on the tight boxes Newton did not certify, in place.
+
+    A box shaved or narrowed down to the rounding level cannot show
+    ``K(X) ⊂ int X``. On an inflated ``X' = m + (1 + δ)(X - m) ± η(1 + |m|) ⊇ X``,
+    if Newton proves that ``X'`` holds exactly one zero, that zero lies in
+    ``X' ∩ K(X')``, which replaces ``X``: every zero of ``X`` is in ``X'``, so none is
+    lost. ``lo, hi`` (B, n) and ``certified`` (B,) are updated in place.
+
+    Examples
+    --------
+    √2 in a box two ulps wide: too thin for Newton's test, but its inflation passes.
+
+    >>> x = sp.Symbol("x")
+    >>> newton = HansenSengupta([x ** 2 - 2], [x])
+    >>> r = 2 ** 0.5
+    >>> lo, hi = np.array([[np.nextafter(r, 0)]]), np.array([[np.nextafter(r, 2)]])
+    >>> bool(newton.contract(lo.copy(), hi.copy())[2][0])
+    False
+    >>> certified = np.array([False])
+    >>> certify_tight(newton, lo, hi, certified)
+    >>> bool(certified[0]), bool(lo[0, 0] < r < hi[0, 0]), float(hi[0, 0] - lo[0, 0]) < 1e-12
+    (True, True, True)
+    """
+    with np.errstate(invalid="ignore"):
+        scale = 1.0 + np.maximum(np.abs(lo), np.abs(hi))
+        todo = ~certified & ~np.any(lo > hi, axis=1) & np.all(hi - lo <= TIGHT * scale, axis=1)
+    for delta, eta in INFLATIONS:
+        idx = np.nonzero(todo)[0]
+        if not len(idx):
+            return
+        blo, bhi = lo[idx], hi[idx]
+        m = iv.midpoint(blo, bhi)
+        r = 0.5 * (bhi - blo) * (1.0 + delta) + eta * (1.0 + np.abs(m))
+        xlo, xhi = iv.down(np.minimum(blo, m - r)), iv.up(np.maximum(bhi, m + r))
+        klo, khi, cert, _ = newton.contract(xlo, xhi)
+        ok = idx[cert]
+        lo[ok], hi[ok] = klo[cert], khi[cert]
+        certified[ok] = True
+        todo[ok] = False

@@ -31,7 +31,7 @@ from .clusters import group_boxes, make_clusters
 from .errors import caused_by_interrupt
 from .inequality import InequalityCheck
 from .manifold import ManifoldCover, ParametricKrawczyk
-from .newton import MAX_CONDITION, NEWTON, Krawczyk
+from .newton import MAX_CONDITION, NEWTON, Krawczyk, certify_tight
 from .polish import polish
 from .propagate import Propagator
 from .quadratic_relaxation import QuadraticRelaxation
@@ -591,6 +591,7 @@ class _Run:
                 break
             if step == 0:  # re-run the propagator on the boxes Newton narrowed
                 lo, hi = prop.run(lo, hi, max_steps=budget)
+        certify_tight(newton, lo, hi, certified)   # as the compiled loop does
         if self.xtaylor is not None:
             todo = np.nonzero(~certified & ~np.any(lo > hi, axis=1) & ~np.all(hi - lo <= eps, axis=1))[0]
             if len(todo):
