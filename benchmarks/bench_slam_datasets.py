@@ -66,6 +66,7 @@ def run(name: str, data: Path, marginals: bool = True) -> dict:
     t1 = time.process_time()
     poses, lms = report(s)
     final = time.process_time() - t1
+    out_deciles = deciles(sc, s.step_seconds)
     widths = [_width(b) for _, b in poses[1:]]
     thetas = [min(b[1][2] - b[0][2], 2 * math.pi) for _, b in poses[1:]]   # wider than a turn: nothing known
     out = {"name": name, "poses": len(sc.steps), "edges": edges, "closures": closures,
@@ -73,7 +74,7 @@ def run(name: str, data: Path, marginals: bool = True) -> dict:
            "rejected": len(s.rejected), "online_s": online, "final_s": final,
            "step_median_ms": 1e3 * statistics.median(s.step_seconds), "step_max_ms": 1e3 * max(s.step_seconds),
            "width_median": statistics.median(widths), "width_max": max(widths),
-           "theta_median": statistics.median(thetas)}
+           "theta_median": statistics.median(thetas), "deciles": out_deciles}
     if ref.gtsam_or_none() is not None:
         g = ref.solve(sc, 3.0, marginals=marginals, isam2=marginals)
         out.update({"gtsam_lm_s": g["seconds"], "feasible": g["max_residual_ratio"]})
@@ -90,6 +91,36 @@ def run(name: str, data: Path, marginals: bool = True) -> dict:
             ok = sum(contains(b, truth[int(n) - 1], 1e-12 if n == "1" else 0.0) for n, b in poses)
             out["truth_inside"] = f"{ok}/{len(poses)}"
     return out
+
+
+def deciles(sc, step_seconds) -> list[dict]:
+    """The online cost through the run, in tenths of its steps: the median of the
+    steps without a loop closure and with exactly one, and the time of the steps that close loops, per closure.
+    (On City10000 the median of all steps grows because the later steps close more
+    loops, not because a closure costs more in a bigger map.)"""
+    n = len(step_seconds)
+    rows = []
+    for a in range(0, n, max(n // 10, 1)):
+        b = min(n, a + max(n // 10, 1))
+        sec = step_seconds[a:b]
+        closes = [len(st.closures) + len(st.observations) for st in sc.steps[a:b]]
+        none = [t for t, k in zip(sec, closes) if k == 0]
+        one = [t for t, k in zip(sec, closes) if k == 1]
+        rows.append({"steps": f"{a + 1}-{b}", "closures": sum(closes),
+                     "none_ms": 1e3 * statistics.median(none) if none else math.nan,
+                     "one_ms": 1e3 * statistics.median(one) if one else math.nan,
+                     "per_closure_ms": (1e3 * sum(t for t, k in zip(sec, closes) if k) / sum(closes)
+                                        if sum(closes) else math.nan)})
+    return rows
+
+
+def decile_table(r: dict) -> str:
+    lines = [f"{r['name']}: online cost through the run",
+             "| steps | closures and sightings | median step ms, none / one | ms per closure |", "|---|---|---|---|"]
+    for d in r["deciles"]:
+        lines.append(f"| {d['steps']} | {d['closures']} | {d['none_ms']:.3f} / {d['one_ms']:.2f} | "
+                     f"{d['per_closure_ms']:.2f} |")
+    return "\n".join(lines)
 
 
 def table(rows: list[dict]) -> str:
@@ -133,8 +164,11 @@ def main(argv=None) -> int:
     for name in args.names or list(DATASETS):
         r = run(name, data, marginals=not args.no_marginals)
         rows.append(r)
-        print(r, flush=True)
+        print({k: v for k, v in r.items() if k != "deciles"}, flush=True)
     print(table(rows))
+    for r in rows:
+        print()
+        print(decile_table(r))
     return 0
 
 
