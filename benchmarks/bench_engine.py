@@ -14,7 +14,9 @@ written here, in the same run; ibexsolve's own figures, measured on these machin
     python benchmarks/bench_engine.py kin1 cyclo      # the systems whose name contains one of these
     python benchmarks/bench_engine.py --timeout 60    # per run (default 120 s)
 
-Per-box cost: seconds / boxes, printed in microseconds. Each row is the fastest of
+The default row is cuik's default strategy: 3BCID with 32 slices in up to 4 rounds,
+or 10 slices in up to 2 rounds for systems of at most 4 unknowns (the 3-RPR,
+cyclohexane). Per-box cost: seconds / boxes, printed in microseconds. Each row is the fastest of
 ``--repeat`` runs (default 3), on both sides; cuik's model is compiled before its
 timings, as IBEX's function is built before its own.
 """
@@ -46,7 +48,7 @@ STRATEGIES = {
     "+3BCID 10x2": dict(shave_slices=10, shave_method="3bcid", shave_rounds=2),
     "+ACID 10": dict(shave_slices=10, shave_method="acid"),
     "+CID 16x2": dict(shave_slices=16, shave_method="cid"),
-    "default (3BCID 32x4; 10x2 to 4 unknowns)": dict(),
+    "default (3BCID 32x4|10x2)": dict(),
     "default +X-Taylor LP": dict(lp=True),
 }
 
@@ -174,12 +176,12 @@ def main():
         base.with_options(shave_slices=0, max_boxes=1).solve()
         for label, options in STRATEGIES.items():
             n, cert, boxes, sec, status = run_cuik(base, options, args.timeout, args.repeat)
-            print(f"{name:12} {known:>5} | {'cuik ' + label:26} {n:>8} {cert:>5} {boxes:>7} {sec:>8.3f} "
+            print(f"{name:12} {known:>5} | {'cuik ' + label:26} {n:>8} {cert:>5} {boxes:>7} {sec:>8.4f} "
                   f"{1e6 * sec / max(boxes, 1):>7.0f}  {status}", flush=True)
         if have_codac:
             n, boxes, sec, status = in_own_process(run_codac, path, 1e-8, args.timeout, args.repeat)
             print(f"{name:12} {known:>5} | {'ibex HC4+Newton (DFS)':26} {n if n is not None else '-':>8} "
-                  f"{'-':>5} {boxes:>7} {sec:>8.3f} {1e6 * sec / max(boxes, 1):>7.0f}  {status}", flush=True)
+                  f"{'-':>5} {boxes:>7} {sec:>8.4f} {1e6 * sec / max(boxes, 1):>7.0f}  {status}", flush=True)
         r = reference(ref)
         if r:
             cells = r.get("cells")
