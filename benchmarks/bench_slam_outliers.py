@@ -175,6 +175,15 @@ def inside(poses, points) -> int:
     return sum(contains(b, points[int(n) - 1], 1e-9) for n, b in poses)
 
 
+def decidable(planted: set, conflicts) -> set:
+    """The planted hypotheses in a conflict with something else than their twin
+    hypothesis: those the measurements can tell wrong. (A hypothesis in no other
+    conflict is as consistent with the data as its twin: no method can tell which.)"""
+    def twins(c):
+        return len(c) == 2 and all(k[0] == "odometry" for k in c) and len({k[1] for k in c}) == 1
+    return {k for k in planted if any(k in c and not twins(c) for c in conflicts)}
+
+
 def case(name, sc, truth, options, bad, planted, clean_lm, gtsam, kernel, hypotheses, k):
     rows = []
     closures_only = all(k[0] == "closure" for k in planted)
@@ -189,6 +198,9 @@ def case(name, sc, truth, options, bad, planted, clean_lm, gtsam, kernel, hypoth
             wrong_h = {k for k in rk if k[0] == "odometry" and k[2] >= 1} if closures_only else set()
             extra = f"{res.rounds} runs, {len(res.conflicts)} conflicts" + \
                 (f", {len(wrong_h)} wrong hypotheses dropped" if wrong_h else "")
+            if not closures_only:   # which wrong hypotheses the data contradicts at all
+                seen = decidable(planted, res.conflicts)
+                extra += f"; {len(seen)} contradicted by a closure, {len(seen & rk)} of them dropped"
         rows.append({"data": name, "method": f"cuik {mode}", "rejected": len(scored), "precision": p, "recall": r,
                      "truth": f"{inside(poses, truth)}/{len(poses)}",
                      "lm": "-" if clean_lm is None else f"{inside(poses, clean_lm)}/{len(poses)}",
