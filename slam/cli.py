@@ -59,6 +59,10 @@ def configure_slam_parser(parser: argparse.ArgumentParser) -> None:
                              "(default), or drop the smallest set of closures, observations and odometry "
                              "hypotheses that leaves the map consistent, revising earlier decisions "
                              "(minimal)")
+    parser.add_argument("--ambiguity", choices=("hull", "first"), default=None,
+                        help="with --outliers minimal, an odometry with two hypotheses that the data does "
+                             "not tell apart: keep the hull of both (default: every box holds both "
+                             "outcomes) or the hypothesis read first (first)")
 
 
 def _positive_float(text: str) -> float:
@@ -263,10 +267,14 @@ def run_slam(args) -> int:
     if args.plot:  # before the work, not after
         from cuik.app.plotting import check_image_path
         _on_flag("--plot", check_image_path, args.plot)
-    scenario = read_input(args.model, sigma=getattr(args, "sigma", None), steps=args.steps)
     minimal = getattr(args, "outliers", "reject") == "minimal"
+    if getattr(args, "ambiguity", None) is not None and not minimal:
+        raise CuikInputError("--ambiguity goes with --outliers minimal", field="--ambiguity")
+    scenario = read_input(args.model, sigma=getattr(args, "sigma", None), steps=args.steps)
     session = None if minimal else session_from_args(args, scenario)
     options = session_options(args, scenario) if minimal else {}
+    if minimal:
+        options["ambiguity"] = getattr(args, "ambiguity", None) or "hull"
     if args.steps and args.steps > len(scenario.steps):
         from cuik.app.report import plural
         what = plural(len(scenario.steps), "pose" if scenario.pose_ids else "step")
@@ -312,7 +320,8 @@ def run_slam(args) -> int:
         if minimal:
             res = session.resolution
             doc["stats"].update({"runs": res.rounds, "conflicts": len(res.conflicts),
-                                 "converged": res.converged})
+                                 "converged": res.converged,
+                                 "undecided": len({k[1] for k in res.undecided})})
         lines = [json.dumps(doc)]
     else:
         from cuik.app.report import plural
@@ -336,6 +345,8 @@ def run_slam(args) -> int:
             res = session.resolution
             lines.append(f"outliers: minimal: {len(session.rejected)} measurements dropped, "
                          f"{len(res.conflicts)} conflicts proved, {res.rounds} runs"
+                         + (f", {len({k[1] for k in res.undecided})} ambiguous odometries undecided "
+                            f"(the hull of their hypotheses kept)" if res.undecided else "")
                          + ("" if res.converged or stop else " (not converged: the runs' limit)"))
         if stop is not None:
             why = "interrupted" if stop == "interrupted" else "stopped by --timeout"

@@ -35,6 +35,7 @@ goes on with the box it had before.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -107,6 +108,36 @@ def link_elements(kind: str, value, noise, *, hanging: bool = False) -> list[tup
     else:
         raise ValueError(f"unknown observation kind {kind!r}")
     return out if hanging else out + [("Rz", "f", 0.0, None)]
+
+
+def hypotheses_hull(values, noise) -> tuple[tuple, tuple]:
+    """One pose link that holds every hypothesis of an ambiguous odometry: per
+    component ``c``, the hull ``[min_h (v_h,c - n_c), max_h (v_h,c + n_c)]`` of
+    the hypotheses' bounds, as ``(value, half-width)`` widened by a rounding
+    margin (each heading taken within π of the first one's).
+
+    Whichever hypothesis is right, its bounds lie in the hull's: a map with the
+    hull in place of the odometry keeps every configuration of every hypothesis.
+
+    Examples
+    --------
+    >>> v, n = hypotheses_hull([(1.0, 0.0, 0.1), (2.0, 0.0, -0.1)], (0.1, 0.1, 0.05))
+    >>> [round(a, 9) for a in v], [round(b, 9) for b in n]
+    ([1.5, 0.0, 0.0], [0.6, 0.1, 0.15])
+    """
+    first = values[0]
+    lo, hi = [], []
+    for c in range(3):
+        ends = []
+        for v in values:
+            x = v[c] if c < 2 else first[2] + math.remainder(v[2] - first[2], 2 * math.pi)
+            ends += [x - noise[c], x + noise[c]]
+        lo.append(min(ends))
+        hi.append(max(ends))
+    value = tuple(0.5 * (a + b) for a, b in zip(lo, hi))
+    # float rounding of the midpoint and the half-width: a relative margin covers it
+    half = tuple(0.5 * (b - a) + 1e-12 * (1.0 + abs(m)) for a, b, m in zip(lo, hi, value))
+    return value, half
 
 
 @dataclass
@@ -182,6 +213,12 @@ class SlamSession:
         City10000's ambiguous edges) as links beside it; the first one kept
         hangs the pose, each other one closes a cycle of two links. False
         (default): the first hypothesis only.
+    hypothesis_hull : bool
+        With ``hypotheses``: the pose of an ambiguous step hangs from the hull of
+        its hypotheses (:func:`hypotheses_hull`, never dropped), and every
+        hypothesis closes a cycle of two links with it; when all of them are
+        dropped, the hull alone stays (``--outliers minimal`` on a tie the data
+        does not settle).
     dropped : frozenset
         Measurements left out, by :func:`link_key` (:mod:`slam.outliers`).
     resolver : callable, optional
@@ -205,6 +242,7 @@ class SlamSession:
     reparent: bool = True
     cycle_basis: str = "shortest"
     hypotheses: bool = False
+    hypothesis_hull: bool = False
     dropped: frozenset = frozenset()
     resolver: Callable | None = None
     odometry_noise: tuple = (0.25, 0.25, 0.0872664626)
@@ -419,7 +457,13 @@ class SlamSession:
             odometry = [(h, v) for h, v in odometry if link_key("odometry", k, h) not in self.dropped]
         odo_noise = step.odometry_noise or noise or self.odometry_noise
         accepted = []
-        if k > 1:
+        closing = odometry[1:]    # the hypotheses that close a cycle of two links
+        if k > 1 and self.hypothesis_hull and self.hypotheses and step.hypotheses and step.odometry is not None:
+            hull, half = hypotheses_hull([step.odometry, *step.hypotheses], odo_noise)
+            rec, _ = self._add_link(pose_frame(k - 1), pose, f"odo{k}hull", hull, half, k, None)
+            self._accept(rec)
+            closing = odometry
+        elif k > 1:
             if odometry:
                 h, v = odometry[0]
                 rec, _ = self._add_link(pose_frame(k - 1), pose, f"odo{k}" + (f"h{h}" if h else ""), v,
@@ -433,7 +477,8 @@ class SlamSession:
                 closures = closures[1:]
             else:
                 raise ValueError(f"step {k} has no odometry and no closure to an earlier pose")
-            for h, v in odometry[1:]:     # the other hypotheses: each closes a cycle of two links
+        if k > 1:
+            for h, v in closing:          # the other hypotheses: each closes a cycle of two links
                 rec, closed = self._add_link(pose_frame(k - 1), pose, f"odo{k}h{h}", v, odo_noise, k, None,
                                              key=link_key("odometry", k, h), droppable=True)
                 self._closing(rec, closed, {"step": k, "landmark": None, "odometry": h})
@@ -486,6 +531,39 @@ class SlamSession:
             raise ValueError(f"link {e.name!r} does not join {frame!r} and {parent!r}")
         self.graph.parent[frame] = (parent, edge)
         self.graph.depth[frame] = self.graph.depth[parent] + 1
+
+    def consistent_with(self, source: str, target: str, value, noise, step: int) -> bool:
+        """False when a pose link ``source -> target`` (``value ± noise``) is proved
+        inconsistent with the map (its cycles, propagated through the whole
+        network, empty the box); True when that is not proved. The map is left as
+        it was either way: the link is a probe, taken back.
+
+        Examples
+        --------
+        >>> from slam.simulate import lobby
+        >>> s = SlamSession.run(lobby(1))
+        >>> s.consistent_with("1", "2", (0.0, 0.0, 0.0), (1e3, 1e3, 3.2), 2)
+        True
+        >>> s.consistent_with("1", "2", (1e4, 0.0, 0.0), (1.0, 1.0, 0.1), 2)
+        False
+        """
+        rec, closed = self._add_link(source, target, f"probe{step}", value, noise, step, None)
+        lo0, hi0, cycles = self._lo.copy(), self._hi.copy(), self.cycles
+        loops_before = len(self.loop_edges)
+        try:
+            ok = self._close(closed)
+        finally:
+            self._lo, self._hi, self.cycles = lo0, hi0, cycles
+        if ok:   # take the accepted probe's loops back out, as a rejection does
+            for loop in self.store.contractors[len(self.store.contractors) - len(closed):]:
+                loop.active = False
+            del self.store.contractors[len(self.store.contractors) - len(closed):]
+            for edges in self.loop_edges[loops_before:]:
+                for e in set(edges):
+                    self.edge_loops[e].pop()
+            del self.loop_edges[loops_before:]
+        self._withdraw(rec)
+        return ok
 
     def _close(self, closed) -> bool:
         """Add the loops of the new cycles and propagate from them; False (and the

@@ -79,6 +79,9 @@ STAY = 1_000_000
 NEWEST = 1_000
 #: the first hypothesis of an odometry costs this much more than the others
 HYPOTHESIS = 1
+#: the ``reason`` of a hypothesis left out because the data does not decide between
+#: it and its twin (``ambiguity="hull"``: the hull of both is kept)
+UNDECIDED = "undecided: the hull of the hypotheses kept"
 #: runs of :func:`run_minimal` at most
 MAX_ROUNDS = 30
 
@@ -486,6 +489,7 @@ class Resolver:
     dropped: set = field(default_factory=set)
     groups: list[set] = field(default_factory=list)
     unexplained: set = field(default_factory=set)
+    undecided: set = field(default_factory=set)
     rounds: int = 0
     converged: bool = False
     smallest: bool = True
@@ -536,8 +540,65 @@ def describe(scenario: Scenario, key: tuple) -> dict:
     return {"step": k, "landmark": None, "odometry": i, "reason": REASON}
 
 
+def undecided(groups: list[set], conflicts: list[set], dropped: set) -> set:
+    """The hypotheses kept only by a tie: in an ambiguous step whose dropped
+    hypotheses are in no conflict but with their twins (nothing else in the data
+    contradicts them), the hypothesis kept is no better supported than those
+    dropped.
+
+    Examples
+    --------
+    >>> g = [{("odometry", 4, 0), ("odometry", 4, 1)}, {("odometry", 9, 0), ("odometry", 9, 1)}]
+    >>> c = [g[0], g[1], {("odometry", 9, 1), ("closure", 12, 0)}]
+    >>> sorted(undecided(g, c, {("odometry", 4, 1), ("odometry", 9, 1)}))
+    [('odometry', 4, 0)]
+    """
+    out = set()
+    for g in groups:
+        gone, kept = g & dropped, g - dropped
+        if gone and len(kept) == 1 and not any(c & gone and not c <= g for c in conflicts):
+            out |= kept
+    return out
+
+
+def settle(session: SlamSession, scenario: Scenario, groups: list[set], tied: set) -> set:
+    """The tied hypotheses that the whole map decides, added back to ``session``.
+
+    ``session`` ran with every hypothesis of ``tied``'s steps left out, their
+    hulls in place. Each hypothesis of such a step is probed against the whole map
+    (:meth:`~slam.online.SlamSession.consistent_with`); when all but one of a
+    step's hypotheses are proved inconsistent, that one is the right one (if the
+    map is, the premise of every drop set), and it is added. Repeated while a step
+    is settled (a settled step narrows the map for the others). Returns the keys
+    added.
+    """
+    added: set = set()
+    open_groups = [g for g in groups if g & tied]
+    changed = True
+    while changed and open_groups:
+        changed = False
+        for g in list(open_groups):
+            k = next(iter(g))[1]
+            st = scenario.steps[k - 1]
+            values = [st.odometry, *st.hypotheses]
+            noise = st.odometry_noise or scenario.odometry_noise or session.odometry_noise
+            prev, pose = str(k - 1), str(k)
+            alive = [h for h in range(len(values)) if ("odometry", k, h) in g
+                     and session.consistent_with(prev, pose, values[h], noise, k)]
+            if len(alive) != 1:
+                continue
+            h = alive[0]
+            rec, closed = session._add_link(prev, pose, f"odo{k}h{h}", values[h], noise, k, None,
+                                            key=("odometry", k, h), droppable=False)
+            if session._closing(rec, closed, {"step": k, "landmark": None, "odometry": h}):
+                added.add(("odometry", k, h))
+            open_groups.remove(g)
+            changed = True
+    return added
+
+
 def run_minimal(scenario: Scenario, steps: int | None = None, *, deadline: float | None = None,
-                max_rounds: int = MAX_ROUNDS, **options) -> SlamSession:
+                max_rounds: int = MAX_ROUNDS, ambiguity: str = "hull", **options) -> SlamSession:
     """Run ``scenario`` with ``--outliers minimal`` (see the module docstring).
 
     Parameters
@@ -551,6 +612,13 @@ def run_minimal(scenario: Scenario, steps: int | None = None, *, deadline: float
     max_rounds : int
         Runs at most; the last one is returned (its ``resolution.converged``
         is False when it still met a contradiction).
+    ambiguity : {"hull", "first"}
+        An ambiguous odometry (City10000's edges with two hypotheses): ``"hull"``
+        (default), the pose hangs from the hull of its hypotheses
+        (:func:`~slam.online.hypotheses_hull`), and when the data settles nothing
+        but the tie between the hypotheses (:func:`undecided`), all of them are
+        left out, the hull alone kept: the boxes hold the consequences of every
+        hypothesis. ``"first"``: the tie keeps the hypothesis read first.
     **options
         Those of :class:`~slam.online.SlamSession` (``reduction``,
         ``landmarks``, ``use``, ``use_closure``...).
@@ -575,13 +643,16 @@ def run_minimal(scenario: Scenario, steps: int | None = None, *, deadline: float
     >>> s.resolution.dropped == planted, s.resolution.rounds
     (True, 1)
     """
+    if ambiguity not in ("hull", "first"):
+        raise ValueError(f"unknown ambiguity rule {ambiguity!r}")
+    hull = ambiguity == "hull"
     n = min(steps or len(scenario.steps), len(scenario.steps))
     state = Resolver(n, groups=hypothesis_groups(scenario, n))
     t0 = time.perf_counter()
     while True:
         start = frozenset(state.dropped)
         session = SlamSession(name=scenario.name, odometry_noise=scenario.odometry_noise, hypotheses=True,
-                              dropped=start, resolver=state, **options)
+                              hypothesis_hull=hull, dropped=start, resolver=state, **options)
         try:
             for st in scenario.steps[:n]:
                 if deadline is not None and time.perf_counter() > deadline:
@@ -594,9 +665,30 @@ def run_minimal(scenario: Scenario, steps: int | None = None, *, deadline: float
         left_out = set(start) | set(session.rejected_keys)
         if state.stopped or set(state.resolve(left_out)) == left_out or state.rounds >= max_rounds:
             break
-    done = session.completed_steps
     state.converged = state.stopped is None and set(state.dropped) == left_out
-    session.rejected = [describe(scenario, k) for k in sorted(left_out) if k[1] <= done]
+    tied = undecided(state.groups, state.conflicts, left_out) if hull and state.converged else set()
+    if tied:
+        # one more run without the tied hypotheses (their hulls kept): fewer links, so no
+        # new contradiction is expected; were one met, it would be rejected as
+        # --outliers reject does. Then the whole map settles what it can (:func:`settle`)
+        session = SlamSession(name=scenario.name, odometry_noise=scenario.odometry_noise, hypotheses=True,
+                              hypothesis_hull=True, dropped=frozenset(left_out | tied), **options)
+        try:
+            for st in scenario.steps[:n]:
+                if deadline is not None and time.perf_counter() > deadline:
+                    state.stopped = "timeout"
+                    break
+                session.add_step(st, noise=scenario.odometry_noise)
+        except KeyboardInterrupt:
+            state.stopped = "interrupted"
+        state.rounds += 1
+        settled = settle(session, scenario, state.groups, tied) if state.stopped is None else set()
+        state.undecided = set().union(*[g for g in state.groups if g & tied and not g & settled])
+        left_out = (left_out | tied | set(session.rejected_keys)) - settled
+        state.dropped = set(left_out)   # the undecided hypotheses are out, their hulls in
+    done = session.completed_steps
+    session.rejected = [describe(scenario, k) | ({"reason": UNDECIDED} if k in state.undecided else {})
+                        for k in sorted(left_out) if k[1] <= done]
     session.rejected_keys = sorted(left_out)
     session.resolution = state
     state.seconds = time.perf_counter() - t0

@@ -148,12 +148,58 @@ def test_city10000_cut_with_its_ambiguous_odometry():
     ground truth stay in every box, as without the hypotheses."""
     sc = read_pose_graph(MODELS / "slam" / "city10000-100.txt")
     assert [k for k, st in enumerate(sc.steps, start=1) if st.hypotheses] == [95]
-    s = run_minimal(sc)
-    assert rejected_keys(s) == {link_key("odometry", 95, 1)} and s.resolution.converged
+    both = {link_key("odometry", 95, 0), link_key("odometry", 95, 1)}
     ref = json.loads((MODELS / "slam" / "city10000-100.gtsam.json").read_text())
-    for (name, box), est, truth in zip(report(s)[0], ref["poses"], ref["truth"]):
-        tol = 1e-12 if name == "1" else 0.0
-        assert contains(box, est, tol) and contains(box, truth, tol), name
+    # nothing after pose 95 tells its hypotheses apart: by default both are left
+    # out and their hull kept; with "first", the tie keeps the first (here the right one)
+    for ambiguity, dropped, undecided in (("hull", both, both), ("first", {link_key("odometry", 95, 1)}, set())):
+        s = run_minimal(sc, ambiguity=ambiguity)
+        assert rejected_keys(s) == dropped and s.resolution.converged and s.resolution.undecided == undecided
+        for (name, box), est, truth in zip(report(s)[0], ref["poses"], ref["truth"]):
+            tol = 1e-12 if name == "1" else 0.0
+            assert contains(box, est, tol) and contains(box, truth, tol), name
+
+
+def _ambiguous(sc, k, wrong_first: bool):
+    """Step ``k``'s odometry given a second hypothesis, 1.8 m and 0.4 rad off the truth's."""
+    st = sc.steps[k - 1]
+    good = st.odometry
+    bad = (good[0] + 1.0, good[1] - 1.5, good[2] + 0.4)
+    st.odometry, st.hypotheses = (bad, [good]) if wrong_first else (good, [bad])
+    return sc
+
+
+def test_an_ambiguity_nothing_settles_keeps_the_hull_of_both_hypotheses():
+    """Step 44's odometry is ambiguous and no later measurement tells which hypothesis
+    is right (the sightings and closures of steps 44-48 taken out): keeping the one
+    read first loses the truth of those five poses when it is the wrong one; the hull
+    of both keeps it in every box, whichever is read first."""
+    k = 44
+    runs = {}
+    for wrong_first in (True, False):
+        sc = _ambiguous(eight(2, closures=True), k, wrong_first)
+        for st in sc.steps[k - 1:]:
+            st.observations, st.closures = [], []
+        first = run_minimal(sc, ambiguity="first")
+        assert truth_inside(first, sc) == ((43, 48) if wrong_first else (48, 48))
+        s = runs[wrong_first] = run_minimal(sc)
+        assert truth_inside(s, sc) == (48, 48)
+        assert s.resolution.undecided == {link_key("odometry", k, 0), link_key("odometry", k, 1)}
+        assert s.rejected[-1]["reason"].startswith("undecided")
+    # the same boxes whichever hypothesis the file lists first
+    for (_, a), (_, b) in zip(report(runs[True])[0], report(runs[False])[0]):
+        assert np.allclose(a[0], b[0], rtol=0, atol=1e-9) and np.allclose(a[1], b[1], rtol=0, atol=1e-9)
+
+
+def test_a_tie_the_whole_map_settles_keeps_the_right_hypothesis():
+    """The right hypothesis read first: the wrong second one contradicts it at once, and
+    that conflict alone is a tie; probed against the whole map (the later closures),
+    the wrong one is proved inconsistent, so the right one is kept, not the hull."""
+    k = 10
+    sc = _ambiguous(eight(1, closures=True), k, wrong_first=False)
+    s = run_minimal(sc)
+    assert rejected_keys(s) == {link_key("odometry", k, 1)} and not s.resolution.undecided
+    assert truth_inside(s, sc) == (48, 48)
 
 
 def test_cli_outliers_minimal(tmp_path, capsys):
@@ -191,3 +237,21 @@ def test_odometry_hypotheses_in_toml(tmp_path):
     bad = path.read_text().replace("[[steps]]  # pose 1\n", "[[steps]]  # pose 1\nodometry_hypotheses = [[1, 2, 3]]\n")
     path.write_text(bad)
     assert main(["slam", str(path)]) == 2
+
+
+def test_cli_ambiguity(tmp_path, capsys):
+    sc = _ambiguous(eight(2, closures=True), 44, wrong_first=True)
+    for st in sc.steps[43:]:
+        st.observations, st.closures = [], []
+    path = tmp_path / "eight.toml"
+    path.write_text(to_toml(sc), encoding="utf-8")
+    assert main(["slam", str(path), "--json", "--outliers", "minimal"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["stats"]["undecided"] == 1
+    assert [r["reason"].split(":")[0] for r in doc["rejected"]] == ["undecided", "undecided"]
+    assert main(["slam", str(path), "--json", "--outliers", "minimal", "--ambiguity", "first"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["stats"]["undecided"] == 0 and len(doc["rejected"]) == 1
+    assert main(["slam", str(path), "--ambiguity", "first"]) == 2
+    err = capsys.readouterr().err
+    assert "--ambiguity goes with --outliers minimal" in err and len(err.strip().splitlines()) == 1
