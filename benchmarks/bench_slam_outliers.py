@@ -198,6 +198,8 @@ def case(name, sc, truth, options, bad, planted, clean_lm, gtsam, kernel, hypoth
             wrong_h = {k for k in rk if k[0] == "odometry" and k[2] >= 1} if closures_only else set()
             extra = f"{res.rounds} runs, {len(res.conflicts)} conflicts" + \
                 (f", {len(wrong_h)} wrong hypotheses dropped" if wrong_h else "")
+            if res.undecided:
+                extra += f"; {len({k[1] for k in res.undecided})} ambiguous odometries undecided (hull kept)"
             if not closures_only:   # which wrong hypotheses the data contradicts at all
                 seen = decidable(planted, res.conflicts)
                 extra += f"; {len(seen)} contradicted by a closure, {len(seen & rk)} of them dropped"

@@ -214,11 +214,10 @@ class SlamSession:
         hangs the pose, each other one closes a cycle of two links. False
         (default): the first hypothesis only.
     hypothesis_hull : bool
-        With ``hypotheses``: the pose of an ambiguous step hangs from the hull of
-        its hypotheses (:func:`hypotheses_hull`, never dropped), and every
-        hypothesis closes a cycle of two links with it; when all of them are
-        dropped, the hull alone stays (``--outliers minimal`` on a tie the data
-        does not settle).
+        With ``hypotheses``: an ambiguous step also gets the hull of its
+        hypotheses (:func:`hypotheses_hull`, never dropped); when all of them are
+        left out, the hull alone hangs the pose (``--outliers minimal`` on a tie
+        the data does not settle).
     dropped : frozenset
         Measurements left out, by :func:`link_key` (:mod:`slam.outliers`).
     resolver : callable, optional
@@ -457,18 +456,21 @@ class SlamSession:
             odometry = [(h, v) for h, v in odometry if link_key("odometry", k, h) not in self.dropped]
         odo_noise = step.odometry_noise or noise or self.odometry_noise
         accepted = []
-        closing = odometry[1:]    # the hypotheses that close a cycle of two links
-        if k > 1 and self.hypothesis_hull and self.hypotheses and step.hypotheses and step.odometry is not None:
-            hull, half = hypotheses_hull([step.odometry, *step.hypotheses], odo_noise)
-            rec, _ = self._add_link(pose_frame(k - 1), pose, f"odo{k}hull", hull, half, k, None)
-            self._accept(rec)
-            closing = odometry
-        elif k > 1:
+        # with hypothesis_hull, an ambiguous step also has the hull of its hypotheses: it
+        # hangs the pose when every hypothesis is left out, else it closes a cycle of two
+        # links with the first one kept (holding it, it never narrows the map)
+        ambiguous = k > 1 and self.hypothesis_hull and self.hypotheses and bool(step.hypotheses) \
+            and step.odometry is not None
+        hull = hypotheses_hull([step.odometry, *step.hypotheses], odo_noise) if ambiguous else None
+        if k > 1:
             if odometry:
                 h, v = odometry[0]
                 rec, _ = self._add_link(pose_frame(k - 1), pose, f"odo{k}" + (f"h{h}" if h else ""), v,
                                         odo_noise, k, None, key=link_key("odometry", k, h),
                                         droppable=len(odometry) > 1 or bool(step.hypotheses and self.hypotheses))
+                self._accept(rec)
+            elif hull is not None:
+                rec, _ = self._add_link(pose_frame(k - 1), pose, f"odo{k}hull", *hull, k, None)
                 self._accept(rec)
             elif closures:
                 i, c = closures[0]
@@ -477,8 +479,10 @@ class SlamSession:
                 closures = closures[1:]
             else:
                 raise ValueError(f"step {k} has no odometry and no closure to an earlier pose")
-        if k > 1:
-            for h, v in closing:          # the other hypotheses: each closes a cycle of two links
+            if hull is not None and odometry:
+                rec, closed = self._add_link(pose_frame(k - 1), pose, f"odo{k}hull", *hull, k, None)
+                self._closing(rec, closed, {"step": k, "landmark": None, "odometry": "hull"})
+            for h, v in odometry[1:]:     # the other hypotheses: each closes a cycle of two links
                 rec, closed = self._add_link(pose_frame(k - 1), pose, f"odo{k}h{h}", v, odo_noise, k, None,
                                              key=link_key("odometry", k, h), droppable=True)
                 self._closing(rec, closed, {"step": k, "landmark": None, "odometry": h})
