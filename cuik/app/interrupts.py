@@ -101,7 +101,11 @@ def _watch() -> None:
             _pending.clear()
             # a real signal, not _thread.interrupt_main(): it also ends a blocking call
             # (a sleep, a wait on workers); :func:`handler` runs again and may defer again
-            signal.pthread_kill(main, signal.SIGINT)
+            if hasattr(signal, "pthread_kill"):
+                signal.pthread_kill(main, signal.SIGINT)
+            else:                       # no POSIX threads' signals (Windows)
+                import _thread
+                _thread.interrupt_main()
 
 
 def unraisable(hook_args) -> None:
