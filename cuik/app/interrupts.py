@@ -38,7 +38,15 @@ UNSAFE = ("llvmlite",)
 #: how often the watcher looks whether the main thread has left them (seconds)
 POLL = 0.01
 
+#: a deferred interrupt is sent again every RESEND_AFTER seconds, RESENDS times at most,
+#: until it is handled; a repeat within REPEAT_WINDOW of its KeyboardInterrupt is dropped
+RESEND_AFTER = 0.05
+RESENDS = 40
+REPEAT_WINDOW = 0.5
+
 _pending = threading.Event()
+_sent = threading.Event()
+_last_raise = [-1e9]
 _raised = threading.Event()
 _lock = threading.Lock()
 _watcher: list[threading.Thread] = []
@@ -64,11 +72,20 @@ def in_unsafe_code(frame) -> bool:
 
 def handler(signum, frame):
     """The SIGINT handler: :class:`KeyboardInterrupt`, unless the main thread is in
-    :data:`UNSAFE` code; then the interrupt waits for it to return (see the module)."""
+    :data:`UNSAFE` code; then the interrupt waits for it to return (see the module).
+
+    A repeat of a deferred interrupt (:func:`_watch` sends it again until it is
+    handled) that comes within :data:`REPEAT_WINDOW` of its KeyboardInterrupt is
+    the same Ctrl-C, and is ignored.
+    """
     if in_unsafe_code(frame):
         _defer()
         return
+    if not _sent.is_set() and time.monotonic() - _last_raise[0] < REPEAT_WINDOW:
+        return
+    _sent.clear()
     _raised.set()
+    _last_raise[0] = time.monotonic()
     raise KeyboardInterrupt
 
 
@@ -99,13 +116,25 @@ def _watch() -> None:
             return                      # the main thread has ended: nothing to interrupt
         if not in_unsafe_code(frame):
             _pending.clear()
-            # a real signal, not _thread.interrupt_main(): it also ends a blocking call
-            # (a sleep, a wait on workers); :func:`handler` runs again and may defer again
-            if hasattr(signal, "pthread_kill"):
-                signal.pthread_kill(main, signal.SIGINT)
-            else:                       # no POSIX threads' signals (Windows)
-                import _thread
-                _thread.interrupt_main()
+            _sent.set()
+            # a signal that lands just before the main thread enters a blocking call
+            # (a sleep, a wait on workers) is only handled once the call returns:
+            # send it again until the handler has run
+            for _ in range(RESENDS):
+                _send(main)
+                time.sleep(RESEND_AFTER)
+                if not _sent.is_set() or _pending.is_set():
+                    break
+
+
+def _send(main: int) -> None:
+    # a real signal, not _thread.interrupt_main(): it also ends a blocking call;
+    # :func:`handler` runs again and may defer again
+    if hasattr(signal, "pthread_kill"):
+        signal.pthread_kill(main, signal.SIGINT)
+    else:                       # no POSIX threads' signals (Windows)
+        import _thread
+        _thread.interrupt_main()
 
 
 def unraisable(hook_args) -> None:

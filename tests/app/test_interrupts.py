@@ -57,6 +57,7 @@ def test_in_unsafe_code_sees_an_llvmlite_frame_anywhere_on_the_stack():
 def cuik_handler():
     previous, hook = signal.getsignal(signal.SIGINT), sys.unraisablehook
     interrupts.install()
+    interrupts._last_raise[0] = -1e9     # each test's Ctrl-C is a new one
     yield
     interrupts._pending.clear()
     signal.signal(signal.SIGINT, previous)
