@@ -15,8 +15,7 @@ from typing import Sequence
 
 from cuik.core.errors import CuikInputError, caused_by_interrupt
 
-from .arguments import (ArgumentParser, UsageError, VersionAction, add_relax_flag, add_solving_flags,
-                        add_worker_flags)
+from .arguments import ArgumentParser, UsageError, VersionAction, add_relax_flag, add_solving_flags, add_worker_flags
 from .exit_codes import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_LIMIT, EXIT_OK, exit_code
 
 

@@ -11,9 +11,9 @@ interval of floats). On a box ``X`` every monomial is then bounded by linear
 inequalities valid for every ``x ∈ X`` (Porta, Ros, Thomas 2009, "A linear
 relaxation technique for the position analysis of multiloop linkages", IEEE T-RO).
 
-A square ``q = L²`` of an affine form ``L(x)`` (a variable, ``s = x²``, or a
-difference ``(x_1 - x_2)²``, or any ``(Σ_j c_j x_j + c_0)²`` written in an equation)
-whose range on ``X`` is ``[l, u]``: since ``(L - l)(L - u) ≤ 0`` and
+A square ``q = L²`` of an affine form ``L(x)`` (a variable, ``s = x²``, or any
+``(Σ_j c_j x_j + c_0)²`` written in an equation: of at least three unknowns by
+default, see ``squares``) whose range on ``X`` is ``[l, u]``: since ``(L - l)(L - u) ≤ 0`` and
 ``(L - t)² ≥ 0``::
 
     q ≤ (l + u) L - l u                  (the secant)
@@ -44,6 +44,10 @@ evaluated in interval arithmetic, every sum rounded outward. When the LP says th
 polytope is empty, the elastic LP ``min t: H z - t ≤ b`` gives multipliers whose
 bound ``t ≥ τ > 0`` proves it (else nothing is concluded). So no solution of the box
 is ever lost, whatever the LP solver returns.
+
+In the solver: ``SolverOptions(relax=True)``, ``cuik solve --relax`` (the numpy loop,
+after interval Newton). ``benchmarks/bench_relax.py`` measures it on IBEX's
+Dietmaier, which it solves (docs/engine.md).
 
 Examples
 --------
@@ -126,10 +130,18 @@ def _enclose(value) -> tuple[float, float]:
     return enclose_number(sp.sympify(value))
 
 
+def _exact(expr):
+    """``expr`` with every float constant replaced by the rational it is exactly (sympy
+    would expand products of floats in rounded arithmetic)."""
+    expr = sp.sympify(expr)
+    floats = expr.atoms(sp.Float)
+    return expr.xreplace({f: sp.Rational(f) for f in floats}) if floats else expr
+
+
 def _poly(expr, symbols):
     """``expr`` as a sympy ``Poly`` over the rationals, or NotQuadratic."""
     try:
-        poly = sp.Poly(sp.expand(expr), *symbols)
+        poly = sp.Poly(sp.expand(_exact(expr)), *symbols)
     except (sp.PolynomialError, sp.GeneratorsError) as exc:
         raise NotQuadratic(f"not a polynomial: {expr}") from exc
     if poly.total_degree() > 2:
@@ -141,16 +153,16 @@ def _poly(expr, symbols):
     return poly
 
 
-def _squared_forms(expr, symbols):
-    """The affine forms ``L`` of at least two unknowns written squared in ``expr``
-    (terms ``c·L²``): each a Poly of degree 1."""
+def _squared_forms(expr, symbols, least=2):
+    """The affine forms ``L`` of at least ``least`` (≥ 2) unknowns written squared in
+    ``expr`` (terms ``c·L²``): each a Poly of degree 1."""
     out = []
     sset = set(symbols)
     for term in sp.Add.make_args(expr):
         for factor in sp.Mul.make_args(term):
             if isinstance(factor, sp.Pow) and factor.exp == 2:
                 base = factor.base
-                if len(base.free_symbols & sset) >= 2:
+                if len(base.free_symbols & sset) >= max(least, 2):
                     try:
                         p = sp.Poly(base, *symbols)
                     except sp.PolynomialError:
@@ -158,6 +170,111 @@ def _squared_forms(expr, symbols):
                     if p.total_degree() == 1:
                         out.append(p)
     return out
+
+
+# -- the LP solver ---------------------------------------------------------------------
+def _highs_core():
+    """scipy's own HiGHS bindings (the solver behind ``linprog(method="highs")``), or None."""
+    try:
+        from scipy.optimize._highspy import _core
+        _core._Highs, _core.HighsLp, _core.HighsModelStatus  # noqa: B018 (the names used)
+    except (ImportError, AttributeError):
+        return None
+    return _core
+
+
+class _HighsLP:
+    """One polytope ``A_ub z ≤ b_ub, A_eq z = b_eq, zl ≤ z ≤ zu`` in HiGHS, solved for many
+    objectives: each solve starts from the last optimal basis (a few simplex pivots,
+    not a new solve). Only the duals are used, in the safe bound."""
+
+    def __init__(self, core, A_ub, b_ub, A_eq, b_eq, zl, zu):
+        self.core = core
+        A = np.vstack([A_ub, A_eq])
+        R, m = A.shape
+        self.R_ub = len(b_ub)
+        lp = core.HighsLp()
+        lp.num_col_, lp.num_row_ = m, R
+        lp.col_cost_ = np.zeros(m)
+        lp.col_lower_, lp.col_upper_ = np.array(zl, dtype=float), np.array(zu, dtype=float)
+        lp.row_lower_ = np.concatenate([np.full(self.R_ub, -np.inf), b_eq])
+        lp.row_upper_ = np.concatenate([b_ub, b_eq])
+        mat = lp.a_matrix_
+        mat.format_ = core.MatrixFormat.kRowwise
+        nz = A != 0
+        mat.start_ = np.concatenate([[0], np.cumsum(nz.sum(axis=1))]).astype(np.int32)
+        mat.index_ = np.nonzero(nz)[1].astype(np.int32)
+        mat.value_ = A[nz]
+        mat.num_col_, mat.num_row_ = m, R
+        lp.a_matrix_ = mat
+        self.h = h = core._Highs()
+        h.setOptionValue("output_flag", False)
+        h.setOptionValue("presolve", "off")  # small LPs, re-solved from the last basis
+        # primal simplex: a new objective leaves the last basis primal feasible
+        # (measured on Dietmaier: 0.9 ms an LP instead of 1.6 ms with the dual)
+        h.setOptionValue("simplex_strategy", 4)
+        self.ok = h.passModel(lp) == core.HighsStatus.kOk
+        self.cost = np.zeros(m)
+
+    def set_bounds(self, k, lo, hi):
+        self.h.changeColBounds(int(k), float(lo), float(hi))
+
+    def solve(self, c):
+        """``("optimal", λ)``, ``("infeasible", None)`` or ``("failed", None)``; ``λ`` the
+        multipliers of the rows (``≥ 0`` on the inequalities) for ``c + Aᵀλ ≥``-bounds;
+        the LP's (float) optimum in ``self.value``."""
+        h, core = self.h, self.core
+        changed = np.nonzero(c != self.cost)[0]
+        for k in changed:
+            h.changeColCost(int(k), float(c[k]))
+        self.cost = c.copy()
+        if not self.ok or h.run() != core.HighsStatus.kOk:
+            return "failed", None
+        status = h.getModelStatus()
+        if status == core.HighsModelStatus.kInfeasible:
+            return "infeasible", None
+        if status != core.HighsModelStatus.kOptimal:
+            return "failed", None
+        y = -np.asarray(h.getSolution().row_dual, dtype=float)
+        y[:self.R_ub] = np.maximum(y[:self.R_ub], 0.0)
+        self.value = h.getInfo().objective_function_value
+        return "optimal", y
+
+
+class _LinprogLP:
+    """The same as :class:`_HighsLP` through ``scipy.optimize.linprog`` (a new solve each time)."""
+
+    def __init__(self, A_ub, b_ub, A_eq, b_eq, zl, zu):
+        self.A_ub, self.b_ub = A_ub, b_ub
+        self.A_eq, self.b_eq = (A_eq, b_eq) if len(b_eq) else (None, None)
+        self.bounds = np.column_stack([zl, zu])
+
+    def set_bounds(self, k, lo, hi):
+        self.bounds[k] = lo, hi
+
+    def solve(self, c):
+        from scipy.optimize import linprog  # imported when an LP is first needed
+
+        res = linprog(c, A_ub=self.A_ub, b_ub=self.b_ub, A_eq=self.A_eq, b_eq=self.b_eq,
+                      bounds=self.bounds, method="highs")
+        if res.status == 2:
+            return "infeasible", None
+        if res.status != 0 or res.ineqlin is None:
+            return "failed", None
+        lam = np.maximum(-np.asarray(res.ineqlin.marginals, dtype=float), 0.0)
+        self.value = res.fun
+        if self.A_eq is not None:
+            lam = np.concatenate([lam, -np.asarray(res.eqlin.marginals, dtype=float)])
+        return "optimal", lam
+
+
+def _lp(A_ub, b_ub, A_eq, b_eq, zl, zu, backend="highs"):
+    core = _highs_core() if backend == "highs" else None
+    if core is not None:
+        lp = _HighsLP(core, A_ub, b_ub, A_eq, b_eq, zl, zu)
+        if lp.ok:
+            return lp
+    return _LinprogLP(A_ub, b_ub, A_eq, b_eq, zl, zu)
 
 
 class QuadraticRelaxation:
@@ -176,15 +293,25 @@ class QuadraticRelaxation:
         The unknowns, in the order of the box columns.
     inequalities : list of sympy expressions, optional
         Constraints ``g ≤ 0``, quadratic too: each one more row of the polytope.
-    squares : bool
-        Also relax each squared affine form of two or more unknowns written in an
-        equation (``(x_1 - x_2)²``): secant and tangents on its own range, much
-        tighter than the McCormick inequalities of its expanded products.
+    squares : bool or int
+        Also relax each squared affine form of two or more unknowns (of at least
+        ``squares`` unknowns, for an int) written in an equation (``(x_1 - x_2)²``):
+        secant and tangents on its own range, much tighter than the McCormick
+        inequalities of its expanded products. False: off. Default 3: on Dietmaier
+        the forms of two unknowns (``(x_i - x_j)²``) cost more LP time than they
+        save boxes (measured: forms of 3 or more, 8,259 boxes in 168 s; all forms,
+        7,731 in 184 s; none, 9,181 in 166 s).
     rounds : int
         LP rounds on a box, at most, while a round narrows some unknown by more than
         :data:`ROUND_GAIN` of its width (each round relaxes on the box the last left).
-    min_width : float
-        A box whose widest unknown is narrower than this is left as it is.
+    min_width, max_width : float
+        A box whose widest unknown is narrower than ``min_width``, or wider than
+        ``max_width``, is left as it is (bisection is then cheaper than the LPs).
+    backend : {"highs", "linprog"}
+        ``highs``: scipy's HiGHS bindings, one model a box re-solved from its last
+        basis for each objective (falls back to ``linprog`` where scipy lacks them);
+        ``linprog``: :func:`scipy.optimize.linprog`, a new solve each time. Either
+        way only the duals are used, so the choice changes speed, not soundness.
 
     Raises
     ------
@@ -199,12 +326,14 @@ class QuadraticRelaxation:
         Boxes proved empty by an infeasible polytope.
     """
 
-    def __init__(self, equations, symbols, inequalities=(), *, squares: bool = True,
-                 rounds: int = 3, min_width: float = 0.0):
+    def __init__(self, equations, symbols, inequalities=(), *, squares: bool | int = 3,
+                 rounds: int = 1, min_width: float = 0.0, max_width: float = np.inf,
+                 backend: str = "highs"):
         self.symbols = list(symbols)
         self.n = n = len(self.symbols)
         self.variables = np.arange(n)
-        self.rounds, self.min_width = int(rounds), float(min_width)
+        self.rounds, self.min_width, self.max_width = int(rounds), float(min_width), float(max_width)
+        self.backend = backend
         self.lps = 0
         self.emptied = 0
         polys_eq = [_poly(e, self.symbols) for e in equations]
@@ -213,7 +342,7 @@ class QuadraticRelaxation:
         if squares:
             seen = set()
             for e in equations:
-                for form in _squared_forms(sp.sympify(e), self.symbols):
+                for form in _squared_forms(_exact(e), self.symbols, int(squares)):
                     key = tuple(sorted(form.as_dict().items()))
                     neg = tuple(sorted((k, -v) for k, v in form.as_dict().items()))
                     if key not in seen and neg not in seen:
@@ -373,19 +502,19 @@ class QuadraticRelaxation:
         return (np.concatenate(Hl), np.concatenate(Hh), np.concatenate(bl), np.concatenate(bh), zl, zu)
 
     @staticmethod
-    def _square_rows(Llo, Lhi, Lclo, Lchi, Qlo, Qhi, Qclo, Qchi, l, u, Hl, Hh, bl, bh):
-        """Secant and tangent rows of ``q = L²`` with ``L`` on ``[l, u]`` (one per form):
+    def _square_rows(Llo, Lhi, Lclo, Lchi, Qlo, Qhi, Qclo, Qchi, lo, hi, Hl, Hh, bl, bh):
+        """Secant and tangent rows of ``q = L²`` with ``L`` on ``[lo, hi]`` (one per form):
 
-        secant ``(Q - σ L)·z ≤ σ L_0 - Q_0 - l u`` with ``σ = l + u``; tangent at ``t``
+        secant ``(Q - σ L)·z ≤ σ L_0 - Q_0 - lo hi`` with ``σ = lo + hi``; tangent at ``t``
         ``(2t L - Q)·z ≤ Q_0 - 2t L_0 + t²`` (``L = L·z + L_0``, ``Q = Q·z + Q_0``)."""
-        ok = np.isfinite(l) & np.isfinite(u) & (l <= u)
+        ok = np.isfinite(lo) & np.isfinite(hi) & (lo <= hi)
         if not ok.all():
             Llo, Lhi, Lclo, Lchi = Llo[ok], Lhi[ok], Lclo[ok], Lchi[ok]
-            Qlo, Qhi, Qclo, Qchi, l, u = Qlo[ok], Qhi[ok], Qclo[ok], Qchi[ok], l[ok], u[ok]
-        if not len(l):
+            Qlo, Qhi, Qclo, Qchi, lo, hi = Qlo[ok], Qhi[ok], Qclo[ok], Qchi[ok], lo[ok], hi[ok]
+        if not len(lo):
             return
-        s_lo, s_hi = iv.add(l, l, u, u)
-        p_lo, p_hi = iv.mul(l, l, u, u)
+        s_lo, s_hi = iv.add(lo, lo, hi, hi)
+        p_lo, p_hi = iv.mul(lo, lo, hi, hi)
         # secant
         a_lo, a_hi = iv.mul(s_lo[:, None], s_hi[:, None], Llo, Lhi)
         h_lo, h_hi = iv.sub(Qlo, Qhi, a_lo, a_hi)
@@ -397,7 +526,7 @@ class QuadraticRelaxation:
         bl.append(c_lo)
         bh.append(c_hi)
         # tangents
-        for t in (l, u, 0.5 * l + 0.5 * u):
+        for t in (lo, hi, 0.5 * lo + 0.5 * hi):
             t2 = 2.0 * t  # exact (finite, far from overflow: the box is finite)
             a_lo, a_hi = iv.mul(t2[:, None], t2[:, None], Llo, Lhi)
             h_lo, h_hi = iv.sub(a_lo, a_hi, Qlo, Qhi)
@@ -446,7 +575,7 @@ class QuadraticRelaxation:
                     continue
                 for _ in range(max(self.rounds, 1)):
                     w0 = hi[b] - lo[b]
-                    if not np.max(w0) > self.min_width:
+                    if not self.min_width < np.max(w0) <= self.max_width:
                         break
                     state = self._box(lo, hi, b, deadline)
                     if state != "narrowed":
@@ -457,20 +586,19 @@ class QuadraticRelaxation:
 
     def _box(self, lo, hi, b, deadline) -> str:
         """One round of 2n LPs on box ``b``: "empty", "stopped", "narrowed" or "same"."""
-        from scipy.optimize import linprog  # imported when an LP is first needed
-
         n, m = self.n, self.m
         H_lo, H_hi, b_lo, b_hi, zl, zu = self.rows(lo[b], hi[b])
         E_lo, E_hi, e_lo, e_hi = self.eq_lo, self.eq_hi, self.eq_blo, self.eq_bhi
         if not (np.all(np.isfinite(H_lo)) and np.all(np.isfinite(H_hi)) and np.all(np.isfinite(b_hi))
                 and np.all(np.isfinite(zl)) and np.all(np.isfinite(zu))):
             return "same"
+        # the LP: the rows' midpoints, the right-hand sides' upper bounds (any floats would do)
         A_ub, b_ub = 0.5 * H_lo + 0.5 * H_hi, b_hi
         A_eq, b_eq = 0.5 * E_lo + 0.5 * E_hi, 0.5 * e_lo + 0.5 * e_hi
         R = len(b_ub)
         all_lo, all_hi = np.vstack([H_lo, E_lo]), np.vstack([H_hi, E_hi])
         all_blo, all_bhi = np.concatenate([b_lo, e_lo]), np.concatenate([b_hi, e_hi])
-        bounds = np.column_stack([zl, zu])
+        lp = _lp(A_ub, b_ub, A_eq, b_eq, zl, zu, self.backend)
         narrowed = False
         for k in range(n):
             for sign in (1.0, -1.0):
@@ -479,26 +607,23 @@ class QuadraticRelaxation:
                     break
                 if deadline is not None and time.perf_counter() >= deadline:
                     return "stopped"
-                bounds[k] = lo[b, k], hi[b, k]
                 c = np.zeros(m)
                 c[k] = sign
-                res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq if len(b_eq) else None,
-                              b_eq=b_eq if len(b_eq) else None, bounds=bounds, method="highs")
+                status, lam = lp.solve(c)
                 self.lps += 1
-                if res.status == 2:  # infeasible: prove it, else give up on this box
-                    if self._prove_empty(A_ub, b_ub, A_eq, b_eq, bounds, all_lo, all_hi, all_blo, all_bhi,
-                                         R, zl, zu):
+                if status == "infeasible":  # prove it, else give up on this box
+                    if self._prove_empty(A_ub, b_ub, A_eq, b_eq, all_lo, all_hi, all_blo, all_bhi, R, zl, zu):
                         lo[b], hi[b] = np.inf, -np.inf
                         self.emptied += 1
                         return "empty"
-                    return "same"
-                if res.status != 0 or res.ineqlin is None:
+                    return "narrowed" if narrowed else "same"
+                if status != "optimal":
                     continue
-                lam = -np.asarray(res.ineqlin.marginals, dtype=float)
-                lam = np.maximum(lam, 0.0)
-                if len(b_eq):
-                    lam = np.concatenate([lam, -np.asarray(res.eqlin.marginals, dtype=float)])
-                zl[k], zu[k] = lo[b, k], hi[b, k]
+                # the safe bound is at most about the LP's optimum: where that gains
+                # nothing, skip it (skipping only keeps the box as it is)
+                gain = MIN_GAIN * w
+                if (lp.value <= lo[b, k] + gain) if sign > 0 else (-lp.value >= hi[b, k] - gain):
+                    continue
                 bound = self.safe_min(c, lam, all_lo, all_hi, all_blo, all_bhi, zl, zu)
                 if sign > 0:
                     if bound > lo[b, k] + MIN_GAIN * w:
@@ -508,29 +633,29 @@ class QuadraticRelaxation:
                     if -bound < hi[b, k] - MIN_GAIN * w:
                         hi[b, k] = -bound
                         narrowed = True
-                bounds[k] = zl[k], zu[k] = lo[b, k], hi[b, k]
                 if lo[b, k] > hi[b, k]:
                     self.emptied += 1
                     return "empty"
+                if zl[k] != lo[b, k] or zu[k] != hi[b, k]:
+                    zl[k], zu[k] = lo[b, k], hi[b, k]
+                    lp.set_bounds(k, zl[k], zu[k])
         return "narrowed" if narrowed else "same"
 
-    def _prove_empty(self, A_ub, b_ub, A_eq, b_eq, bounds, all_lo, all_hi, all_blo, all_bhi, R, zl, zu) -> bool:
+    def _prove_empty(self, A_ub, b_ub, A_eq, b_eq, all_lo, all_hi, all_blo, all_bhi, R, zl, zu) -> bool:
         """The elastic LP ``min t: A_ub z - t ≤ b_ub, |A_eq z - b_eq| ≤ t``; True when its
         safe bound proves ``t > 0`` (no point of the box meets the real rows)."""
-        from scipy.optimize import linprog
-
         m, E = self.m, len(b_eq)
         ones = -np.ones((R + 2 * E, 1))
-        A = np.vstack([A_ub, A_eq, -A_eq]) if E else A_ub
-        rhs = np.concatenate([b_ub, b_eq, -b_eq]) if E else b_ub
-        A = np.hstack([A, ones])
+        A = np.hstack([np.vstack([A_ub, A_eq, -A_eq]), ones])
+        rhs = np.concatenate([b_ub, b_eq, -b_eq])
         c = np.zeros(m + 1)
         c[m] = 1.0
-        res = linprog(c, A_ub=A, b_ub=rhs, bounds=np.vstack([bounds, [0.0, np.inf]]), method="highs")
+        lp = _lp(A, rhs, np.zeros((0, m + 1)), np.zeros(0), np.append(zl, 0.0), np.append(zu, np.inf),
+                 self.backend)
+        status, lam = lp.solve(c)
         self.lps += 1
-        if res.status != 0 or res.ineqlin is None or not res.fun > 0:
+        if status != "optimal":
             return False
-        lam = np.maximum(-np.asarray(res.ineqlin.marginals, dtype=float), 0.0)
         # the interval rows: [H, -1] ≤ [b]; [E, -1] ≤ [e]; [-E, -1] ≤ -[e]
         Elo, Ehi = all_lo[R:], all_hi[R:]
         elo, ehi = all_blo[R:], all_bhi[R:]

@@ -71,12 +71,14 @@ def test_limit_exit_3(capsys):
     assert code == 3 and doc["unfinished"]
 
 
-def test_timeout_exit_3(capsys):
-    # Kin1 without shaving takes about 30,000 boxes (half a second): 0.1 s stops it
-    code, out, _ = run(["solve", str(MODELS / "equations" / "kin1.toml"), "--json", "--timeout", "0.1", "--shave", "0"],
-                       capsys)
+def test_timeout_exit_3(capsys, tmp_path):
+    # a curve held to epsilon (no manifold boxes): the search never ends on its own
+    path = tmp_path / "ellipse.toml"
+    path.write_text('kind = "equations"\nequations = ["x^2 + 4*y^2 = 1"]\n[variables]\nx = [-2, 2]\n'
+                    'y = [-2, 2]\n[solve]\nmanifold = false\n', encoding="utf-8")
+    code, out, _ = run(["solve", str(path), "--json", "--timeout", "0.5"], capsys)
     doc = json.loads(out)
-    assert code == 3 and doc["unfinished"]
+    assert code == 3 and doc["unfinished"] and doc["status"] == "limit"
 
 
 def test_equations_command(capsys):
