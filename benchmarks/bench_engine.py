@@ -39,7 +39,9 @@ SYSTEMS = [  # (model file, known count, ibexsolve reference key or figures)
     (ROOT / "models/equations/cyclohexane.toml", 16, "others/cyclohexan3D.bch"),
     (ROOT / "models/equations/kin1.toml", 16, {"cells": 49, "cpu_s": 0.1}),  # measured in the engine-speed issue
     (IBEX / "ibex/Neveu1.bch", 128, "polynom/Neveu1.bch"),
-    (IBEX / "ibex/Dietmaier.bch", 40, "polynom/Dietmaier.bch"),
+    # 40 published assembly modes; the .bch equations (pairwise distances of the
+    # platform's points) also hold for the 14 mirrored platforms: 54 (docs/engine.md)
+    (IBEX / "ibex/Dietmaier.bch", 54, "polynom/Dietmaier.bch"),
 ]
 
 #: name -> SolverOptions changes; each line adds one part
@@ -50,6 +52,7 @@ STRATEGIES = {
     "+CID 16x2": dict(shave_slices=16, shave_method="cid"),
     "default (3BCID 32x4|10x2)": dict(),
     "default +X-Taylor LP": dict(lp=True),
+    "default +relax (quadratic)": dict(relax=True),
 }
 
 
