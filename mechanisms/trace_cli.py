@@ -15,8 +15,10 @@ import argparse
 import dataclasses
 import json
 import math
+import sys
 
 from cuik.core.errors import CuikInputError
+from cuik.core.sigint import sigint_held
 
 #: the largest step along the curve when ``--step`` is not given (:data:`mechanisms.trace.MAX_STEP`)
 DEFAULT_STEP = 0.05
@@ -259,10 +261,12 @@ def run(args) -> int:
     coupler = None
     if point is not None:
         coupler = (point[0], point[1], coupler_curves(mech, curve, *point))
-    if args.json:
-        print(json.dumps(trace_to_json(model, result, curve, coupler)))
-    else:
-        print(trace_table(model, result, curve))
+    with sigint_held():   # the whole document, or nothing: a Ctrl-C now waits for it to be written
+        if args.json:
+            print(json.dumps(trace_to_json(model, result, curve, coupler)))
+        else:
+            print(trace_table(model, result, curve))
+        sys.stdout.flush()
     if args.plot:
         plot_trace(model, curve, args.plot, joints, coupler)
         if not args.json:

@@ -19,6 +19,7 @@ import networkx as nx
 import numpy as np
 
 from cuik.core import interval as iv
+from cuik.core.sigint import sigint_held  # noqa: F401 (also this module's name for it)
 from cuik.kinematics import FULL_CIRCLE, Elementary, inverse, se2, se2_kernel
 from cuik.kinematics.se2 import (
     KIND_CODE,
@@ -977,43 +978,6 @@ def report_within(session: SlamSession, *, deadline: float | None = None, full: 
     with sigint_held() as held:
         out = _named(session, boxes, steps)
     return (*out, "interrupted" if held.interrupted else stop)
-
-
-class sigint_held:
-    """A context that holds Ctrl-C (SIGINT) back while boxes are assembled or
-    written, so that they are never lost half-made; a SIGINT that came meanwhile
-    is consumed on exit and ``interrupted`` is True.
-
-    Where SIGINT cannot be blocked (not the main thread, no ``pthread_sigmask``)
-    it is a no-op and a Ctrl-C raises :class:`KeyboardInterrupt` as usual.
-
-    Examples
-    --------
-    >>> with sigint_held() as held:
-    ...     pass
-    >>> held.interrupted
-    False
-    """
-
-    def __init__(self):
-        self.interrupted = False
-        self._mask = None
-
-    def __enter__(self):
-        import signal
-        import threading
-        if hasattr(signal, "pthread_sigmask") and threading.current_thread() is threading.main_thread():
-            self._mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        return self
-
-    def __exit__(self, *exc):
-        import signal
-        if self._mask is not None:
-            if signal.SIGINT in signal.sigpending():
-                signal.sigwait({signal.SIGINT})   # consume it while still blocked
-                self.interrupted = True
-            signal.pthread_sigmask(signal.SIG_SETMASK, self._mask)
-        return False
 
 
 def contains(box: Box, truth, tol: float = 0.0) -> bool:

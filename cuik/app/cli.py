@@ -92,6 +92,7 @@ def _run(solver):
 
 
 def cmd_solve(args) -> int:
+    from cuik.core.sigint import sigint_held
     from cuik.core.solver import Solver
 
     from .fixed import with_fixed
@@ -109,10 +110,12 @@ def cmd_solve(args) -> int:
     if wants_workers(args):  # on a Dask cluster (docs/distributed.md); Dask is not imported otherwise
         solver = distributed_solver(solver, args)
     result = _solve_within(args, model, solver, read)
-    if args.json:
-        print(json.dumps(result_to_json(with_fixed(result, model.fixed), model.name)))
-    else:
-        print(solve_table(model, result))
+    with sigint_held():   # the whole document, or nothing: a Ctrl-C now waits for it to be written
+        if args.json:
+            print(json.dumps(result_to_json(with_fixed(result, model.fixed), model.name)))
+        else:
+            print(solve_table(model, result))
+        sys.stdout.flush()
     if args.plot and model.plot is not None:
         _as_flag(model.plot, result, args.plot)
         if not args.json:
@@ -175,8 +178,11 @@ def _as_flag(function, *args):
 
 
 def cmd_compare(args) -> int:
+    from cuik.core.result import Status
+    from cuik.core.sigint import sigint_held
     from cuik.core.solver import Solver
 
+    from .deadline import stopped_result
     from .fixed import with_fixed
     from .jsonio import result_to_json
     from .report import compare_table
@@ -187,12 +193,18 @@ def cmd_compare(args) -> int:
     runs = []
     for bisect in (False, True):  # compiled once; one timeout over both runs
         timeout = None if total is None else remaining(total, args)
+        if runs and runs[0].status is Status.INTERRUPTED:   # Ctrl-C ends the command, not a run
+            runs.append(stopped_result(model.store, solver.with_options(bisect=bisect).options,
+                                       time.perf_counter() - args.started, Status.INTERRUPTED))
+            continue
         runs.append(_solve_within(args, model, solver.with_options(bisect=bisect, timeout=timeout), read))
-    if args.json:
-        print(json.dumps({"model": model.name,
-                          "runs": [result_to_json(with_fixed(r, model.fixed), model.name) for r in runs]}))
-    else:
-        print(compare_table(model, runs))
+    with sigint_held():   # the whole document, or nothing: a Ctrl-C now waits for it to be written
+        if args.json:
+            print(json.dumps({"model": model.name,
+                              "runs": [result_to_json(with_fixed(r, model.fixed), model.name) for r in runs]}))
+        else:
+            print(compare_table(model, runs))
+        sys.stdout.flush()
     return exit_code(runs[1].status)
 
 

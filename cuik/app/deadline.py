@@ -95,14 +95,15 @@ def alarm(at: float | None):
         sys.unraisablehook = previous_hook
 
 
-def stopped_result(store, options, seconds: float = 0.0):
+def stopped_result(store, options, seconds: float = 0.0, status=None):
     """The result of a solve that a timeout stopped before it began, ``seconds`` into the
-    command: status :attr:`~cuik.core.result.Status.TIME_LIMIT`, no solution, the
-    initial box unfinished."""
+    command: status :attr:`~cuik.core.result.Status.TIME_LIMIT` (or ``status``), no
+    solution, the initial box unfinished."""
     from cuik.core.result import SolveResult, Status
 
     lo, hi = store.initial_box()
     unfinished = [(lo, hi)] if len(lo) else []
     stats = {"boxes_processed": 0, "bisections": 0, "empty_boxes": 0, "solution_boxes": 0,
              "certified_boxes": 0, "seconds": round(seconds, 6)}
-    return SolveResult(Status.TIME_LIMIT, store.names, [], unfinished, stats, options.bisect, options.epsilon)
+    return SolveResult(status or Status.TIME_LIMIT, store.names, [], unfinished, stats, options.bisect,
+                       options.epsilon)

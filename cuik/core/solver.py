@@ -36,6 +36,7 @@ from .polish import polish
 from .propagate import Propagator
 from .quadratic_relaxation import QuadraticRelaxation
 from .result import SolveResult, Status
+from .sigint import sigint_held
 from .store import ConstraintStore
 from .xtaylor import XTaylor
 
@@ -668,10 +669,14 @@ class _Run:
             # no new certification: the boxes certified one by one keep their flag
             clusters = make_clusters(sol_lo, sol_hi, sol_cert, newton, periodic, groups=groups,
                                      deadline=-np.inf, inequalities=self.ineq)
-        extra = {}
-        if self.cover is not None:  # -- manifold hook: the certified boxes join the clusters
-            clusters, extra = self.cover.finish(sol_lo, sol_hi, periodic, stats)
-        unfinished = self.stack.boxes() if stopped is not None else []
+        with sigint_held() as held:   # the result is put together whole (cuik.core.sigint)
+            extra = {}
+            if self.cover is not None:  # -- manifold hook: the certified boxes join the clusters
+                clusters, extra = self.cover.finish(sol_lo, sol_hi, periodic, stats)
+            unfinished = self.stack.boxes() if stopped is not None else []
+        if held.interrupted:
+            stopped, stats["interrupted"] = Status.INTERRUPTED, True
+            unfinished = self.stack.boxes()
         stats["solution_boxes"] = len(sol_lo)
         stats["certified_boxes"] = int(np.sum(sol_cert)) if sol_cert else 0
         stats["seconds"] = round(time.perf_counter() - self.t0, 6)

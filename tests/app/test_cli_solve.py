@@ -241,3 +241,23 @@ def test_an_endless_or_huge_model_file_is_refused_in_one_line(capsys, tmp_path):
     big.write_bytes(b"\0" * (64 * 2**20 + 1))
     assert main(["solve", str(big)]) == 2
     assert "larger than" in capsys.readouterr().err
+
+
+def test_a_ctrl_c_while_the_document_is_written_loses_nothing(capsys, monkeypatch):
+    """SIGINT while the JSON is being made (found by the slow SIGINT tests: exit 3,
+    "cuik: interrupted" and nothing on stdout, every box lost): it waits until the
+    document is written."""
+    import signal
+
+    from cuik.app import jsonio
+
+    made = jsonio.result_to_json
+
+    def interrupted_midway(*args, **kwargs):
+        signal.raise_signal(signal.SIGINT)   # a real Ctrl-C, now
+        return made(*args, **kwargs)
+
+    monkeypatch.setattr(jsonio, "result_to_json", interrupted_midway)
+    code, out, err = run(["solve", str(MODELS / "equations" / "circle-parabola.toml"), "--json"], capsys)
+    doc = json.loads(out)
+    assert code == 0 and len(doc["solutions"]) == 2 and "interrupted" not in err
