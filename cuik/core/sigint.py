@@ -13,27 +13,42 @@ from __future__ import annotations
 class sigint_held:
     """A context that holds Ctrl-C (SIGINT) back while boxes are assembled or
     written, so that they are never lost half-made; a SIGINT that came meanwhile
-    is consumed on exit and ``interrupted`` is True.
+    is taken on exit and ``interrupted`` is True.
 
-    Where SIGINT cannot be blocked (not the main thread, no ``pthread_sigmask``)
-    it is a no-op and a Ctrl-C raises :class:`KeyboardInterrupt` as usual.
+    Two things hold it: the Python handler is replaced by one that only records
+    (a SIGINT sent to the process may be taken by any thread, numpy's BLAS
+    threads among them, and Python then runs its handler in the main thread
+    wherever that is), and SIGINT is blocked in the main thread (a blocking call
+    is not cut short). Where neither can be done (not the main thread) it is a
+    no-op and a Ctrl-C raises :class:`KeyboardInterrupt` as usual; where SIGINT
+    is ignored it stays ignored.
 
     Examples
     --------
+    >>> import signal
     >>> with sigint_held() as held:
-    ...     pass
+    ...     signal.raise_signal(signal.SIGINT)    # no KeyboardInterrupt here
     >>> held.interrupted
-    False
+    True
     """
 
     def __init__(self):
         self.interrupted = False
         self._mask = None
+        self._previous = None
+
+    def _record(self, signum, frame):
+        self.interrupted = True
 
     def __enter__(self):
         import signal
         import threading
-        if hasattr(signal, "pthread_sigmask") and threading.current_thread() is threading.main_thread():
+        if threading.current_thread() is not threading.main_thread():
+            return self
+        previous = signal.getsignal(signal.SIGINT)
+        if previous is not signal.SIG_IGN and previous is not None:
+            self._previous = signal.signal(signal.SIGINT, self._record)
+        if hasattr(signal, "pthread_sigmask"):
             self._mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
         return self
 
@@ -44,4 +59,6 @@ class sigint_held:
                 signal.sigwait({signal.SIGINT})   # consume it while still blocked
                 self.interrupted = True
             signal.pthread_sigmask(signal.SIG_SETMASK, self._mask)
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
         return False

@@ -377,7 +377,10 @@ class _Run:
                       "certified_boxes": 0, "seconds": 0.0}
 
     def run(self) -> SolveResult:
-        stopped = self._branch_and_prune()
+        try:
+            stopped = self._branch_and_prune()
+        except KeyboardInterrupt:  # one that came between the loop's own handlers: the stack holds the rest
+            stopped, self.stats["interrupted"] = Status.INTERRUPTED, True
         return self._finish(stopped)
 
     def _limit_reached(self) -> Status | None:
@@ -654,31 +657,38 @@ class _Run:
         deadline = self._finish_deadline()
         periodic = self._periodic()
         sol_lo, sol_hi, sol_cert = self.sol_lo, self.sol_hi, self.sol_cert
-        groups = group_boxes(sol_lo, sol_hi, periodic)
         newton = self.newton
-        try:
-            if sol_lo and self.options.bisect and (deadline is None or time.perf_counter() < deadline):
-                sol_lo, sol_hi, sol_cert, groups = self._polished(groups, deadline)
-        except KeyboardInterrupt:
+        # what cannot be skipped runs with Ctrl-C held (cuik.core.sigint): the groups
+        # (a second or so for 10^5 boxes), and the clusters made again without new
+        # certification when a Ctrl-C cut the first making short
+        with sigint_held() as held:
+            groups = group_boxes(sol_lo, sol_hi, periodic)
+        if held.interrupted:
             stopped, stats["interrupted"] = Status.INTERRUPTED, True
         try:
-            clusters = make_clusters(sol_lo, sol_hi, sol_cert, newton, periodic, groups=groups, deadline=deadline,
+            if sol_lo and self.options.bisect and not held.interrupted and \
+                    (deadline is None or time.perf_counter() < deadline):
+                sol_lo, sol_hi, sol_cert, groups = self._polished(groups, deadline)
+            clusters = make_clusters(sol_lo, sol_hi, sol_cert, newton, periodic, groups=groups,
+                                     deadline=-np.inf if stopped is Status.INTERRUPTED else deadline,
                                      inequalities=self.ineq)
         except KeyboardInterrupt:
             stopped, stats["interrupted"] = Status.INTERRUPTED, True
             # no new certification: the boxes certified one by one keep their flag
-            clusters = make_clusters(sol_lo, sol_hi, sol_cert, newton, periodic, groups=groups,
-                                     deadline=-np.inf, inequalities=self.ineq)
+            with sigint_held():
+                clusters = make_clusters(sol_lo, sol_hi, sol_cert, newton, periodic, groups=groups,
+                                         deadline=-np.inf, inequalities=self.ineq)
         with sigint_held() as held:   # the result is put together whole (cuik.core.sigint)
             extra = {}
             if self.cover is not None:  # -- manifold hook: the certified boxes join the clusters
                 clusters, extra = self.cover.finish(sol_lo, sol_hi, periodic, stats)
             unfinished = self.stack.boxes() if stopped is not None else []
+            stats["solution_boxes"] = len(sol_lo)
+            stats["certified_boxes"] = int(np.sum(sol_cert)) if sol_cert else 0
         if held.interrupted:
             stopped, stats["interrupted"] = Status.INTERRUPTED, True
-            unfinished = self.stack.boxes()
-        stats["solution_boxes"] = len(sol_lo)
-        stats["certified_boxes"] = int(np.sum(sol_cert)) if sol_cert else 0
+            with sigint_held():
+                unfinished = self.stack.boxes()
         stats["seconds"] = round(time.perf_counter() - self.t0, 6)
         if stopped is not None and (unfinished or stopped is Status.INTERRUPTED):
             status = stopped
