@@ -14,6 +14,7 @@ their model kinds and commands in :mod:`cuik.app.registry`::
     fixed           the fixed variables of a model, put back into its results
     jsonio          the JSON documents
     deadline        --timeout while a model is read and compiled (an alarm)
+    interrupts      where a Ctrl-C is delivered (deferred in llvmlite, never lost)
     advice          the warning before a solve that would not end
     exit_codes      the exit status table
     progress        the progress line

@@ -16,4 +16,12 @@ Imports nothing above it (no kinematics, no application, no front end)::
     polish      stronger contraction of uncertified solution boxes
     result      Status, Cluster, SolveResult
     solver      SolverOptions, Solver: branch-and-prune
+    kernel      the compiled backend (numba): tapes as data, one interpreter (kernel_ops)
+    xtaylor     the X-Taylor linear relaxation, LPs with safe bounds
+    quadratic_relaxation  Cuik's linear relaxation of quadratic systems (--relax)
+    inequality  proofs of the inequalities on a box
+    manifold    boxes proved crossed by a solution manifold
+    identities  equations that hold everywhere (sin² + cos² = 1), found and set aside
+    distributed the branch-and-prune on a Dask cluster
+    sigint      Ctrl-C held back while results are put together
 """
