@@ -552,26 +552,14 @@ class SlamSession:
         False
         """
         rec, closed = self._add_link(source, target, f"probe{step}", value, noise, step, None)
-        lo0, hi0, cycles = self._lo.copy(), self._hi.copy(), self.cycles
-        loops_before = len(self.loop_edges)
-        try:
-            ok = self._close(closed)
-        finally:
-            self._lo, self._hi, self.cycles = lo0, hi0, cycles
-        if ok:   # take the accepted probe's loops back out, as a rejection does
-            for loop in self.store.contractors[len(self.store.contractors) - len(closed):]:
-                loop.active = False
-            del self.store.contractors[len(self.store.contractors) - len(closed):]
-            for edges in self.loop_edges[loops_before:]:
-                for e in set(edges):
-                    self.edge_loops[e].pop()
-            del self.loop_edges[loops_before:]
+        ok = self._close(closed, keep=False)
         self._withdraw(rec)
         return ok
 
-    def _close(self, closed) -> bool:
+    def _close(self, closed, keep: bool = True) -> bool:
         """Add the loops of the new cycles and propagate from them; False (and the
-        box as it was) when they prove the box empty."""
+        box as it was) when they prove the box empty. With ``keep`` False the loops
+        are taken back and the box left as it was either way (a probe)."""
         lo0, hi0 = self._lo.copy(), self._hi.copy()
         col = self.store.index
         agenda, loops = [], []
@@ -582,12 +570,13 @@ class SlamSession:
             agenda.append(self.prop.add(loop))
             self.store.add_contractor(loop)
         lo, hi = self.prop.run(self.lo.copy(), self.hi.copy(), agenda=agenda)
-        if np.any(lo > hi) or np.isnan(lo).any() or np.isnan(hi).any():
+        empty = bool(np.any(lo > hi) or np.isnan(lo).any() or np.isnan(hi).any())
+        if empty or not keep:
             self._lo, self._hi = lo0, hi0
             for loop in loops:
                 loop.active = False
                 self.store.contractors.pop()
-            return False
+            return not empty
         self._lo[:, : self.n], self._hi[:, : self.n] = lo, hi
         self.cycles += len(closed)
         for cycle in closed:

@@ -64,7 +64,7 @@ import numpy as np
 
 from cuik.kinematics import KinematicGraph
 
-from .online import REASON, LinkRecord, SlamSession, link_key
+from .online import REASON, LinkRecord, SlamSession, link_key, pose_frame
 from .scenario import Closure, Scenario
 
 #: how many times a conflict's region grows (cycle by cycle) before the whole
@@ -582,19 +582,37 @@ def settle(session: SlamSession, scenario: Scenario, groups: list[set], tied: se
             st = scenario.steps[k - 1]
             values = [st.odometry, *st.hypotheses]
             noise = st.odometry_noise or scenario.odometry_noise or session.odometry_noise
-            prev, pose = str(k - 1), str(k)
-            alive = [h for h in range(len(values)) if ("odometry", k, h) in g
+            prev, pose = pose_frame(k - 1), pose_frame(k)
+            alive = [h for h in range(len(values)) if link_key("odometry", k, h) in g
                      and session.consistent_with(prev, pose, values[h], noise, k)]
             if len(alive) != 1:
                 continue
             h = alive[0]
             rec, closed = session._add_link(prev, pose, f"odo{k}h{h}", values[h], noise, k, None,
-                                            key=("odometry", k, h), droppable=False)
+                                            key=link_key("odometry", k, h), droppable=False)
             if session._closing(rec, closed, {"step": k, "landmark": None, "odometry": h}):
-                added.add(("odometry", k, h))
+                added.add(link_key("odometry", k, h))
             open_groups.remove(g)
             changed = True
     return added
+
+
+def _one_run(scenario: Scenario, n: int, state: Resolver, deadline: float | None, dropped: frozenset,
+             hull: bool, **options) -> SlamSession:
+    """One run of the first ``n`` steps without ``dropped``; a deadline or a Ctrl-C
+    ends it early and is recorded in ``state.stopped``; ``state.rounds`` counts it."""
+    session = SlamSession(name=scenario.name, odometry_noise=scenario.odometry_noise, hypotheses=True,
+                          hypothesis_hull=hull, dropped=dropped, **options)
+    try:
+        for st in scenario.steps[:n]:
+            if deadline is not None and time.perf_counter() > deadline:
+                state.stopped = "timeout"
+                break
+            session.add_step(st, noise=scenario.odometry_noise)
+    except KeyboardInterrupt:
+        state.stopped = "interrupted"
+    state.rounds += 1
+    return session
 
 
 def run_minimal(scenario: Scenario, steps: int | None = None, *, deadline: float | None = None,
@@ -651,17 +669,7 @@ def run_minimal(scenario: Scenario, steps: int | None = None, *, deadline: float
     t0 = time.perf_counter()
     while True:
         start = frozenset(state.dropped)
-        session = SlamSession(name=scenario.name, odometry_noise=scenario.odometry_noise, hypotheses=True,
-                              hypothesis_hull=hull, dropped=start, resolver=state, **options)
-        try:
-            for st in scenario.steps[:n]:
-                if deadline is not None and time.perf_counter() > deadline:
-                    state.stopped = "timeout"
-                    break
-                session.add_step(st, noise=scenario.odometry_noise)
-        except KeyboardInterrupt:
-            state.stopped = "interrupted"
-        state.rounds += 1
+        session = _one_run(scenario, n, state, deadline, start, hull, resolver=state, **options)
         left_out = set(start) | set(session.rejected_keys)
         if state.stopped or set(state.resolve(left_out)) == left_out or state.rounds >= max_rounds:
             break
@@ -671,17 +679,7 @@ def run_minimal(scenario: Scenario, steps: int | None = None, *, deadline: float
         # one more run without the tied hypotheses (their hulls kept): fewer links, so no
         # new contradiction is expected; were one met, it would be rejected as
         # --outliers reject does. Then the whole map settles what it can (:func:`settle`)
-        session = SlamSession(name=scenario.name, odometry_noise=scenario.odometry_noise, hypotheses=True,
-                              hypothesis_hull=True, dropped=frozenset(left_out | tied), **options)
-        try:
-            for st in scenario.steps[:n]:
-                if deadline is not None and time.perf_counter() > deadline:
-                    state.stopped = "timeout"
-                    break
-                session.add_step(st, noise=scenario.odometry_noise)
-        except KeyboardInterrupt:
-            state.stopped = "interrupted"
-        state.rounds += 1
+        session = _one_run(scenario, n, state, deadline, frozenset(left_out | tied), True, **options)
         settled = settle(session, scenario, state.groups, tied) if state.stopped is None else set()
         state.undecided = set().union(*[g for g in state.groups if g & tied and not g & settled])
         left_out = (left_out | tied | set(session.rejected_keys)) - settled

@@ -237,7 +237,7 @@ NEWTON = {"gauss-seidel": HansenSengupta, "krawczyk": Krawczyk}
 
 #: a box Newton did not certify is "tight" when every width is at most TIGHT·(1 + |x|);
 #: the ε-inflations (δ, η) then tried on it, in order (the compiled loop's
-#: ``kernel_ops.TIGHT`` and ``INFLATIONS`` are the same)
+#: ``kernel_ops.TIGHT`` and ``INFLATIONS`` are the same: ``tests/core/test_kernel.py``)
 TIGHT = 1e-6
 INFLATIONS = ((0.1, 1e-12), (1.0, 1e-10))
 

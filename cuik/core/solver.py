@@ -596,15 +596,12 @@ class _Run:
             if step == 0:  # re-run the propagator on the boxes Newton narrowed
                 lo, hi = prop.run(lo, hi, max_steps=budget)
         certify_tight(newton, lo, hi, certified)   # as the compiled loop does
-        if self.xtaylor is not None:
+        for relaxation in (self.xtaylor, self.relax):   # the LP contractors, where switched on
+            if relaxation is None:
+                continue
             todo = np.nonzero(~certified & ~np.any(lo > hi, axis=1) & ~np.all(hi - lo <= eps, axis=1))[0]
             if len(todo):
-                lo[todo], hi[todo] = self.xtaylor.contract(lo[todo], hi[todo], deadline=self._search_deadline())
-                lo[todo], hi[todo] = prop.run(lo[todo], hi[todo], max_steps=budget)
-        if self.relax is not None:
-            todo = np.nonzero(~certified & ~np.any(lo > hi, axis=1) & ~np.all(hi - lo <= eps, axis=1))[0]
-            if len(todo):
-                lo[todo], hi[todo] = self.relax.contract(lo[todo], hi[todo], deadline=self._search_deadline())
+                lo[todo], hi[todo] = relaxation.contract(lo[todo], hi[todo], deadline=self._search_deadline())
                 lo[todo], hi[todo] = prop.run(lo[todo], hi[todo], max_steps=budget)
         return lo, hi, certified, jac
 

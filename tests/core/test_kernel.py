@@ -398,6 +398,12 @@ def test_constants_agree_with_interval():
     assert kernel.check_constants() == []
 
 
+def test_the_inflation_of_tight_boxes_is_the_same_on_both_loops():
+    from cuik.core import kernel_ops as ko
+    from cuik.core.newton import INFLATIONS, TIGHT
+    assert ko.TIGHT == TIGHT and ko.INFLATIONS == len(INFLATIONS)
+
+
 def test_backend_choice(monkeypatch):
     monkeypatch.setenv(kernel.ENV, "numpy")
     assert kernel._resolve()[0] == "numpy"
