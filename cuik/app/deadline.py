@@ -19,6 +19,8 @@ import threading
 import time
 from contextlib import contextmanager
 
+from cuik.core.errors import Deadline  # noqa: F401 (this module's name for it, as before)
+
 #: how long past its timeout a command may run before the alarm stops it: the
 #: solver's polish and certification have their own grace (1 s or 5 %) within this
 GRACE = 2.0
@@ -30,15 +32,6 @@ MAX_DELAY = 1e8
 
 #: when an alarm's exception is lost (raised in a finaliser), the next one comes this much later
 AGAIN = 0.1
-
-
-class Deadline(BaseException):
-    """The command's timeout came while it was reading or compiling its model (or in
-    a stage of the solve that does not look at the clock).
-
-    A ``BaseException``, as ``KeyboardInterrupt`` is: no ``except Exception`` on the
-    way (sympy's, numba's) may swallow it.
-    """
 
 
 def hard_limit(timeout: float) -> float:

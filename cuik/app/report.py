@@ -134,6 +134,9 @@ def solve_table(model, result: SolveResult) -> str:
     if result.unfinished:
         out.append(f"{plural(len(result.unfinished), 'box')} left unfinished by a limit; "
                    f"a solution may lie in {'it' if len(result.unfinished) == 1 else 'them'} (see --json)")
+    if result.stats.get("grouped") is False:
+        out.append("the timeout came while the solution boxes were grouped: each box is a cluster of its own "
+                   "(every box found is here; two may touch)")
     out.append(_summary(result))
     return "\n".join(out)
 

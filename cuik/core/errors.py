@@ -48,6 +48,17 @@ class ExpressionError(CuikInputError):
     """An equation string that does not parse or uses something not allowed."""
 
 
+class Deadline(BaseException):
+    """The command's ``--timeout`` came (:func:`cuik.app.deadline.alarm`) while a stage
+    that does not look at the clock itself was running: reading, compiling, or a solve.
+
+    A ``BaseException``, as ``KeyboardInterrupt`` is: no ``except Exception`` on the
+    way (sympy's, a library's) may swallow it. It lives in the core so that the
+    solver can keep every box it found when the alarm lands in its loop: the loop
+    ends as stopped by the timeout, and the boxes are reported.
+    """
+
+
 def caused_by_interrupt(exc: BaseException | None) -> bool:
     """True when ``exc`` is a KeyboardInterrupt or was raised while handling one
     (its ``__cause__`` or ``__context__`` chain holds one).

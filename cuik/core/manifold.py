@@ -62,7 +62,7 @@ import scipy.linalg
 import sympy as sp
 
 from . import interval as iv
-from .clusters import group_boxes, make_clusters
+from .clusters import group_boxes, make_clusters, ungrouped
 from .tape import Tape
 
 #: parameter choices tried per box, the largest block first
@@ -448,8 +448,11 @@ class ManifoldCover:
             return np.zeros(len(lo), dtype=bool)
         return np.any((lo[:, cols] <= self.domain_lo[cols]) | (hi[:, cols] >= self.domain_hi[cols]), axis=1)
 
-    def finish(self, sol_lo, sol_hi, periodic, stats: dict):
+    def finish(self, sol_lo, sol_hi, periodic, stats: dict, deadline: float | None = None):
         """The clusters of every final box (certified or not), and the result's extra fields.
+
+        Past ``deadline`` (a ``time.perf_counter()`` value) the boxes are not grouped:
+        each is a cluster of its own, and ``stats["grouped"]`` is False.
 
         Returns
         -------
@@ -464,7 +467,9 @@ class ManifoldCover:
         k = len(sol_lo)
         all_lo = list(sol_lo) + [b.lo for b in self.boxes]
         all_hi = list(sol_hi) + [b.hi for b in self.boxes]
-        groups = group_boxes(all_lo, all_hi, periodic)
+        groups = group_boxes(all_lo, all_hi, periodic, deadline=deadline)
+        if groups is None:
+            groups, stats["grouped"] = ungrouped(len(all_lo)), False
         made = [make_clusters(all_lo, all_hi, [False] * len(all_lo), None, periodic, groups=[g])[0] for g in groups]
         order = sorted(range(len(made)), key=lambda i: tuple(made[i].lo))
         rank = {g: r for r, g in enumerate(order)}

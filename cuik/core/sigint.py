@@ -1,4 +1,4 @@
-"""Holding Ctrl-C (SIGINT) back while results are assembled or written.
+"""Holding Ctrl-C (SIGINT), and the timeout alarm, back while results are assembled or written.
 
 A KeyboardInterrupt that lands while the boxes found are being put together
 (clusters, the result, the JSON document) would end the command with nothing
@@ -61,4 +61,62 @@ class sigint_held:
             signal.pthread_sigmask(signal.SIG_SETMASK, self._mask)
         if self._previous is not None:
             signal.signal(signal.SIGINT, self._previous)
+        return False
+
+
+class alarm_held:
+    """A context that holds the command's timeout alarm (SIGALRM, armed by
+    :func:`cuik.app.deadline.alarm`) back while a solve's result is put together;
+    ``expired`` is True on exit when it rang meanwhile.
+
+    The alarm stops stages that do not look at the clock by raising
+    :class:`~cuik.core.errors.Deadline`. The end of a solve (grouping, polishing,
+    certifying, the result) looks at its own clock and ends within the timeout's
+    grace, so there the alarm would only throw away boxes already found. Unlike
+    :class:`sigint_held`, a ring that came is *taken*, not passed on: the caller
+    reports the run as stopped by the timeout, with everything it found. Outside
+    the main thread, or where there is no SIGALRM, it is a no-op.
+
+    Examples
+    --------
+    >>> import signal
+    >>> def ring(signum, frame):
+    ...     raise RuntimeError("not while held")
+    >>> previous = signal.signal(signal.SIGALRM, ring)
+    >>> with alarm_held() as held:
+    ...     signal.raise_signal(signal.SIGALRM)   # recorded, not raised
+    >>> held.expired
+    True
+    >>> _ = signal.signal(signal.SIGALRM, previous)
+    """
+
+    def __init__(self):
+        self.expired = False
+        self._mask = None
+        self._previous = None
+
+    def _record(self, signum, frame):
+        self.expired = True
+
+    def __enter__(self):
+        import signal
+        import threading
+        if not hasattr(signal, "SIGALRM") or threading.current_thread() is not threading.main_thread():
+            return self
+        previous = signal.getsignal(signal.SIGALRM)
+        if previous is not signal.SIG_IGN and previous is not None:
+            self._previous = signal.signal(signal.SIGALRM, self._record)
+        if hasattr(signal, "pthread_sigmask"):
+            self._mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGALRM})
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+        if self._mask is not None:
+            if signal.SIGALRM in signal.sigpending():
+                signal.sigwait({signal.SIGALRM})   # consume it while still blocked
+                self.expired = True
+            signal.pthread_sigmask(signal.SIG_SETMASK, self._mask)
+        if self._previous is not None:
+            signal.signal(signal.SIGALRM, self._previous)
         return False

@@ -27,8 +27,8 @@ from . import interval as iv
 from . import kernel
 from .bisection import SPLIT, WIDE, WIDE_UNSHAVED, bisect
 from .cid import CIDShaving
-from .clusters import group_boxes, make_clusters
-from .errors import caused_by_interrupt
+from .clusters import group_boxes, make_clusters, ungrouped
+from .errors import Deadline, caused_by_interrupt
 from .inequality import InequalityCheck
 from .manifold import ManifoldCover, ParametricKrawczyk
 from .newton import MAX_CONDITION, NEWTON, Krawczyk, certify_tight
@@ -36,7 +36,7 @@ from .polish import polish
 from .propagate import Propagator
 from .quadratic_relaxation import QuadraticRelaxation
 from .result import SolveResult, Status
-from .sigint import sigint_held
+from .sigint import alarm_held, sigint_held
 from .store import ConstraintStore
 from .xtaylor import XTaylor
 
@@ -45,6 +45,9 @@ from .xtaylor import XTaylor
 SHAVE_METHODS = ("cid", "3bcid", "acid")
 #: with a timeout, the loop stops early enough to report its boxes: this long a bound
 REPORT_SECONDS_PER_NUMBER = 1.5e-6
+#: ... and to group and cluster them first: this long a box (the grid grouping of
+#: 2·10^5 boxes on a sphere and their clusters: about 2 s on a 2-core machine)
+FINISH_SECONDS_PER_BOX = 1e-5
 #: boxes contracted together in one batch
 BATCH = 256
 #: the compiled loop returns to Python about this often (limits, progress, Ctrl-C)
@@ -381,6 +384,8 @@ class _Run:
             stopped = self._branch_and_prune()
         except KeyboardInterrupt:  # one that came between the loop's own handlers: the stack holds the rest
             stopped, self.stats["interrupted"] = Status.INTERRUPTED, True
+        except Deadline:  # the command's alarm (cuik.app.deadline): what was found is kept all the same
+            stopped = Status.TIME_LIMIT
         return self._finish(stopped)
 
     def _limit_reached(self) -> Status | None:
@@ -401,7 +406,7 @@ class _Run:
         if timeout is None:
             return None
         boxes = self.stack.count + len(self.sol_lo)
-        reserve = min(0.5 * timeout, REPORT_SECONDS_PER_NUMBER * 2 * len(self.w0) * boxes)
+        reserve = min(0.5 * timeout, (REPORT_SECONDS_PER_NUMBER * 2 * len(self.w0) + FINISH_SECONDS_PER_BOX) * boxes)
         return self.t0 + timeout - reserve
 
     def _branch_and_prune(self) -> Status | None:
@@ -426,10 +431,12 @@ class _Run:
             batch_lo, batch_hi = stack.pop(take)
             try:
                 self._process(batch_lo.copy(), batch_hi.copy())
-            except KeyboardInterrupt:
-                # Ctrl-C: the batch in hand goes back, unprocessed; what is done is kept
-                # (a box may then be both a solution and unfinished: never lost)
+            except (KeyboardInterrupt, Deadline) as exc:
+                # Ctrl-C or the command's alarm: the batch in hand goes back, unprocessed;
+                # what is done is kept (a box may then be both a solution and unfinished: never lost)
                 stack.push(batch_lo, batch_hi)
+                if isinstance(exc, Deadline):
+                    return Status.TIME_LIMIT
                 stats["interrupted"] = True
                 return Status.INTERRUPTED
             stats["boxes_processed"] += len(batch_lo)
@@ -488,9 +495,11 @@ class _Run:
                 self.sol_hi.extend(shi[:nsol])
                 self.sol_cert.extend(scert[:nsol].tolist())
                 self.stack = _BoxStack(lo[:count], hi[:count])
-            except (KeyboardInterrupt, SystemError) as exc:
+            except (KeyboardInterrupt, Deadline, SystemError) as exc:
                 # a SIGINT that arrives while compiled code runs can surface as a
                 # SystemError ("returned a result with an exception set") around it
+                if isinstance(exc, Deadline) or isinstance(getattr(exc, "__cause__", None), Deadline):
+                    return Status.TIME_LIMIT   # the call does not change its input stack
                 if not isinstance(exc, KeyboardInterrupt) and not caused_by_interrupt(exc):
                     raise
                 # the call does not change its input stack: what it did not return is redone
@@ -645,25 +654,38 @@ class _Run:
         return new_lo, new_hi, new_cert, kept_groups + [[redo[k] for k in g] for g in sub]
 
     def _finish(self, stopped: Status | None) -> SolveResult:
-        """Polish, cluster and certify the solution boxes; the result.
+        """Group, polish, cluster and certify the solution boxes; the result.
 
         Ctrl-C here skips what is left (the polish, the certification): every box
-        found is kept, grouped in clusters, and the run ends as interrupted.
+        found is kept, grouped in clusters, and the run ends as interrupted. The
+        timeout bounds this stage too (:meth:`_finish_deadline`): the polish and the
+        certification are skipped past it, and boxes that there was no time to group
+        are reported each as a cluster of its own (``stats["grouped"]`` False), the
+        run ending as stopped by the timeout. The command's alarm is held meanwhile
+        (:class:`~cuik.core.sigint.alarm_held`): it would only throw away boxes found.
         """
+        with alarm_held():   # a ring that comes now is taken: every stage here is bounded by the deadline
+            return self._assemble(stopped)
+
+    def _assemble(self, stopped: Status | None) -> SolveResult:
+        """:meth:`_finish`'s work, the alarm held."""
         stats = self.stats
         deadline = self._finish_deadline()
         periodic = self._periodic()
         sol_lo, sol_hi, sol_cert = self.sol_lo, self.sol_hi, self.sol_cert
         newton = self.newton
         # what cannot be skipped runs with Ctrl-C held (cuik.core.sigint): the groups
-        # (a second or so for 10^5 boxes), and the clusters made again without new
-        # certification when a Ctrl-C cut the first making short
+        # (a second or so for 10^5 boxes; cut short by the deadline), and the clusters
+        # made again without new certification when a Ctrl-C cut the first making short
         with sigint_held() as held:
-            groups = group_boxes(sol_lo, sol_hi, periodic)
+            groups = group_boxes(sol_lo, sol_hi, periodic, deadline=deadline)
+            if groups is None:  # no time left to group: every box said as it is
+                groups, stats["grouped"] = ungrouped(len(sol_lo)), False
+                stopped = stopped or Status.TIME_LIMIT
         if held.interrupted:
             stopped, stats["interrupted"] = Status.INTERRUPTED, True
         try:
-            if sol_lo and self.options.bisect and not held.interrupted and \
+            if sol_lo and self.options.bisect and not held.interrupted and stats.get("grouped", True) and \
                     (deadline is None or time.perf_counter() < deadline):
                 sol_lo, sol_hi, sol_cert, groups = self._polished(groups, deadline)
             clusters = make_clusters(sol_lo, sol_hi, sol_cert, newton, periodic, groups=groups,
@@ -678,7 +700,9 @@ class _Run:
         with sigint_held() as held:   # the result is put together whole (cuik.core.sigint)
             extra = {}
             if self.cover is not None:  # -- manifold hook: the certified boxes join the clusters
-                clusters, extra = self.cover.finish(sol_lo, sol_hi, periodic, stats)
+                clusters, extra = self.cover.finish(sol_lo, sol_hi, periodic, stats, deadline=deadline)
+                if stats.get("grouped", True) is False:
+                    stopped = stopped or Status.TIME_LIMIT
             unfinished = self.stack.boxes() if stopped is not None else []
             stats["solution_boxes"] = len(sol_lo)
             stats["certified_boxes"] = int(np.sum(sol_cert)) if sol_cert else 0
@@ -687,7 +711,8 @@ class _Run:
             with sigint_held():
                 unfinished = self.stack.boxes()
         stats["seconds"] = round(time.perf_counter() - self.t0, 6)
-        if stopped is not None and (unfinished or stopped is Status.INTERRUPTED):
+        cut = stats.get("grouped", True) is False
+        if stopped is not None and (unfinished or cut or stopped is Status.INTERRUPTED):
             status = stopped
         elif clusters:
             status = Status.SOLVED

@@ -87,8 +87,36 @@ def test_sweep_groups_equal_the_pairwise_reference(data):
         L.append(a)
         H.append(np.minimum(a + w, math.pi))
     periodic = [(j, -math.pi, math.pi) for j in range(n) if data.draw(st.booleans())]
-    got = sorted(group_boxes(L, H, periodic))
+    method = data.draw(st.sampled_from(["auto", "pairs", "sweep", "grid"]))
+    got = sorted(group_boxes(L, H, periodic, method=method))
     assert got == _pairwise_groups(L, H, periodic)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 4), st.integers(2, 300))
+def test_grid_groups_equal_the_sweep_on_random_boxes(seed, n, S):
+    # boxes of mixed sizes, some touching exactly (bounds on a coarse lattice), some wide
+    from cuik.core.clusters import group_boxes
+
+    rng = np.random.default_rng(seed)
+    L = rng.integers(0, 20, size=(S, n)) * 0.25
+    H = L + rng.integers(0, 3, size=(S, n)) * 0.25
+    wide = rng.random(S) < 0.05
+    H[wide] += rng.integers(0, 20, size=(int(wide.sum()), n))
+    sweep = sorted(group_boxes(list(L), list(H), method="sweep"))
+    assert sorted(group_boxes(list(L), list(H), method="grid")) == sweep
+    if S <= 60:
+        assert sweep == _pairwise_groups(L, H)
+
+
+def test_grouping_past_its_deadline_says_so():
+    # None, not a partial grouping: a cut-short union would merge too little
+    from cuik.core.clusters import group_boxes, ungrouped
+
+    L = np.arange(100.0)[:, None]
+    assert group_boxes(L, L + 1, deadline=0.0) is None
+    assert len(group_boxes(L, L + 1, deadline=None)) == 1
+    assert ungrouped(2) == [[0], [1]]
 
 
 def test_ten_thousand_boxes_along_a_circle_are_one_cluster():

@@ -1,0 +1,118 @@
+"""Limits are promises: a longer limit never returns less, and the timeout never throws
+away a box already found (issue: a longer ``--timeout`` returned nothing).
+
+The truth used here is the unit sphere ``x² + y² + z² = 1``: points drawn on it in
+closed form must lie in a reported box (a solution or an unfinished one), whatever
+the limit and wherever it lands.
+"""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import sympy as sp
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from cuik import solve
+from cuik.core.errors import Deadline
+from cuik.core.result import Status
+from cuik.core.store import ConstraintStore
+
+
+def _sphere():
+    store = ConstraintStore()
+    x, y, z = (store.add_variable(v, -2, 2) for v in "xyz")
+    store.add_equation(x**2 + y**2 + z**2 - 1)
+    return store
+
+
+def _sphere_points(count, seed=0):
+    """Points on the unit sphere (normalised Gaussians: the truth, not cuik's)."""
+    p = np.random.default_rng(seed).normal(size=(count, 3))
+    return p / np.linalg.norm(p, axis=1)[:, None]
+
+
+def _boxes(result):
+    """Every box the result reports: cluster members and unfinished boxes."""
+    members = [m for c in result.solutions for m in (c.members or [(c.lo, c.hi)])]
+    return members + list(result.unfinished)
+
+
+def _holds_all(result, points):
+    boxes = _boxes(result)
+    lo = np.array([b[0] for b in boxes])
+    hi = np.array([b[1] for b in boxes])
+    # a point computed in floats may sit an ulp off the sphere: allow that much
+    tol = 4e-16
+    inside = np.all((lo[None] - tol <= points[:, None]) & (points[:, None] <= hi[None] + tol), axis=2)
+    return bool(np.all(inside.any(axis=1)))
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(1, 400), st.integers(1, 400), st.sampled_from([0.05, 0.02]))
+def test_a_larger_box_budget_never_returns_less(m1, m2, epsilon):
+    short, long = sorted((m1, m2))
+    store = _sphere()
+    a = solve(store, epsilon=epsilon, max_boxes=short, manifold=False)
+    b = solve(store, epsilon=epsilon, max_boxes=long, manifold=False)
+    assert a.stats["boxes_processed"] <= b.stats["boxes_processed"]
+    # the longer run has found every solution box the shorter found (the search is
+    # deterministic and depth-first), and more where it went on
+    assert a.stats["solution_boxes"] <= b.stats["solution_boxes"]
+    points = _sphere_points(200, seed=m1 + m2)
+    assert _holds_all(a, points) and _holds_all(b, points)
+
+
+def test_no_time_to_group_reports_every_box_ungrouped(monkeypatch):
+    # the defect: grouping 10^5 boxes outlasted the timeout, and every box was lost.
+    # Here the grouping's clock always says "too late"
+    import cuik.core.clusters as clusters
+
+    monkeypatch.setattr(clusters, "_past", lambda deadline: deadline is not None)
+    result = solve(_sphere(), epsilon=0.05, manifold=False, timeout=1000.0)
+    assert result.status is Status.TIME_LIMIT
+    assert result.stats["grouped"] is False
+    assert len(result.solutions) == result.stats["solution_boxes"] > 100   # one cluster a box
+    assert _holds_all(result, _sphere_points(500))
+
+
+def test_the_alarm_in_the_loop_keeps_what_was_found(monkeypatch):
+    # the command's alarm (cuik.app.deadline raises Deadline) landing in the loop:
+    # the boxes found and the ones left are all reported, as stopped by the timeout
+    import cuik.core.solver as solver
+
+    calls = {"n": 0}
+    original = solver._Run._limit_reached
+
+    def limit(self):
+        calls["n"] += 1
+        if calls["n"] == 30:
+            raise Deadline()
+        return original(self)
+
+    monkeypatch.setattr(solver._Run, "_limit_reached", limit)
+    result = solve(_sphere(), epsilon=0.02, manifold=False, batch=4)
+    assert result.status is Status.TIME_LIMIT
+    assert result.stats["solution_boxes"] > 0 and result.unfinished
+    assert _holds_all(result, _sphere_points(500))
+
+
+@pytest.mark.slow
+def test_a_longer_timeout_never_returns_less_from_the_command(tmp_path):
+    # the issue's case: --timeout 3 gave 30,275 boxes, --timeout 10 none at all
+    model = tmp_path / "sphere.toml"
+    model.write_text('kind = "equations"\nequations = ["x^2 + y^2 + z^2 = 1"]\n'
+                     '[variables]\nx = [-2, 2]\ny = [-2, 2]\nz = [-2, 2]\n'
+                     '[solve]\nepsilon = 1e-3\nmanifold = false\n')
+    counts = []
+    for timeout in (2, 10):
+        run = subprocess.run([sys.executable, "-m", "cuik", "solve", str(model), "--json", "--timeout", str(timeout)],
+                             capture_output=True, text=True)
+        assert run.returncode == 3, run.stderr
+        doc = json.loads(run.stdout)
+        assert doc["stopped_by"] == "timeout"
+        counts.append(sum(s["boxes"] for s in doc["solutions"]))
+    assert 0 < counts[0] <= counts[1]
