@@ -1,7 +1,8 @@
 """Plain-text tables of solver results, for the command line.
 
 Counts agree with their nouns (``1 box``, ``2 boxes``: :func:`plural`); an interval is
-its midpoint to 10 digits and its radius to 2 (:func:`interval_text`).
+its midpoint to 10 digits or more and its radius to 2, rounded up so that
+the text holds the interval (:func:`interval_text`).
 """
 
 from __future__ import annotations
@@ -12,9 +13,6 @@ from cuik.core.result import SolveResult
 
 from .fixed import with_fixed
 from .jsonio import STOPPED_BY, status_field
-
-#: a radius below this is float dust (an enclosure of 0 in subnormals: ``± 5.9e-321``), shown as 0
-TINY_RADIUS = 1e-300
 
 
 def plural(count: int, noun: str, nouns: str | None = None) -> str:
@@ -41,30 +39,67 @@ def plural(count: int, noun: str, nouns: str | None = None) -> str:
 
 
 def interval_text(lo: float, hi: float, *, mid: float | None = None) -> str:
-    """``[lo, hi]`` as ``mid ± radius`` (``mid`` to 10 digits, the radius to 2), or the
-    value alone for a point; ``mid`` may be given (an angle shown in another turn).
+    """``[lo, hi]`` as ``mid ± radius`` that holds it: ``mid`` to 10 significant digits
+    (more where 10 would widen the radius by over a tenth), the radius rounded *up* to 2;
+    the value alone for a point; ``mid`` may be given (an angle shown in another turn:
+    ``[lo, hi]`` is then moved by ``mid`` minus its own midpoint before the check).
 
-    A radius below :data:`TINY_RADIUS` shows as ``± 0``, and a midpoint a million
-    million times smaller than the radius as ``0``: those digits are rounding, not
-    information (the JSON output keeps the exact bounds).
+    The printed interval ``[m - r, m + r]`` (the decimals read exactly) contains
+    ``[lo, hi]``: a table never shows a range that misses a root of its box. A midpoint
+    a million million times smaller than the radius shows as ``0`` (its digits are
+    rounding); the JSON output keeps the exact bounds.
 
     Examples
     --------
     >>> interval_text(1.0, 1.0), interval_text(1.0, 2.0), interval_text(-5.9e-321, 5.9e-321)
-    ('1', '1.5 ± 0.5', '0 ± 0')
+    ('1', '1.5 ± 0.5', '0 ± 5.9e-321')
     >>> interval_text(-3.141592653589793, 3.141592653589794)
-    '0 ± 3.1'
+    '0 ± 3.2'
+    >>> interval_text(-2.680243775168357, -2.680243775168208)   # 10 digits would miss the box
+    '-2.68024377516828 ± 7.7e-14'
+    >>> interval_text(0.1, 0.1)      # a point: its shortest exact decimal
+    '0.1'
     """
+    from decimal import Decimal
+
     if lo == hi:
-        return f"{lo:.10g}"
-    rad = 0.5 * hi - 0.5 * lo  # no overflow near the largest floats
+        text = f"{lo:.10g}"
+        return text if float(text) == lo else repr(float(lo))
+    own_mid = 0.5 * lo + 0.5 * hi  # no overflow near the largest floats
     if mid is None:
-        mid = 0.5 * lo + 0.5 * hi
-    if math.isfinite(rad) and abs(mid) < 1e-12 * rad:
-        mid = 0.0
-    if rad < TINY_RADIUS:
-        return f"{mid:.10g} ± 0"
-    return f"{mid:.10g} ± {rad:.2g}"
+        mid = own_mid
+    rad = 0.5 * hi - 0.5 * lo
+    if not (math.isfinite(mid) and math.isfinite(rad) and math.isfinite(lo) and math.isfinite(hi)):
+        return f"{mid:.10g} ± {rad:.2g}"
+    shift = Decimal(mid) - Decimal(own_mid)
+    dlo, dhi = Decimal(lo) + shift, Decimal(hi) + shift
+    best = None
+    for digits in range(10, 18):
+        m_text = "0" if abs(mid) < 1e-12 * rad else f"{mid:.{digits}g}"
+        need = max(dhi - Decimal(m_text), Decimal(m_text) - dlo)
+        r_text = _round_up(need)
+        best = (m_text, r_text)
+        if Decimal(r_text) <= Decimal(rad) * Decimal("1.1") or m_text == "0":
+            break
+    return f"{best[0]} ± {best[1]}"
+
+
+def _round_up(value) -> str:
+    """A positive ``Decimal`` rounded up to 2 significant digits, as text (``2.3e-16``).
+
+    Examples
+    --------
+    >>> from decimal import Decimal
+    >>> _round_up(Decimal("2.2204e-16")), _round_up(Decimal(3)), _round_up(Decimal("0.5"))
+    ('2.3e-16', '3', '0.5')
+    """
+    from decimal import ROUND_CEILING, Decimal
+
+    if value <= 0:
+        return "0"
+    exponent = value.adjusted() - 1           # keep two digits
+    q = value.scaleb(-exponent).to_integral_value(rounding=ROUND_CEILING).scaleb(exponent)
+    return f"{float(q):.2g}" if Decimal(f"{float(q):.2g}") >= value else f"{q:.2E}"
 
 
 def _table(header: list[str], rows: list[list[str]]) -> str:

@@ -3,6 +3,7 @@ fixed variables (row 6), deep nesting (row 7), never-ending solves (row 14), the
 command's manners (row 15)."""
 
 import json
+import math
 import os
 import random
 import subprocess
@@ -12,6 +13,8 @@ from types import SimpleNamespace
 
 import pytest
 import sympy as sp
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from cuik.app import cli
 from cuik.app.cli import main
@@ -284,7 +287,37 @@ def test_counts_agree_with_their_nouns(tmp_path, capsys):
     assert [plural(1, "cycle"), plural(2, "box"), plural(2, "inequality")] == ["1 cycle", "2 boxes", "2 inequalities"]
 
 
-def test_a_radius_of_float_dust_prints_as_zero():
-    assert interval_text(-5.9e-321, 5.9e-321) == "0 ± 0"
-    assert interval_text(1.0 - 2.2e-16, 1.0 + 2.2e-16) == "1 ± 2.2e-16"
-    assert interval_text(-3.0000000000000004, 3.0) == "0 ± 3"
+def _text_holds(lo, hi, text):
+    """The decimals of ``m ± r``, read exactly, hold ``[lo, hi]``."""
+    from decimal import Decimal
+
+    m, r = text.split(" ± ")
+    return Decimal(m) - Decimal(r) <= Decimal(lo) and Decimal(hi) <= Decimal(m) + Decimal(r)
+
+
+def test_a_printed_interval_holds_its_box():
+    # were "0 ± 0", "1 ± 2.2e-16" and "0 ± 3": each missed a bound of its box
+    for lo, hi in [(-5.9e-321, 5.9e-321), (1.0 - 2.2e-16, 1.0 + 2.2e-16), (-3.0000000000000004, 3.0),
+                   (-2.680243775168357, -2.680243775168208), (0.9999999999993068, 0.9999999999993069)]:
+        assert _text_holds(lo, hi, interval_text(lo, hi)), (lo, hi, interval_text(lo, hi))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(-1e300, 1e300), st.floats(0.5, 10), st.integers(-15, 2))
+def test_a_printed_interval_holds_any_box(lo, scale, exponent):
+    hi = lo + scale * 10.0 ** exponent * max(abs(lo), 1e-300)
+    assume(lo < hi and math.isfinite(hi))
+    assert _text_holds(lo, hi, interval_text(lo, hi))
+
+
+def test_the_table_holds_a_root_ten_digits_would_miss(tmp_path, capsys):
+    # x^(10^12) = 1/2: x = 2^(-10^-12) = 0.99999999999930685…, printed "1 ± 5.6e-17" before
+    import mpmath
+
+    root = mpmath.mpf(2) ** (-mpmath.mpf(10) ** -12)
+    model = write_model(tmp_path / "m.toml", ["x^1000000000000 = 0.5"], "x = [0, 2]\n")
+    code, out, _ = run(["solve", str(model)], capsys)
+    assert code == 0
+    cell = [line for line in out.splitlines() if line.startswith("1 ")][0].split(None, 3)[3]
+    m, r = (mpmath.mpf(part) for part in cell.split(" ± "))
+    assert m - r <= root <= m + r, cell
