@@ -66,6 +66,40 @@ class Mechanism:
         mechanism with isolated assembly modes, negative for an over-determined one."""
         return sum(not j.slack for j in self.joints) - len(self.store.primary_equations())
 
+    def advice(self, options) -> str | None:
+        """A one-line warning when ``options.epsilon`` is below a pose target's tolerance.
+
+        A tolerance adds slack unknowns over ``[-t, t]``; while ``2t < ε`` they are
+        never bisected. Below that, bisection covers every configuration within the
+        tolerance, a region of full dimension in the slacks, box by box: a run that
+        may not end, and many clusters for what is one pose (an over-determined SO-101
+        target at ε = 1e-12: 16 clusters and 4,652 unfinished boxes after 60 s, against
+        one cluster in 2.5 s at the default).
+
+        Examples
+        --------
+        >>> from types import SimpleNamespace
+        >>> from cuik.core.store import ConstraintStore
+        >>> from cuik.kinematics import KinematicGraph
+        >>> slack = Joint("tool.dx", "length", -1e-10, 1e-10, slack=True)
+        >>> m = Mechanism("arm", KinematicGraph("ground"), ConstraintStore(), [slack])
+        >>> m.advice(SimpleNamespace(epsilon=1e-8, bisect=True)) is None
+        True
+        >>> print(m.advice(SimpleNamespace(epsilon=1e-12, bisect=True)))  # doctest: +ELLIPSIS
+        epsilon 1e-12 is below the pose tolerance 1e-10 (tool.dx): ... or an epsilon of at least 2e-10
+        """
+        slacks = [j for j in self.joints if j.slack and j.hi > j.lo]
+        if not slacks or not getattr(options, "bisect", True):
+            return None
+        narrowest = min(slacks, key=lambda j: j.hi - j.lo)
+        width = narrowest.hi - narrowest.lo
+        if options.epsilon >= width:
+            return None
+        return (f"epsilon {options.epsilon:g} is below the pose tolerance {width / 2:g} ({narrowest.name}): "
+                f"bisection will cover every configuration within the tolerance box by box, a run that may "
+                f"not end and many clusters for one pose; use the default epsilon, or an epsilon of at "
+                f"least {width:g}")
+
     def values(self, x: Sequence[float]) -> dict[str, float]:
         """The configuration ``x`` (one value per unknown) by joint name."""
         return {j.name: float(v) for j, v in zip(self.joints, x)}

@@ -59,4 +59,4 @@ def to_model(mech: Mechanism, kind: str, path: str | Path, data: dict[str, Any])
 
     return Model(name=mech.name, kind=kind, path=path, store=mech.store,
                  solve_options=solve_options(data, file=path),
-                 cell=mech.cell, plot=draw, extra={"mechanism": mech})
+                 cell=mech.cell, plot=draw, advice=mech.advice, extra={"mechanism": mech})

@@ -6,7 +6,10 @@ narrower than epsilon: about ``(w / ε)^d`` of them for unknowns of width ``w``
 (:func:`box_estimate`), every one kept in memory. At the default epsilon that is
 millions or billions of boxes, a run that seems to hang. An equation that holds
 everywhere (``sin(x)^2 + cos(x)^2 = 1``) counts for nothing: :func:`identities`
-finds the equations that are zero at every point tried.
+finds the equations that are zero at every point tried. Inequalities cut a region of
+the box and lower no dimension; an unknown without finite bounds makes a set of
+positive dimension that no cover ends. A front end may add its own warning
+(``Model.advice``, gathered by :func:`model_warnings`).
 
 :func:`size_warning` says so in one line, for ``cuik solve`` and ``cuik compare``
 to print on stderr when no limit (``--timeout``, ``--max-boxes``) is set.
@@ -90,23 +93,65 @@ def size_warning(store, options) -> str | None:
         read |= {s.name for s in e.expr.free_symbols}
     for c in store.contractors:
         read |= {store.names[j] for j in np.asarray(getattr(c, "variables", ()), dtype=int).tolist()}
-    primary = [e for e in store.primary_equations() if e.expr.free_symbols]
+    # an inequality cuts a region, it does not lower the dimension: only equations count
+    primary = [e for e in store.primary_equations() if e.expr.free_symbols and not e.is_inequality]
+    inequalities = [e for e in store.equations if e.is_inequality]
     n = len(read)
     if n == 0 or len(primary) > n:
         return None
-    same = identities(store)
+    same = identities(store) if primary else []
     d = n - (len(primary) - len(same))
-    if d <= 0 or (getattr(options, "manifold", False) and not same):
+    unbounded = [v.name for v in store.variables if v.name in read and not math.isfinite(v.hi - v.lo)]
+    if d <= 0:
         return None
-    estimate = box_estimate([v.hi - v.lo for v in store.variables if v.name in read], options.epsilon, d)
+    if unbounded:  # an unbounded set of positive dimension: no cover of it ends, certified boxes or not
+        names = ", ".join(unbounded[:3]) + (", ..." if len(unbounded) > 3 else "")
+        return (f"{plural(n, 'unknown')}, {plural(len(primary), 'equation')}: the solutions form "
+                f"{_shape(d, n, inequalities)} that may reach infinity ({names} unbounded), which bisection "
+                f"never covers: the run will not end; give {names} finite ranges, or pass --timeout or --max-boxes")
+    if getattr(options, "manifold", False) and not same and primary:
+        return None
+    # inequalities alone: a box inside them is final at any width, so the cost is the
+    # cover of the region's boundary, of one dimension less
+    cost = n - 1 if inequalities and not primary else d
+    if cost <= 0:
+        return None
+    estimate = box_estimate([v.hi - v.lo for v in store.variables if v.name in read], options.epsilon, cost)
     if estimate < WARN_BOXES:
         return None
-    shape = ("the solutions fill the box" if d == n else
-             "the solutions form " + {1: "a curve", 2: "a surface"}.get(d, f"a set of dimension {d}"))
+    shape = "the solutions " + ("fill the box" if d == n and not inequalities else "form " + _shape(d, n, inequalities))
+    if cost < d:
+        shape += " whose boundary bisection covers with boxes narrower than epsilon"
     what = f"{plural(n, 'unknown')}, {plural(len(primary), 'equation')}"
+    if inequalities:
+        what += f", {plural(len(inequalities), 'inequality')}"
     if same:
         names = ", ".join(e.name for e in same[:3]) + (", ..." if len(same) > 3 else "")
         what += f" ({names} {'holds' if len(same) == 1 else 'hold'} at every point tried: an identity?)"
     size = f"{estimate:.0e}".replace("e+0", "e").replace("e+", "e")
     return (f"{what}: {shape}; at epsilon {options.epsilon:g} this may take about "
             f"{size} boxes, all kept in memory; pass --timeout or --max-boxes, or a larger --epsilon")
+
+
+def _shape(d: int, n: int, inequalities) -> str:
+    """``a curve``, ``a surface``, ``a region`` (full dimension, cut by inequalities)...
+
+    Examples
+    --------
+    >>> _shape(1, 2, []), _shape(2, 2, ["g"]), _shape(3, 5, [])
+    ('a curve', 'a region', 'a set of dimension 3')
+    """
+    if d == n:
+        return "a region" if inequalities else "the whole box"
+    return {1: "a curve", 2: "a surface"}.get(d, f"a set of dimension {d}")
+
+
+def model_warnings(model, options) -> list[str]:
+    """Every warning for a solve of ``model`` with ``options``: :func:`size_warning`, and
+    the front end's own (``model.advice(options)``, e.g. an epsilon below a pose
+    target's tolerance), each one line without the ``cuik: warning:`` prefix."""
+    out = [size_warning(model.store, options)]
+    advice = getattr(model, "advice", None)
+    if advice is not None:
+        out.append(advice(options))
+    return [w for w in out if w]

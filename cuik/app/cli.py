@@ -153,7 +153,7 @@ def _solve_within(args, model, solver, read: bool = True):
     :mod:`~cuik.app.advice`), stopped by an alarm a little after the timeout if
     compiling the model or a stage without a clock outlasts it: then the result
     says so (the limit status, the initial box unfinished)."""
-    from .advice import size_warning
+    from .advice import model_warnings
     from .deadline import Deadline, alarm, hard_limit, stopped_result
 
     timeout = _timeout(args, model)
@@ -161,8 +161,7 @@ def _solve_within(args, model, solver, read: bool = True):
         return stopped_result(model.store, solver.options, time.perf_counter() - args.started)
     try:
         with alarm(None if timeout is None else args.started + hard_limit(timeout)):
-            warning = size_warning(model.store, solver.options)
-            if warning:
+            for warning in model_warnings(model, solver.options):
                 print(f"cuik: warning: {warning}", file=sys.stderr)
             return _run(solver)
     except Deadline:

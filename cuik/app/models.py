@@ -42,6 +42,9 @@ class Model:
     extra: dict[str, Any] = field(default_factory=dict)
     fixed: list[tuple[int, str, float]] = field(default_factory=list)
     cell: Callable[[str, float, float], str | None] | None = None
+    #: ``advice(options) -> str | None``: the front end's one-line warning for a solve with
+    #: ``options`` that would not end or mislead (:func:`cuik.app.advice.model_warnings`)
+    advice: Callable[[Any], str | None] | None = None
 
 
 #: the largest model file read (a model is kilobytes; this stops ``cuik solve /dev/zero``)
