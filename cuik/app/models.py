@@ -73,13 +73,24 @@ def read_model_text(path: str | Path) -> str:
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """Parse a TOML file, turning every failure into a one-line :class:`ModelError`."""
+    """Parse a TOML file, turning every failure into a one-line :class:`ModelError`; a
+    file of another format (an URDF, a pose graph, a binary file) is named as such
+    (:func:`cuik.app.formats.foreign_format`)."""
+    from .formats import HEAD_BYTES, foreign_format
+
     path = Path(path)
-    text = read_model_text(path)
+    try:
+        text = read_model_text(path)
+    except ModelError as exc:
+        if not exc.message.startswith("cannot read: 'utf-8'"):
+            raise
+        with open(path, "rb") as f:
+            raise ModelError(foreign_format(path, f.read(HEAD_BYTES)) or exc.message, file=str(path)) from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ModelError(f"TOML syntax error: {exc}", file=str(path)) from None
+        other = foreign_format(path, text[:HEAD_BYTES].encode("utf-8"))
+        raise ModelError(other or f"TOML syntax error: {exc}", file=str(path)) from None
 
 
 # -- field helpers shared by the loaders -------------------------------------------

@@ -58,9 +58,11 @@ CONSTANTS = {"pi": sp.pi}
 #: the relations a constraint can have once normalised: ``g = 0`` or ``g <= 0``
 RELATIONS = ("=", "<=")
 
+#: a name is a letter of any script or ``_``, then letters, digits and ``_`` (``θ1`` as
+#: ``x_2``): the names ``[variables]`` accepts (``str.isidentifier``)
 _TOKEN = re.compile(r"""
-    (?P<number>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)
-  | (?P<name>[A-Za-z_][A-Za-z_0-9]*)
+    (?P<number>(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)
+  | (?P<name>[^\W\d]\w*)
   | (?P<op>\*\*|<=|>=|[-+*/^()\[\]=,;<>])
   | (?P<space>\s+)
   | (?P<bad>.)
