@@ -1,10 +1,10 @@
-"""The compiled tape interpreter: a tape as data, run by code compiled once.
+"""The compiled engine's Python side: a tape as data, run by code compiled at install.
 
 A :class:`~cuik.core.tape.Tape` costs one numpy call per instruction and per batch;
 on the solver's small batches (3–25 boxes) that is almost all dispatch. Here the
 tape becomes a :class:`Program` — arrays of opcodes, argument slots and constants —
-and three functions of :mod:`cuik.core.kernel_ops`, compiled by numba once for all
-models (and cached on disk), run any program over a batch of boxes in one call:
+and the C++ engine (:mod:`cuik.core._engine`, wrapped by :mod:`cuik.core.kernel_ops`,
+compiled once by ``pip install .``) runs any program over a batch of boxes in one call:
 
 =====================  ===================================================  ==========================
 entry point            computes                                             replaces (numpy path)
@@ -12,6 +12,10 @@ entry point            computes                                             repl
 :func:`forward`        every slot over the boxes                            :meth:`Tape.forward`
 :func:`backward`       the reverse projections (HC4-revise)                 :meth:`Tape.backward`
 :func:`contract`       forward, roots ``∩`` targets, backward, write-back   :meth:`HC4Contractor.contract`
+:func:`propagate`      HC4 of many contractors to a fixpoint                :meth:`Propagator.run`
+:func:`shave`          CID shaving                                          :class:`~cuik.core.cid.CIDShaving`
+:func:`newton`         one interval Newton step                             :meth:`HansenSengupta.contract`
+:func:`search`         the whole depth-first branch-and-prune               ``solver._Run`` (numpy loop)
 =====================  ===================================================  ==========================
 
 The program of a tape, on *compact* slots (the variables the tape reads first, then
@@ -31,13 +35,11 @@ numpy path, and the transcendental functions carry a wider margin, so that their
 enclosures contain numpy's (see :mod:`cuik.core.kernel_ops`). ``tests/core/test_kernel.py``
 checks both on random expressions, random boxes and every pair of special values.
 
-**Backend.** ``CUIK_KERNEL=numpy`` keeps the numpy path; the default (``auto``) uses the
-compiled path when numba is installed (``pip install cuik[fast]``) and its cache
-directory is writable (numba writes next to the module, else in the user cache,
-``NUMBA_CACHE_DIR`` overrides), since compiling in every process would cost more than
-it saves; ``CUIK_KERNEL=numba`` compiles even without a cache. Without numba the
-functions of this module still work (plain Python, slowly): the dispatch in
-``tape.py`` and ``hc4.py`` then keeps to numpy.
+**Backend.** ``CUIK_KERNEL=numpy`` keeps the numpy path (the reference the tests compare
+with); the default (``auto``) is the compiled engine (``"compiled"``), unless the
+engine is not built (a source tree never installed: ``pip install -e .``) or its
+constants disagree with :mod:`cuik.core.interval`, where a warning says so and the numpy
+path runs.
 
 Examples
 --------
@@ -56,16 +58,15 @@ from __future__ import annotations
 
 import contextlib
 import os
-import sys
 import warnings
 
 import numpy as np
 
 from . import interval as iv
 
-#: the environment variable choosing the backend: ``auto`` (default), ``numpy``, ``numba``
+#: the environment variable choosing the backend: ``auto`` (default: compiled), ``numpy``
 ENV = "CUIK_KERNEL"
-BACKENDS = ("auto", "numpy", "numba")
+BACKENDS = ("auto", "numpy", "compiled")
 
 _state: dict = {"backend": None, "reason": ""}  # resolved on first use
 _NO_PROGRAM = object()  # a tape's cached "no program" (unsupported operation)
@@ -155,6 +156,17 @@ class Program:
         self.nslots = max([nvars] + [ins.out + 1 for ins in instructions])
         self.partial = partial
         self._targets: dict = {}
+        self._native = None
+
+    @property
+    def native(self):
+        """The engine's forward program (``code, ipar, fpar, var_cols, outputs``), built once:
+        what :func:`newton` and :func:`search` take for the Jacobian and ``F``."""
+        if self._native is None:
+            from . import kernel_ops as ko
+
+            self._native = ko._engine.forward_program(self.code, self.ipar, self.fpar, self.var_cols, self.outputs)
+        return self._native
 
     def targets(self, targets=None) -> np.ndarray:
         """The targets of the outputs as a float array ``(len(outputs), 2)`` (kept per value).
@@ -179,37 +191,43 @@ class Program:
 # -- backend ---------------------------------------------------------------------------
 
 def check_constants() -> list[str]:
-    """The constants of :mod:`cuik.core.kernel_ops` that disagree with :mod:`cuik.core.interval`.
+    """The constants of the compiled engine that disagree with :mod:`cuik.core.interval`.
 
-    ``kernel_ops`` holds them as literals (a compiled global is frozen in numba's
-    cache); an empty list means the compiled margins are still those documented there:
+    The engine holds them as literals of its C++ source (:data:`cuik.core.kernel_ops.CONSTANTS`);
+    an empty list means the compiled margins are still those documented there:
     ``KERNEL_ULPS = 2·TRANS_ULPS + 1``, ``REL_ROOT = 2·_REL_ROOT``, the rest equal.
     """
+    from . import bisection, newton
     from . import kernel_ops as ko
 
+    c = ko.CONSTANTS
     pairs = {
-        "TRANS_ULPS": (ko.TRANS_ULPS, iv.TRANS_ULPS),
-        "KERNEL_ULPS": (ko.KERNEL_ULPS, 2 * iv.TRANS_ULPS + 1),
-        "REL_K": (ko.REL_K, (2 * iv.TRANS_ULPS + 2) * 2.0 ** -52),
-        "TINY_K": (ko.TINY_K, (2 * iv.TRANS_ULPS + 1) * 2.0 ** -1074),
-        "TRIG_ABS": (ko.TRIG_ABS, iv.TRIG_ABS),
-        "REL_ROOT": (ko.REL_ROOT, 2 * iv._REL_ROOT),
-        "REL_PERIOD": (ko.REL_PERIOD, iv._REL_PERIOD),
-        "ABS_PERIOD": (ko.ABS_PERIOD, iv._ABS_PERIOD),
-        "PI": ((ko.PI_LO, ko.PI_HI), iv.PI),
-        "TWO_PI": ((ko.TWO_PI_LO, ko.TWO_PI_HI), iv.TWO_PI),
-        "HALF_PI": ((ko.HALF_PI_LO, ko.HALF_PI_HI), iv.HALF_PI),
-        "FOUR_PI": ((ko.FOUR_PI_LO, ko.FOUR_PI_HI), iv._FOUR_PI),
-        "INV_PI": (ko.INV_PI, iv._INV_PI),
-        "INV_TWO_PI": (ko.INV_TWO_PI, iv._INV_TWO_PI),
-        "Y_RANGE": ((ko.Y_MIN, ko.Y_MAX), (iv._Y_MIN, iv._Y_MAX)),
-        "MAX": (ko.MAX, iv.MAX),
+        "TRANS_ULPS": (c.get("TRANS_ULPS"), iv.TRANS_ULPS),
+        "KERNEL_ULPS": (c.get("KERNEL_ULPS"), 2 * iv.TRANS_ULPS + 1),
+        "REL_K": (c.get("REL_K"), (2 * iv.TRANS_ULPS + 2) * 2.0 ** -52),
+        "TINY_K": (c.get("TINY_K"), (2 * iv.TRANS_ULPS + 1) * 2.0 ** -1074),
+        "TRIG_ABS": (c.get("TRIG_ABS"), iv.TRIG_ABS),
+        "REL_ROOT": (c.get("REL_ROOT"), 2 * iv._REL_ROOT),
+        "REL_PERIOD": (c.get("REL_PERIOD"), iv._REL_PERIOD),
+        "ABS_PERIOD": (c.get("ABS_PERIOD"), iv._ABS_PERIOD),
+        "PI": (c.get("PI"), iv.PI),
+        "TWO_PI": (c.get("TWO_PI"), iv.TWO_PI),
+        "HALF_PI": (c.get("HALF_PI"), iv.HALF_PI),
+        "FOUR_PI": (c.get("FOUR_PI"), iv._FOUR_PI),
+        "INV_PI": (c.get("INV_PI"), iv._INV_PI),
+        "INV_TWO_PI": (c.get("INV_TWO_PI"), iv._INV_TWO_PI),
+        "Y_RANGE": (c.get("Y_RANGE"), (iv._Y_MIN, iv._Y_MAX)),
+        "MAX": (c.get("MAX"), iv.MAX),
+        # the search's thresholds, which the numpy loop has too
+        "TIGHT": (c.get("TIGHT"), newton.TIGHT),
+        "INFLATIONS": (c.get("INFLATIONS"), len(newton.INFLATIONS)),
+        "NARROW": (c.get("NARROW"), bisection.NARROW),
     }
     return [name for name, (a, b) in pairs.items() if a != b]
 
 
 def _resolve() -> tuple[str, str]:
-    """(backend, reason) from ``CUIK_KERNEL`` and what is installed."""
+    """(backend, reason) from ``CUIK_KERNEL`` and whether the engine is built."""
     want = os.environ.get(ENV, "auto").strip().lower() or "auto"
     if want not in BACKENDS:
         warnings.warn(f"{ENV}={want!r} is not one of {BACKENDS}; using 'auto'", RuntimeWarning, stacklevel=3)
@@ -218,25 +236,20 @@ def _resolve() -> tuple[str, str]:
         return "numpy", f"{ENV}=numpy"
     from . import kernel_ops as ko
 
-    if ko.numba is None:
-        if want == "numba":
-            warnings.warn(f"{ENV}=numba but numba is not installed; using numpy", RuntimeWarning, stacklevel=3)
-        return "numpy", "numba is not installed"
+    if ko._engine is None:
+        warnings.warn(f"the compiled engine cuik.core._engine is not built ({ko.IMPORT_ERROR}); using the numpy "
+                      "path (reinstall: pip install -e .)", RuntimeWarning, stacklevel=3)
+        return "numpy", "the compiled engine is not built"
     bad = check_constants()
     if bad:
-        warnings.warn(f"cuik.core.kernel_ops constants {bad} disagree with cuik.core.interval; "
+        warnings.warn(f"the compiled engine's constants {bad} disagree with cuik.core.interval; "
                       "using the numpy path", RuntimeWarning, stacklevel=3)
         return "numpy", f"constants out of date: {bad}"
-    if not ko.CACHED and want == "auto":
-        warnings.warn("numba found no writable cache directory (set NUMBA_CACHE_DIR); "
-                      f"using the numpy path ({ENV}=numba compiles in every process)",
-                      RuntimeWarning, stacklevel=3)
-        return "numpy", "no writable numba cache directory"
-    return "numba", "numba" + ("" if ko.CACHED else " (not cached)")
+    return "compiled", "the compiled engine"
 
 
 def backend() -> str:
-    """The backend in use, ``"numba"`` or ``"numpy"`` (resolved on the first call)."""
+    """The backend in use, ``"compiled"`` or ``"numpy"`` (resolved on the first call)."""
     if _state["backend"] is None:
         _state["backend"], _state["reason"] = _resolve()
     return _state["backend"]
@@ -250,19 +263,19 @@ def reason() -> str:
 
 @contextlib.contextmanager
 def use(name: str):
-    """Run a block with the backend ``name`` (``"numpy"``, ``"numba"`` or ``"auto"``).
+    """Run a block with the backend ``name`` (``"numpy"``, ``"compiled"`` or ``"auto"``).
 
-    For tests and measurements; ``"numba"`` needs numba installed.
+    For tests and measurements; ``"compiled"`` needs the engine built.
     """
     saved = dict(_state)
     if name == "auto":
         _state["backend"], _state["reason"] = _resolve()
-    elif name == "numba":
+    elif name == "compiled":
         from . import kernel_ops as ko
 
-        if ko.numba is None:
-            raise RuntimeError("numba is not installed")
-        _state["backend"], _state["reason"] = "numba", "use('numba')"
+        if ko._engine is None:
+            raise RuntimeError(f"the compiled engine is not built: {ko.IMPORT_ERROR}")
+        _state["backend"], _state["reason"] = "compiled", "use('compiled')"
     elif name == "numpy":
         _state["backend"], _state["reason"] = "numpy", "use('numpy')"
     else:
@@ -278,7 +291,7 @@ def program(tape) -> Program | None:
 
     Built once per tape (kept on it); None too for a tape with an unsupported instruction.
     """
-    if backend() != "numba":
+    if backend() != "compiled":
         return None
     p = getattr(tape, "_kernel_program", None)
     if p is None:
@@ -401,6 +414,16 @@ class FusedProgram:
                        np.arange(K, dtype=np.int64))
         self.everything = self.arrays[13]
         self.nvars = nvars
+        self._native = None
+
+    @property
+    def native(self):
+        """The engine's copy of :attr:`arrays` (built once, on first use)."""
+        if self._native is None:
+            from . import kernel_ops as ko
+
+            self._native = ko._engine.fused(*self.arrays)
+        return self._native
 
     def readers(self, v: int) -> np.ndarray:
         """The contractors that read box column ``v``."""
@@ -411,7 +434,7 @@ class FusedProgram:
 def fused(contractors, nvars: int) -> FusedProgram | None:
     """The :class:`FusedProgram` of ``contractors`` when the compiled path is on and
     every one of them is an HC4 contractor with a program; else None."""
-    if backend() != "numba" or not contractors:
+    if backend() != "compiled" or not contractors:
         return None
     programs, targets = [], []
     for c in contractors:
@@ -437,7 +460,7 @@ def propagate(fp: FusedProgram, lo, hi, agenda=None, max_steps: int = 1000, rati
     from . import kernel_ops as ko
 
     clo, chi = _as_input(lo), _as_input(hi)
-    steps = ko.run_propagate(fp.arrays, _agenda(fp, agenda), int(max_steps), float(ratio), clo, chi)
+    steps = ko.run_propagate(fp.native, _agenda(fp, agenda), int(max_steps), float(ratio), clo, chi)
     if clo is not lo:
         lo[...] = clo
     if chi is not hi:
@@ -451,7 +474,7 @@ def shave(fp: FusedProgram, lo, hi, columns, slices: int, max_steps: int = 1000,
     from . import kernel_ops as ko
 
     clo, chi = _as_input(lo), _as_input(hi)
-    steps = ko.run_shave(fp.arrays, np.asarray(columns, dtype=np.int64), int(slices), int(max_steps),
+    steps = ko.run_shave(fp.native, np.asarray(columns, dtype=np.int64), int(slices), int(max_steps),
                          float(ratio), clo, chi)
     if clo is not lo:
         lo[...] = clo
@@ -477,10 +500,29 @@ def newton(j_prog: Program, rows, cols, f_prog: Program, gauss_seidel: bool, max
     nlo, nhi = np.array(lo, dtype=np.float64, order="C"), np.array(hi, dtype=np.float64, order="C")
     jl, jh = np.empty((B, n, n)), np.empty((B, n, n))
     certified = np.zeros(B, dtype=np.bool_)
-    J = (j_prog.code, j_prog.ipar, j_prog.fpar, j_prog.var_cols, j_prog.outputs)
-    F = (f_prog.code, f_prog.ipar, f_prog.fpar, f_prog.var_cols, f_prog.outputs)
-    ko.run_newton(J, F, rows, cols, bool(gauss_seidel), float(max_cond), nlo, nhi, jl, jh, certified)
+    ko.run_newton(j_prog.native, f_prog.native, rows, cols, bool(gauss_seidel), float(max_cond),
+                  nlo, nhi, jl, jh, certified)
     return nlo, nhi, certified, (jl, jh)
+
+
+#: the fields of the search's plan held in ``iopts`` and ``fopts``, in their order
+#: (:class:`cuik.core._engine.Plan` names them; ``shave_method`` 0 CID, 1 3BCID, 2 ACID)
+PLAN_INT_FIELDS = ("budget", "slices", "shave_rounds", "newton_steps", "has_newton", "gauss_seidel", "bisect",
+                   "max_boxes", "shave_method")
+PLAN_FLOAT_FIELDS = ("ratio", "shave_gain", "epsilon", "max_cond", "split", "wide", "resolution_ulps")
+
+
+def plan(iopts, fopts):
+    """The engine's :class:`~cuik.core._engine.Plan` of the option arrays
+    (:data:`PLAN_INT_FIELDS`, :data:`PLAN_FLOAT_FIELDS`): every field by name."""
+    from . import kernel_ops as ko
+
+    p = ko._engine.Plan()
+    for name, v in zip(PLAN_INT_FIELDS, np.asarray(iopts).tolist()):
+        setattr(p, name, bool(v) if name in ("has_newton", "gauss_seidel", "bisect") else int(v))
+    for name, v in zip(PLAN_FLOAT_FIELDS, np.asarray(fopts, dtype=np.float64).tolist()):
+        setattr(p, name, float(v))
+    return p
 
 
 def search(fp: FusedProgram, newton_programs, rows, cols, columns, free, w0, iopts, fopts,
@@ -488,57 +530,14 @@ def search(fp: FusedProgram, newton_programs, rows, cols, columns, free, w0, iop
     """The compiled depth-first branch-and-prune (:func:`cuik.core.kernel_ops.run_search`).
 
     ``newton_programs`` is ``(J, F)``, the Jacobian's and ``F``'s programs (the
-    Jacobian entry ``k`` at ``(rows[k], cols[k])``). The stack arrays are not changed;
-    ``acid`` (float array (4,)), the adaptive shaving's state, is updated in place.
+    Jacobian entry ``k`` at ``(rows[k], cols[k])``); ``iopts``, ``fopts`` the plan's
+    fields in the order of :data:`PLAN_INT_FIELDS` and :data:`PLAN_FLOAT_FIELDS`. The
+    stack arrays are not changed; ``acid`` (float array (4,)), the adaptive shaving's
+    state, is updated in place.
     """
     from . import kernel_ops as ko
 
-    _announce_compile()
     j_prog, f_prog = newton_programs
-    J = (j_prog.code, j_prog.ipar, j_prog.fpar, j_prog.var_cols, j_prog.outputs)
-    F = (f_prog.code, f_prog.ipar, f_prog.fpar, f_prog.var_cols, f_prog.outputs)
-    out = ko.run_search(fp.arrays, J, F, rows, cols, np.asarray(columns, dtype=np.int64),
-                        np.asarray(free, dtype=np.int64), _as_input(w0), iopts, fopts,
-                        _as_input(stack_lo), _as_input(stack_hi), int(count), int(sol_cap),
-                        int(count) + int(stack_cap), acid)
-    _compiled_once()
-    return out
-
-
-def _warm_marker() -> str | None:
-    """A file beside numba's cache that says the search kernel of this source is compiled."""
-    import hashlib
-
-    from . import kernel_ops as ko
-
-    try:
-        with open(ko.__file__, "rb") as f:
-            digest = hashlib.sha1(f.read()).hexdigest()[:12]
-    except OSError:
-        return None
-    folder = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(os.path.dirname(ko.__file__), "__pycache__")
-    return os.path.join(folder, f"cuik-search-{digest}.compiled")
-
-
-def _announce_compile():
-    """On a terminal, say once that the first solve compiles the kernel (numba takes
-    about a minute, once per installation: the result is cached on disk)."""
-    if _state.get("announced"):
-        return
-    _state["announced"] = True
-    marker = _warm_marker()
-    if marker and not os.path.exists(marker) and getattr(sys.stderr, "isatty", lambda: False)():
-        print("cuik: compiling the interval kernel for this machine, once (about a minute; cached on disk)",
-              file=sys.stderr, flush=True)
-
-
-def _compiled_once():
-    if _state.get("marked"):
-        return
-    _state["marked"] = True
-    marker = _warm_marker()
-    try:
-        if marker and not os.path.exists(marker):
-            open(marker, "w").close()
-    except OSError:
-        pass
+    return ko.run_search(fp.native, j_prog.native, f_prog.native, rows, cols, columns, free, w0, plan(iopts, fopts),
+                         _as_input(stack_lo), _as_input(stack_hi), int(count), int(sol_cap),
+                         int(count) + int(stack_cap), acid)

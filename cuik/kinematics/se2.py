@@ -335,8 +335,8 @@ def pose_suffixes(kind, vlo, vhi):
     >>> [round(float(b[0, 0]), 9) for b in S[2:]]
     [1.0, 1.0, 1.0, 1.0]
 
-    With numba (the compiled backend of :mod:`cuik.core.kernel`), the scan runs
-    compiled (:mod:`cuik.kinematics.se2_kernel`: the same formulas, a suffix that
+    With the compiled engine (the default backend of :mod:`cuik.core.kernel`), the scan
+    runs compiled (:mod:`cuik.kinematics.se2_kernel`: the same formulas, a suffix that
     contains this one).
     """
     import sys

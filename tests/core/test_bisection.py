@@ -48,7 +48,7 @@ def test_the_solver_uses_the_wide_box_rule_only_without_shaving():
     assert _Run(Solver(store), None, None).wide == WIDE
 
 
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["compiled", "numpy"])
 def test_kin1_at_a_tiny_epsilon_ends_with_its_16_solutions(backend):
     # on the compiled loop, smear alone split five angles down to 1e-14 while the
     # sixth stayed wide (28,000 boxes and a time limit); the numpy loop, before it

@@ -24,8 +24,6 @@ from cuik.core.newton import HansenSengupta
 from cuik.core.tape import Instruction, Tape
 from tests.helpers.strategies import expressions
 
-pytest.importorskip("numba")
-
 x, y = sp.symbols("x y", real=True)  # as the store makes them
 SYMS = [x, y]
 
@@ -291,7 +289,7 @@ def _compare_forward(e, box):
     with kernel.use("numpy"):
         L, H = tape.forward(LO, HI)
         ne = tape.forward_empty
-    with kernel.use("numba"):
+    with kernel.use("compiled"):
         cL, cH = tape.forward(LO, HI)
         ce = tape.forward_empty
     exact = _exact(tape)
@@ -331,7 +329,7 @@ def _contract_both(eqs, box, targets=None):
     lo, hi = box
     with kernel.use("numpy"):
         nlo, nhi = c.contract(lo.copy(), hi.copy())
-    with kernel.use("numba"):
+    with kernel.use("compiled"):
         clo, chi = c.contract(lo.copy(), hi.copy())
     return c, (nlo, nhi), (clo, chi)
 
@@ -386,7 +384,7 @@ def test_compiled_hc4_keeps_a_planted_solution(e, p, box):
     lo = np.vstack([np.minimum(lo, P), P])  # boxes stretched to hold p, and p itself
     hi = np.vstack([np.maximum(hi, P), P])
     c = HC4Contractor(eq, SYMS)
-    with kernel.use("numba"):
+    with kernel.use("compiled"):
         assert kernel.program(c.tape) is not None
         nlo, nhi = c.contract(lo.copy(), hi.copy())
     assert np.all(nlo <= P) and np.all(P <= nhi), (eq, p, lo, hi, nlo, nhi)
@@ -398,41 +396,46 @@ def test_constants_agree_with_interval():
     assert kernel.check_constants() == []
 
 
-def test_the_inflation_of_tight_boxes_is_the_same_on_both_loops():
+def test_the_thresholds_of_the_search_are_the_same_on_both_loops():
     from cuik.core import kernel_ops as ko
+    from cuik.core.bisection import NARROW
     from cuik.core.newton import INFLATIONS, TIGHT
-    assert ko.TIGHT == TIGHT and ko.INFLATIONS == len(INFLATIONS)
+    assert ko.TIGHT == TIGHT and ko.INFLATIONS == len(INFLATIONS) and ko.NARROW == NARROW
 
 
 def test_backend_choice(monkeypatch):
     monkeypatch.setenv(kernel.ENV, "numpy")
     assert kernel._resolve()[0] == "numpy"
     monkeypatch.setenv(kernel.ENV, "auto")
-    assert kernel._resolve()[0] == "numba"  # numba is installed, its cache writable here
+    assert kernel._resolve()[0] == "compiled"  # built by the install
     with kernel.use("numpy"):
         assert kernel.backend() == "numpy" and kernel.program(Tape([x], SYMS)) is None
         L, H = Tape([x * y], SYMS).forward(np.ones((2, 2)), np.ones((2, 2)))
         assert isinstance(L, list)
-    with kernel.use("numba"):
+    with kernel.use("compiled"):
         L, H = Tape([x * y], SYMS).forward(np.ones((2, 2)), np.ones((2, 2)))
         assert isinstance(L, np.ndarray) and L.shape == (3, 2)
+    monkeypatch.setenv(kernel.ENV, "numba")  # the JIT backend is gone: warned, then auto
+    with pytest.warns(RuntimeWarning, match="not one of"):
+        assert kernel._resolve()[0] == "compiled"
 
 
-def test_no_cache_or_stale_constants_fall_back_to_numpy(monkeypatch):
-    """Without a writable cache directory (compiling in every process costs seconds) or
-    with constants that disagree with interval.py, ``auto`` keeps to numpy, and says so."""
+def test_an_unbuilt_engine_or_stale_constants_fall_back_to_numpy(monkeypatch):
+    """Without the engine (a source tree never built) or with constants that disagree
+    with interval.py, ``auto`` keeps to numpy, and says so."""
     from cuik.core import kernel_ops as ko
 
     monkeypatch.setenv(kernel.ENV, "auto")
-    monkeypatch.setattr(ko, "CACHED", False)
-    with pytest.warns(RuntimeWarning, match="cache"):
-        assert kernel._resolve()[0] == "numpy"
-    monkeypatch.setenv(kernel.ENV, "numba")  # asked for: compiled even so
-    assert kernel._resolve()[0] == "numba"
-    monkeypatch.setattr(ko, "CACHED", True)
-    monkeypatch.setattr(ko, "TRANS_ULPS", 3)
+    monkeypatch.setitem(ko.CONSTANTS, "TRANS_ULPS", 3)
     with pytest.warns(RuntimeWarning, match="disagree"):
         assert kernel._resolve() == ("numpy", "constants out of date: ['TRANS_ULPS']")
+    monkeypatch.setitem(ko.CONSTANTS, "TRANS_ULPS", 4)
+    monkeypatch.setattr(ko, "_engine", None)
+    with pytest.warns(RuntimeWarning, match="not built"):
+        assert kernel._resolve()[0] == "numpy"
+    with pytest.raises(RuntimeError, match="not built"):
+        with kernel.use("compiled"):
+            pass
 
 
 def test_unsupported_instruction_stays_on_numpy():
@@ -440,7 +443,7 @@ def test_unsupported_instruction_stays_on_numpy():
     tape.instructions = [Instruction("atan", 2, (0,))]
     with pytest.raises(kernel.Unsupported):
         kernel.Program.of(tape)
-    with kernel.use("numba"):
+    with kernel.use("compiled"):
         assert kernel.program(tape) is None
 
 
@@ -453,13 +456,13 @@ def test_layouts_and_in_place_contraction():
         ref = c.contract(lo.copy(), hi.copy())
     for make in (np.asfortranarray, lambda a: np.repeat(a, 2, axis=0)[::2]):
         a, b = make(lo.copy()), make(hi.copy())
-        with kernel.use("numba"):
+        with kernel.use("compiled"):
             ra, rb = c.contract(a, b)
         assert ra is a and rb is b
         assert_same(a, ref[0])
         assert_same(b, ref[1])
     assert np.all(ref[0][1, 1:] > ref[1][1, 1:]) and ref[0][1, 0] == 7.0  # emptied: only the variables read
-    with kernel.use("numba"):
+    with kernel.use("compiled"):
         empty = c.contract(np.zeros((0, 3)), np.zeros((0, 3)))
     assert empty[0].shape == (0, 3)
 
@@ -470,7 +473,7 @@ def test_inequality_targets():
     lo, hi = np.array([[-3.0, 0.5], [2.0, -3.0]]), np.array([[3.0, 3.0], [3.0, 3.0]])
     with kernel.use("numpy"):
         ref = c.contract(lo.copy(), hi.copy())
-    with kernel.use("numba"):
+    with kernel.use("compiled"):
         got = c.contract(lo.copy(), hi.copy())
     assert_same(got[0], ref[0])
     assert_same(got[1], ref[1])
@@ -485,7 +488,7 @@ def test_newton_agrees_with_numpy():
     lo, hi = np.array([[0.6, 0.6], [-1.0, -1.0]]), np.array([[0.8, 0.8], [1.0, 1.0]])
     with kernel.use("numpy"):
         ref = k.contract(lo.copy(), hi.copy())
-    with kernel.use("numba"):
+    with kernel.use("compiled"):
         got = k.contract(lo.copy(), hi.copy())
     for a, b in zip(got[:3], ref[:3]):
         assert_same(a, b)

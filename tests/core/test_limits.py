@@ -89,7 +89,7 @@ def test_the_alarm_in_the_loop_keeps_what_was_found(monkeypatch):
 
     def limit(self):
         calls["n"] += 1
-        if calls["n"] == 30:
+        if calls["n"] == 5:  # well inside the loop (the compiled engine's whole solve is some 30 calls)
             raise Deadline()
         return original(self)
 

@@ -14,8 +14,6 @@ from tests.helpers import MODELS
 @pytest.mark.parametrize("path", ["numpy", "compiled"])
 def test_interrupt_keeps_every_root(monkeypatch, path):
     # the numpy loop is interrupted in a batch's contraction, the compiled one in a call
-    if path == "compiled":
-        pytest.importorskip("numba")
     model = load_model(MODELS / "equations" / "circle-parabola.toml")
     target = (S._Run, "_contract") if path == "numpy" else (kernel, "search")
     real = getattr(*target)
@@ -29,7 +27,7 @@ def test_interrupt_keeps_every_root(monkeypatch, path):
 
     monkeypatch.setattr(*target, interrupted)
     monkeypatch.setattr(S, "SEARCH_FIRST_CALL", 1)
-    with kernel.use("numpy" if path == "numpy" else "numba"):
+    with kernel.use(path):
         result = S.solve(model.store, shave_slices=0)
     assert calls["n"] == 2
     assert result.status is S.Status.INTERRUPTED and result.stats["interrupted"]

@@ -170,15 +170,13 @@ def test_limits_report_unfinished_and_lose_nothing():
         assert any(np.all(lo - 1e-7 <= p) and np.all(p <= hi + 1e-7) for lo, hi in boxes)
 
 
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["compiled", "numpy"])
 @pytest.mark.parametrize("options", [dict(shave_slices=0), dict(shave_method="3bcid", shave_slices=10),
                                      dict(shave_method="acid", shave_slices=10), dict(newton_method="krawczyk")])
 def test_published_counts_on_both_loops_and_every_strategy(backend, options):
     # the compiled depth-first loop and the numpy loop, each shaving method: 16 and 6
     from cuik.core import kernel
 
-    if backend == "numba":
-        pytest.importorskip("numba")
     with kernel.use(backend):
         for name, count in (("cyclohexane.toml", 16), ("3rpr.toml", 6)):
             model, result = _solve(name, **options)

@@ -1,7 +1,6 @@
 """Never lose a solution: random systems with a planted root, solved with and without bisection."""
 
 import numpy as np
-import pytest
 import sympy as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -68,14 +67,12 @@ def test_planted_root_is_never_lost_with_every_contractor_on(system):
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(planted_systems(), st.sampled_from(["cid", "3bcid", "acid"]), st.sampled_from(["gauss-seidel", "krawczyk"]),
-       st.sampled_from([0, 3, 10]), st.sampled_from(["numba", "numpy"]))
+       st.sampled_from([0, 3, 10]), st.sampled_from(["compiled", "numpy"]))
 def test_planted_root_is_never_lost_on_both_loops(system, method, newton, slices, backend):
     # the compiled depth-first loop (every shaving method, both Newton operators) and
     # the numpy loop keep the planted root; at a fine epsilon it lies in a cluster
     from cuik.core import kernel
 
-    if backend == "numba":
-        pytest.importorskip("numba")
     n, p, A, B, c = system
     store = _store(n, p, A, B, c)
     point = np.array(p)

@@ -19,13 +19,11 @@ import pytest
 
 from cuik.core import interval as iv
 from cuik.kinematics import se2
+from cuik.kinematics import se2_kernel as K
 from cuik.kinematics.se2 import KIND_CODE, RZ, TX, TY
 from slam import enclosure as enc
 from slam.online import SlamSession, landmark_frame, pose_frame
 from slam.simulate import city, eight, lobby
-
-numba = pytest.importorskip("numba")
-from cuik.kinematics import se2_kernel as K  # noqa: E402
 
 SCENARIOS = {
     "lobby": lambda: lobby(1),
@@ -127,9 +125,9 @@ def test_compiled_numpy_and_former_enclosures_are_bit_identical(sessions, name):
             assert enc.contains(fast[landmark_frame(lm)], t, 1e-9), lm
 
 
-def test_the_default_is_compiled_with_the_numba_backend():
+def test_the_default_is_compiled_with_the_compiled_backend():
     from cuik.core import kernel
-    with kernel.use("numba"):
+    with kernel.use("compiled"):
         assert enc._compiled(None) and K.paths_compiled(se2)
     with kernel.use("numpy"):
         assert not enc._compiled(None)
@@ -232,7 +230,7 @@ def test_rotation_and_angle_intersection_kernels_match_numpy():
     thi[600:650] = tlo[600:650] + 3.0
     thi[650:700] = np.inf
     with iv.quiet():
-        ca, sa, cb, sb = np.cos(tlo), np.sin(tlo), np.cos(thi), np.sin(thi)     # NaN at ±∞, as in numba
+        ca, sa, cb, sb = np.cos(tlo), np.sin(tlo), np.cos(thi), np.sin(thi)     # NaN at ±∞, as in the C library
     for i in range(n):
         a, b = tlo[i], thi[i]
         want = se2.rotate(a, b, xlo[i], xhi[i], ylo[i], yhi[i])
