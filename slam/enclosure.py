@@ -858,10 +858,11 @@ def _hull_wanted(session: SlamSession, boxes: dict, hull: bool | None) -> bool:
     return hull if hull is not None else 1 < len(boxes) <= HULL_FRAMES
 
 
-def _hull(session: SlamSession, boxes: dict, seconds: float | None = None):
-    """:func:`slam.hull_bound.hull_bounds` (within ``seconds`` of CPU, if given): ``(boxes, done)``."""
+def _hull(session: SlamSession, boxes: dict, deadline: float | None = None):
+    """:func:`slam.hull_bound.hull_bounds` (stopped at the :func:`time.perf_counter` time
+    ``deadline``, if given): ``(boxes, done)``."""
     from .hull_bound import hull_bounds
-    return hull_bounds(session, boxes, seconds=None if seconds is None else max(seconds, 0.0), with_status=True)
+    return hull_bounds(session, boxes, deadline=deadline, with_status=True)
 
 
 def report(session: SlamSession, *, tight: bool = False, hull: bool | None = None,
@@ -966,7 +967,7 @@ def report_within(session: SlamSession, *, deadline: float | None = None, full: 
             if not complete:
                 stop = "timeout"
             elif _hull_wanted(session, boxes, hull):
-                boxes, done = _hull(session, boxes, None if deadline is None else deadline - time.perf_counter())
+                boxes, done = _hull(session, boxes, deadline)
                 # its own budget spent is no limit reached (the boxes are sound either way)
                 stop = None if done or not _past(deadline) else "timeout"
             if stop is None and tight:

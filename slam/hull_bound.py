@@ -48,6 +48,11 @@ from .online import SlamSession, pose_frame
 
 #: rounds of bound tightening (each on the relaxation of the boxes of the last)
 ROUNDS = 2
+#: an angle row is looked for when fewer turns ``k`` than this may meet the boxes
+MAX_TURNS = 8
+#: a frame whose box reaches past this (in m or rad) is unbounded for practical purposes:
+#: no LP tightens it (:func:`practically_unbounded`); its rows still bound the others
+FAR = 1e9
 
 
 class _Rows:
@@ -151,13 +156,20 @@ class Relaxation:
         c = self.col[f][2]
         return (0.0, 0.0) if c is None else (self.lo[c], self.hi[c])
 
-    def rows(self) -> _Rows:
+    def rows(self, deadline: float | None = None) -> _Rows | None:
         """The rows over the current bounds (:attr:`lo`, :attr:`hi`); also sets the
-        bounds of each ``p`` (the product of ``φ``'s and ``w``'s)."""
+        bounds of each ``p`` (the product of ``φ``'s and ``w``'s).
+
+        None when the :func:`time.perf_counter` time ``deadline`` passed first
+        (looked at every 256 links: a row costs some 50 interval operations in
+        Python, and ``--hull on`` may be asked of a map of thousands of links).
+        """
         out = _Rows()
         nf = 3 * len(self.frames)
         one = _exact(1.0)
         for i, rec in enumerate(self.links):
+            if deadline is not None and i % 256 == 0 and time.perf_counter() > deadline:
+                return None
             w = nf + 4 * i
             wx, wy, p1, p2 = w, w + 1, w + 2, w + 3
             Wx, Wy = (self.lo[wx], self.hi[wx]), (self.lo[wy], self.hi[wy])
@@ -210,7 +222,13 @@ class Relaxation:
         if not (np.isfinite(D[0]) and np.isfinite(D[1])):
             return
         two_pi = 2 * math.pi
-        ks = range(math.floor((D[0] - e) / two_pi) - 1, math.ceil((D[1] + e) / two_pi) + 2)
+        first, last = math.floor((D[0] - e) / two_pi) - 1, math.ceil((D[1] + e) / two_pi) + 2
+        if last - first > MAX_TURNS:
+            # the band meets several turns (≥ 2 when the range of k spans this many), so
+            # no row; counted, not enumerated: a weak measurement (information 1e-20,
+            # e ~ 3e10 rad) makes ~1e10 turns, which the loop below took hours to list
+            return
+        ks = range(first, last)
         meet = []
         for k in ks:
             band = _add(_exact(z), _add((-e, e), _mul(ia.TWO_PI, _exact(k))))
@@ -249,8 +267,22 @@ def _certified_max(g: int, sign: float, y, M_lo, M_hi, b_up, lo, hi) -> float:
     return float(total[1])
 
 
+def practically_unbounded(lo, hi) -> bool:
+    """True when a box reaches past :data:`FAR` in some coordinate (or is not finite).
+
+    Examples
+    --------
+    >>> practically_unbounded(np.array([-1.0, 0.0, -3.0]), np.array([1.0, 2.0, 3.0]))
+    False
+    >>> practically_unbounded(np.array([-3e10, 0.0, 0.0]), np.array([3e10, 1.0, 1.0]))
+    True
+    """
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    return not (np.all(np.abs(lo) <= FAR) and np.all(np.abs(hi) <= FAR))
+
+
 def hull_bounds(session: SlamSession, boxes: dict, *, rounds: int = ROUNDS, frames=None,
-                seconds: float | None = None, with_status: bool = False):
+                seconds: float | None = None, deadline: float | None = None, with_status: bool = False):
     """The boxes narrowed by bound tightening on the links' linear relaxation.
 
     Parameters
@@ -263,11 +295,20 @@ def hull_bounds(session: SlamSession, boxes: dict, *, rounds: int = ROUNDS, fram
         Passes over the coordinates, each on the relaxation of the last one's boxes.
     frames : list of str, optional
         The frames whose x, y and θ are tightened (default all); the others
-        keep their boxes (and still bound the relaxation).
+        keep their boxes (and still bound the relaxation). A frame whose box is
+        :func:`practically_unbounded` is never tightened: its LPs would be
+        ill-conditioned (coefficients and bounds of 1e10 and more against HiGHS's
+        tolerances of 1e-7) and their proven bounds no narrower.
     seconds : float, optional
         CPU time budget (:func:`time.process_time`): past it, what is proven so far.
+    deadline : float, optional
+        A :func:`time.perf_counter` time (the command's ``--timeout``): past it,
+        what is proven so far. Looked at between LPs and while the relaxation is
+        built, and each LP gets the time left as HiGHS's ``time_limit``, so that
+        one slow LP cannot outlast it.
     with_status : bool
-        Return ``(boxes, done)``, ``done`` False when the budget stopped the work.
+        Return ``(boxes, done)``, ``done`` False when the budget or the deadline
+        stopped the work.
 
     Returns
     -------
@@ -289,12 +330,22 @@ def hull_bounds(session: SlamSession, boxes: dict, *, rounds: int = ROUNDS, fram
     from scipy.optimize import linprog
     from scipy.sparse import vstack
     t_end = None if seconds is None else time.process_time() + seconds
+
+    def spent() -> bool:
+        return ((t_end is not None and time.process_time() > t_end)
+                or (deadline is not None and time.perf_counter() > deadline))
+
     rel = Relaxation(session, boxes)
-    targets = [f for f in rel.frames if frames is None or f in frames]
+    targets = [f for f in rel.frames if (frames is None or f in frames)
+               and not practically_unbounded(*boxes[f])]
     points = {f"@{name}" for name in session.point_landmarks}
     done = True
-    for _ in range(rounds):
-        A_lo, A_hi, b_lo, b_hi = rel.rows().matrices(rel.n)
+    for _ in range(rounds if targets else 0):
+        built = None if spent() else rel.rows(deadline)
+        if built is None:
+            done = False
+            break
+        A_lo, A_hi, b_lo, b_hi = built.matrices(rel.n)
         up, dn = np.isfinite(b_hi), np.isfinite(b_lo)
         # M x ≤ b: the upper sides, then the lower sides negated
         M_lo = vstack([A_lo[up], -A_hi[dn]]).tocsr()
@@ -303,15 +354,20 @@ def hull_bounds(session: SlamSession, boxes: dict, *, rounds: int = ROUNDS, fram
         M_mid = (0.5 * (M_lo + M_hi)).tocsr()
         for f in targets:
             for comp in range(2 if f in points else 3):
-                if t_end is not None and time.process_time() > t_end:
+                if spent():
                     done = False
                     break
                 g = rel.col[f][comp]
                 for sign in (1.0, -1.0):
                     cost = np.zeros(rel.n)
                     cost[g] = -sign
+                    options = {}
+                    if deadline is not None:
+                        # an LP stopped by its time limit has no usable multipliers (status
+                        # 1): skipped below, and the next look at the clock ends the work
+                        options["time_limit"] = max(deadline - time.perf_counter(), 1e-3)
                     res = linprog(cost, A_ub=M_mid, b_ub=b_up, bounds=np.stack([rel.lo, rel.hi], axis=1),
-                                  method="highs")
+                                  method="highs", options=options)
                     if res.status != 0 or res.ineqlin is None:
                         continue
                     y = np.maximum(-np.asarray(res.ineqlin.marginals, dtype=float), 0.0)
