@@ -37,7 +37,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # this repository's cuik, in the parent and in the children
 #: a system that takes at least 20 s serially on the project's 2-core machines
-DEFAULT = ROOT.parent / "shared" / "benchmarks" / "ibex-suite" / "polynom" / "Eco10.bch"
+DEFAULT = ROOT / "benchmarks" / "ibex-suite" / "polynom" / "Eco10.bch"
 
 
 def child(path: str, workers: int) -> dict:
@@ -186,7 +186,7 @@ def main() -> None:
         print(json.dumps(child(args.model, args.child)))
         return
     if not Path(args.model).exists():
-        raise SystemExit(f"{args.model}: no such file (IBEX's suite lives in shared/benchmarks beside the repository)")
+        raise SystemExit(f"{args.model}: no such file (IBEX's suite is shipped in benchmarks/ibex-suite)")
     counts = [int(w) for w in args.workers.split(",")]
     print(f"{Path(args.model).name}: serial, then {', '.join(map(str, counts))} worker(s), one process each")
     if not args.cold:  # numba compiles to a disk cache on first use: not a cost of the first run only

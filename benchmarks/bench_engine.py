@@ -2,13 +2,13 @@
 
 Runs cuik's branch-and-prune on the shipped `equations` models (the 3-RPR direct
 kinematics, cyclohexane, Kin1) and, when the Minibex reader can read them, the
-IBEX systems of ``../shared/benchmarks/ibex/`` (Neveu1, Dietmaier), each with the
+IBEX systems of ``benchmarks/ibex/`` (Neveu1, Dietmaier), each with the
 strategies below, switched on one after the other, so that the table shows what
 each part buys. When the optional ``codac`` package (IBEX's Python wrapper:
 ``pip install codac==1.5.7``) is installed, the same systems run with IBEX's HC4 +
 Newton (CtcFwdBwd, CtcNewton, CtcFixPoint) in a depth-first branch-and-prune
 written here, in the same run; ibexsolve's own figures, measured on these machines
-(``../shared/benchmarks/ibex-suite/ibexsolve-reference.json``), are printed beside.
+(``benchmarks/ibex-suite/ibexsolve-reference.json``), are printed beside.
 
     python benchmarks/bench_engine.py                 # all systems, all strategies
     python benchmarks/bench_engine.py kin1 cyclo      # the systems whose name contains one of these
@@ -32,7 +32,7 @@ from cuik import Solver
 from cuik.app.loading import load_model
 
 ROOT = Path(__file__).resolve().parents[1]
-IBEX = ROOT.parent / "shared" / "benchmarks"
+IBEX = ROOT / "benchmarks"
 
 SYSTEMS = [  # (model file, known count, ibexsolve reference key or figures)
     (ROOT / "models/equations/3rpr.toml", 6, None),

@@ -1,6 +1,6 @@
 """Cuik's linear relaxation (``cuik solve --relax``) against the default strategy, on IBEX systems.
 
-Each system of IBEX's benchmark set (``../shared/benchmarks/ibex/`` beside the
+Each system of IBEX's benchmark set (``benchmarks/ibex/`` of the
 repository, or ``--ibex DIR``) is solved by ``python -m cuik solve FILE --json
 --timeout T``, without and with ``--relax``, each in a process of its own (a hard
 limit of T + 120 s on top of cuik's own timeout); the table gives the status, the
@@ -32,7 +32,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-IBEX = ROOT.parent / "shared" / "benchmarks" / "ibex"
+IBEX = ROOT / "benchmarks" / "ibex"
 
 SYSTEMS = [("Dietmaier.bch", 40), ("Kin1.bch", 16), ("cyclohexan3D.bch", 16)]  # (file, known real solutions)
 

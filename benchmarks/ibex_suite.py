@@ -1,7 +1,7 @@
 """cuik on IBEX's own solver benchmark suite, beside ibexsolve's reference figures.
 
 Runs ``python -m cuik solve FILE --json --timeout S`` in a subprocess on every
-Minibex file of the suite (``../shared/benchmarks/ibex-suite`` beside the
+Minibex file of the suite (``benchmarks/ibex-suite`` of the
 repository, or ``--suite DIR``), and prints one row per file: its unknowns, how
 cuik ended (status, solution clusters, certified ones, boxes, seconds) and what
 ``ibexsolve`` reported with a 10 s limit (``ibexsolve-reference.json`` in the
@@ -37,8 +37,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # this repository's cuik, as in the subprocesses (run from ROOT)
-#: the suite, relative to the repository (it lives beside it, not in it)
-DEFAULT_SUITE = ROOT.parent / "shared" / "benchmarks" / "ibex-suite"
+#: the suite, shipped with the repository (IBEX's files, LGPL-3.0: benchmarks/ibex-suite/README.md)
+DEFAULT_SUITE = ROOT / "benchmarks" / "ibex-suite"
 REFERENCE = "ibexsolve-reference.json"
 
 #: cuik's exit codes, by name in the table
@@ -210,7 +210,7 @@ def main(argv=None) -> int:
     parser.add_argument("--filter", metavar="PATTERN", help="only the files whose path holds PATTERN (or glob)")
     parser.add_argument("--json", metavar="OUT", help="also write the rows and the summary to OUT")
     parser.add_argument("--suite", metavar="DIR", default=str(DEFAULT_SUITE),
-                        help="the suite folder (default: ../shared/benchmarks/ibex-suite beside the repository)")
+                        help="the suite folder (default: benchmarks/ibex-suite, shipped)")
     parser.add_argument("--grace", type=float, default=None, metavar="S",
                         help="kill a run this long after its limit (default: max(10, limit))")
     parser.add_argument("--epsilon", type=float, default=None, help="cuik's --epsilon (default: cuik's own)")

@@ -39,6 +39,16 @@ class ArgumentParser(argparse.ArgumentParser):
                              f"usage: {self.prog} [-h] [--version] {{{names}}} ...")
         raise CuikInputError(f"{where}: {message}" if where else message)
 
+    def parse_args(self, args=None, namespace=None):
+        # argparse reports a subcommand's unknown flags from the top parser, without the
+        # subcommand's name: name it here (``solve: unrecognized arguments: --x``)
+        namespace, extras = self.parse_known_args(args, namespace)
+        if extras:
+            command = getattr(namespace, "command", None)
+            message = f"unrecognized arguments: {' '.join(extras)}"
+            raise CuikInputError(f"{command}: {message}" if command else message)
+        return namespace
+
 
 class VersionAction(argparse.Action):
     """``--version``: print ``cuik VERSION`` and exit (the version looked up only then)."""

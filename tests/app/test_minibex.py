@@ -18,7 +18,7 @@ from cuik.core.errors import ModelError
 from tests.helpers import MODELS
 from tests.helpers.paths import ROOT
 
-SHARED = ROOT.parent / "shared" / "benchmarks"
+SHARED = ROOT / "benchmarks"  # IBEX's systems and solver suite, shipped (LGPL-3.0)
 SUITE = SHARED / "ibex-suite"
 
 
@@ -234,7 +234,6 @@ def test_shipped_minibex_model_solves_to_the_one_root_with_x_positive():
     assert c.certified and c.contains([math.sqrt(x2), x2 - 1])
 
 
-@pytest.mark.skipif(not (SHARED / "ibex" / "cyclohexan3D.bch").exists(), reason="the shared benchmarks are absent")
 def test_ibex_cyclohexane_16_solutions_with_an_unbounded_variable():
     """IBEX's cyclohexan3D.bch (x declared without a domain: the whole line): 16 solutions,
     the published count, all certified."""
@@ -246,10 +245,10 @@ def test_ibex_cyclohexane_16_solutions_with_an_unbounded_variable():
 
 
 def _suite_files():
-    return sorted(SUITE.rglob("*.bch")) + sorted((SHARED / "ibex").glob("*.bch")) if SHARED.exists() else []
+    return sorted(SUITE.rglob("*.bch")) + sorted((SHARED / "ibex").glob("*.bch"))
 
 
-@pytest.mark.skipif(not SHARED.exists(), reason="the shared benchmarks are absent (they live beside the repository)")
+@pytest.mark.slow   # 200 files: 10-20 s
 def test_every_file_of_the_shared_suite_is_read_or_refused_cleanly():
     files = _suite_files()
     assert len(files) >= 190
@@ -267,7 +266,6 @@ def test_every_file_of_the_shared_suite_is_read_or_refused_cleanly():
     assert read_ok == len(files)   # the whole suite is inside the subset today
 
 
-@pytest.mark.skipif(not (SUITE / "polynom" / "Fredtest.bch").exists(), reason="the shared suite is absent")
 def test_suite_file_with_inequalities_is_read_with_them():
     store = load_model(SUITE / "polynom" / "Fredtest.bch").store
     assert [e.relation for e in store.equations].count("<=") == 2
