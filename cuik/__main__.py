@@ -39,11 +39,21 @@ def script() -> None:
     except KeyboardInterrupt:
         pass
     # every interrupt has been handled: the status says so, not a stale flag of CPython's
-    if interrupts is not None and not interrupts.clear_stale_flag() and interrupts.interrupted():
+    if interrupts is not None:
+        interrupts.clear_stale_flag()
+    # and the process ends now: the output is written, every file the command wrote is
+    # closed (a Dask cluster it opened is closed by the solve), and tearing the
+    # interpreter down object by object takes seconds after a large model (1.6 s after a
+    # 1,000-unknown Minibex file), which the --timeout would not bound
+    try:
         sys.stdout.flush()
+    except (BrokenPipeError, ValueError):
+        pass
+    try:
         sys.stderr.flush()
-        os._exit(status)
-    sys.exit(status)
+    except (BrokenPipeError, ValueError):
+        pass
+    os._exit(status)
 
 
 if __name__ == "__main__":

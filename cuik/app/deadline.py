@@ -21,10 +21,11 @@ from contextlib import contextmanager
 
 from cuik.core.errors import Deadline  # noqa: F401 (this module's name for it, as before)
 
-#: how long past its timeout a command may run before the alarm stops it: the
-#: solver's polish and certification have their own grace (1 s or 5 %) within this
-GRACE = 2.0
-GRACE_RATIO = 0.1
+#: how long past its timeout a command may run before the alarm stops it: half of
+#: the promise, a command of T seconds ends by T + max(1 s, 5 %); the other half is
+#: for the output (the solver's end keeps to the same half: FINISH_GRACE)
+GRACE = 0.5
+GRACE_RATIO = 0.025
 
 #: a timeout longer than this (about three years) arms no timer (the system's timer
 #: cannot hold ``--timeout 1e22``): the solver's own clock is the only one
@@ -40,7 +41,7 @@ def hard_limit(timeout: float) -> float:
     Examples
     --------
     >>> hard_limit(5.0), hard_limit(100.0)
-    (7.0, 110.0)
+    (5.5, 102.5)
     """
     return timeout + max(GRACE, GRACE_RATIO * timeout)
 

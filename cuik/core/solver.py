@@ -88,10 +88,11 @@ POLISH_SLICES_FACTOR = 2
 POLISH_BUDGET_FACTOR = 4
 #: ... on the members of the clusters of at most this many boxes
 POLISH_CLUSTER = 3
-#: with a timeout T, the polish and the certification are tried until
-#: T + max(FINISH_GRACE, FINISH_GRACE_RATIO · T) seconds (then skipped: sound, less tight)
-FINISH_GRACE = 1.0
-FINISH_GRACE_RATIO = 0.05
+#: with a timeout T, the grouping, the polish and the certification are tried until
+#: T + max(FINISH_GRACE, FINISH_GRACE_RATIO · T) seconds (then skipped: sound, less tight):
+#: half of the command's promise, T + max(1 s, 5 %), the other half for the output
+FINISH_GRACE = 0.5
+FINISH_GRACE_RATIO = 0.025
 
 
 @dataclass(frozen=True)
