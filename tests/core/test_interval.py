@@ -1,4 +1,4 @@
-"""Soundness of cuik.interval against mpmath.
+"""Soundness of cuik.interval, and of the compiled engine's operations, against mpmath.
 
 Every forward operation must contain the exact value ``f(p)`` at points ``p`` of its
 arguments (and, for monotone operations, mpmath.iv's enclosure of the range); every
@@ -22,6 +22,7 @@ from mpmath import iv as mpi
 from mpmath import mp, mpf
 
 from cuik.core import interval as iv
+from cuik.core import kernel_ops as ko
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -31,6 +32,27 @@ def _precision():
     mp.prec = mpi.prec = 2300
     yield
     mp.prec, mpi.prec = saved
+
+
+class _Compiled:
+    """The compiled engine's scalar operations (:mod:`cuik.core.kernel_ops`) called as the
+    numpy path's are: one-element arrays in, one-element arrays out."""
+
+    def __getattr__(self, name):
+        f = getattr(ko, name)
+
+        def call(*args):
+            r = f(*[float(a[0]) if isinstance(a, np.ndarray) else a for a in args])
+            return tuple(np.array([v]) for v in r)
+        call.__name__ = name
+        return call
+
+
+@pytest.fixture(scope="module", params=["numpy", "compiled"])
+def ops(request):
+    """Each test on both implementations: the numpy reference and the compiled engine."""
+    return iv if request.param == "numpy" else _Compiled()
+
 
 MAX = float(np.finfo(float).max)
 INF = math.inf
@@ -150,18 +172,19 @@ def keeps(r, p) -> bool:
 # -- forward operations: binary --------------------------------------------------------
 
 BINARY = {
-    "add": (iv.add, lambda a, b: a + b, lambda a, b: a + b),
-    "sub": (iv.sub, lambda a, b: a - b, lambda a, b: a - b),
-    "mul": (iv.mul, lambda a, b: a * b, lambda a, b: a * b),
-    "div": (iv.div, lambda a, b: a / b, lambda a, b: a / b),
+    "add": ("add", lambda a, b: a + b, lambda a, b: a + b),
+    "sub": ("sub", lambda a, b: a - b, lambda a, b: a - b),
+    "mul": ("mul", lambda a, b: a * b, lambda a, b: a * b),
+    "div": ("div", lambda a, b: a / b, lambda a, b: a / b),
 }
 
 
 @pytest.mark.parametrize("name", list(BINARY))
 @SETTINGS
 @given(data=st.data())
-def test_binary_contains_exact_value(name, data):
+def test_binary_contains_exact_value(ops, name, data):
     f, exact, _ = BINARY[name]
+    f = getattr(ops, f)
     xa, p = data.draw(box_and_point(unbounded=True))
     xb, q = data.draw(box_and_point(unbounded=True))
     if name == "div":
@@ -173,8 +196,9 @@ def test_binary_contains_exact_value(name, data):
 @pytest.mark.parametrize("name", list(BINARY))
 @SETTINGS
 @given(data=st.data())
-def test_binary_contains_mpmath_iv(name, data):
+def test_binary_contains_mpmath_iv(ops, name, data):
     f, _, ivf = BINARY[name]
+    f = getattr(ops, f)
     xa = data.draw(intervals())
     xb = data.draw(intervals())
     if name == "div":
@@ -183,42 +207,42 @@ def test_binary_contains_mpmath_iv(name, data):
     assert holds_iv(r, ivf(mpi.mpf(list(xa)), mpi.mpf(list(xb)))), (xa, xb, r)
 
 
-def test_div_zero_cases():
+def test_div_zero_cases(ops):
     # [b] touching 0 at an endpoint: a half-line, whatever the sign of the zero
     for zero in (0.0, -0.0):
-        lo, hi = iv.div(A(1.0), A(2.0), A(zero), A(4.0))
+        lo, hi = ops.div(A(1.0), A(2.0), A(zero), A(4.0))
         assert lo[0] <= 0.25 and hi[0] == INF and lo[0] > 0.2
-        lo, hi = iv.div(A(1.0), A(2.0), A(-4.0), A(zero))
+        lo, hi = ops.div(A(1.0), A(2.0), A(-4.0), A(zero))
         assert lo[0] == -INF and -0.25 <= hi[0] < -0.2
-        lo, hi = iv.div(A(-2.0), A(-1.0), A(zero), A(4.0))
+        lo, hi = ops.div(A(-2.0), A(-1.0), A(zero), A(4.0))
         assert lo[0] == -INF and -0.25 <= hi[0] < -0.2
     # [b] straddling 0: the whole line; [b] = [0, 0]: empty
-    lo, hi = iv.div(A(1.0), A(2.0), A(-1.0), A(1.0))
+    lo, hi = ops.div(A(1.0), A(2.0), A(-1.0), A(1.0))
     assert lo[0] == -INF and hi[0] == INF
-    lo, hi = iv.div(A(1.0), A(2.0), A(0.0), A(0.0))
+    lo, hi = ops.div(A(1.0), A(2.0), A(0.0), A(0.0))
     assert lo[0] > hi[0]
-    lo, hi = iv.div(A(-1.0), A(2.0), A(0.0), A(0.0))
+    lo, hi = ops.div(A(-1.0), A(2.0), A(0.0), A(0.0))
     assert lo[0] > hi[0]
     # 0 / [0, 1] = {0}
-    lo, hi = iv.div(A(0.0), A(0.0), A(0.0), A(1.0))
+    lo, hi = ops.div(A(0.0), A(0.0), A(0.0), A(1.0))
     assert lo[0] <= 0.0 <= hi[0] and hi[0] - lo[0] < 1e-300
 
 
-def test_mul_zero_times_infinity():
-    lo, hi = iv.mul(A(0.0), A(0.0), A(-INF), A(INF))
+def test_mul_zero_times_infinity(ops):
+    lo, hi = ops.mul(A(0.0), A(0.0), A(-INF), A(INF))
     assert lo[0] <= 0.0 <= hi[0]
-    lo, hi = iv.mul(A(0.0), A(1.0), A(1.0), A(INF))
+    lo, hi = ops.mul(A(0.0), A(1.0), A(1.0), A(INF))
     assert lo[0] <= 0.0 and lo[0] > -1e-300 and hi[0] == INF
-    lo, hi = iv.mul(A(-1.0), A(0.0), A(1.0), A(INF))
+    lo, hi = ops.mul(A(-1.0), A(0.0), A(1.0), A(INF))
     assert lo[0] == -INF and 0.0 <= hi[0] < 1e-300
 
 
-def test_add_overflow_and_rounding():
-    lo, hi = iv.add(A(MAX), A(MAX), A(MAX), A(MAX))
+def test_add_overflow_and_rounding(ops):
+    lo, hi = ops.add(A(MAX), A(MAX), A(MAX), A(MAX))
     assert lo[0] == MAX and hi[0] == INF
-    lo, hi = iv.add(A(0.1), A(0.1), A(0.2), A(0.2))
+    lo, hi = ops.add(A(0.1), A(0.1), A(0.2), A(0.2))
     assert holds((lo, hi), M(0.1) + M(0.2)) and lo[0] < hi[0]
-    lo, hi = iv.sub(A(1.0), A(1.0), A(1.0), A(1.0))
+    lo, hi = ops.sub(A(1.0), A(1.0), A(1.0), A(1.0))
     assert lo[0] < 0.0 < hi[0]
 
 
@@ -230,23 +254,24 @@ def _mp_pow(n):
 
 UNARY = {
     # name: (function, exact, domain check on the point, iv function or None, bounded?)
-    "neg": (iv.neg, lambda v: -v, None, lambda j: -j, False),
-    "sqr": (iv.sqr, lambda v: v * v, None, lambda j: j ** 2, False),
-    "sqrt": (iv.sqrt, mpmath.sqrt, lambda v: v >= 0, mpi.sqrt, False),
-    "exp": (iv.exp, mpmath.exp, None, mpi.exp, False),
-    "log": (iv.log, mpmath.log, lambda v: v > 0, mpi.log, False),
-    "sin": (iv.sin, mpmath.sin, None, None, False),
-    "cos": (iv.cos, mpmath.cos, None, None, False),
-    "tan": (iv.tan, mpmath.tan, None, None, False),
-    "abs_": (iv.abs_, abs, None, abs, False),
+    "neg": ("neg", lambda v: -v, None, lambda j: -j, False),
+    "sqr": ("sqr", lambda v: v * v, None, lambda j: j ** 2, False),
+    "sqrt": ("sqrt", mpmath.sqrt, lambda v: v >= 0, mpi.sqrt, False),
+    "exp": ("exp", mpmath.exp, None, mpi.exp, False),
+    "log": ("log", mpmath.log, lambda v: v > 0, mpi.log, False),
+    "sin": ("sin", mpmath.sin, None, None, False),
+    "cos": ("cos", mpmath.cos, None, None, False),
+    "tan": ("tan", mpmath.tan, None, None, False),
+    "abs_": ("abs_", abs, None, abs, False),
 }
 
 
 @pytest.mark.parametrize("name", list(UNARY))
 @SETTINGS
 @given(data=st.data())
-def test_unary_contains_exact_value(name, data):
+def test_unary_contains_exact_value(ops, name, data):
     f, exact, domain, _, _ = UNARY[name]
+    f = getattr(ops, f)
     x, p = data.draw(box_and_point(unbounded=True))
     if domain is not None:
         assume(domain(p))
@@ -257,9 +282,10 @@ def test_unary_contains_exact_value(name, data):
 @pytest.mark.parametrize("name", ["sin", "cos", "tan"])
 @SETTINGS
 @given(data=st.data())
-def test_trig_contains_exact_value_on_small_arguments(name, data):
+def test_trig_contains_exact_value_on_small_arguments(ops, name, data):
     """Arguments of a kinematic problem: |x| ≤ 10, intervals around the extrema and poles."""
     f, exact, _, _, _ = UNARY[name]
+    f = getattr(ops, f)
     x, p = data.draw(box_and_point(elements=small))
     r = f(A(x[0]), A(x[1]))
     assert holds(r, exact(M(p))), (x, p, r)
@@ -269,8 +295,9 @@ def test_trig_contains_exact_value_on_small_arguments(name, data):
 @pytest.mark.parametrize("name", ["sqrt", "exp", "log", "neg", "abs_", "sqr"])
 @SETTINGS
 @given(x=intervals())
-def test_monotone_unary_contains_mpmath_iv(name, x):
+def test_monotone_unary_contains_mpmath_iv(ops, name, x):
     f, _, domain, ivf, _ = UNARY[name]
+    f = getattr(ops, f)
     if name == "sqrt":
         assume(x[1] >= 0)
         j = ivf(mpi.mpf([max(x[0], 0.0), x[1]]))
@@ -286,102 +313,102 @@ def test_monotone_unary_contains_mpmath_iv(name, x):
 @pytest.mark.parametrize("name", ["sin", "cos"])
 @SETTINGS
 @given(x=intervals(elements=small))
-def test_sin_cos_contain_mpmath_iv(name, x):
+def test_sin_cos_contain_mpmath_iv(ops, name, x):
     ivf = mpi.sin if name == "sin" else mpi.cos
-    r = getattr(iv, name)(A(x[0]), A(x[1]))
+    r = getattr(ops, name)(A(x[0]), A(x[1]))
     assert holds_iv(r, ivf(mpi.mpf(list(x)))), (x, r)
 
 
 @SETTINGS
 @given(data=st.data(), c=st.one_of(finite, st.sampled_from([0.0, -1.0, 3.0, -0.5])))
-def test_scale_contains_exact_value(data, c):
+def test_scale_contains_exact_value(ops, data, c):
     x, p = data.draw(box_and_point(unbounded=True))
-    r = iv.scale(c, A(x[0]), A(x[1]))
+    r = ops.scale(c, A(x[0]), A(x[1]))
     assert holds(r, M(c) * M(p)), (c, x, p, r)
 
 
 @SETTINGS
 @given(data=st.data(), n=st.integers(-5, 7))
-def test_pow_int_contains_exact_value(data, n):
+def test_pow_int_contains_exact_value(ops, data, n):
     x, p = data.draw(box_and_point(unbounded=True))
     if n < 0:
         assume(p != 0.0)
-    r = iv.pow_int(A(x[0]), A(x[1]), n)
+    r = ops.pow_int(A(x[0]), A(x[1]), n)
     assert holds(r, M(p) ** n), (x, p, n, r)
 
 
 @SETTINGS
 @given(x=intervals(), n=st.integers(1, 7))
-def test_pow_int_contains_mpmath_iv(x, n):
-    r = iv.pow_int(A(x[0]), A(x[1]), n)
+def test_pow_int_contains_mpmath_iv(ops, x, n):
+    r = ops.pow_int(A(x[0]), A(x[1]), n)
     assert holds_iv(r, mpi.mpf(list(x)) ** n), (x, n, r)
 
 
-def test_trig_extrema_and_poles():
+def test_trig_extrema_and_poles(ops):
     # the maximum of cos at 0 and 2π, the minimum at π, sin's at ±π/2
-    assert iv.cos(A(-0.1), A(0.1))[1][0] == 1.0
-    assert iv.cos(A(6.2), A(6.3))[1][0] == 1.0
-    assert iv.cos(A(3.1), A(3.2))[0][0] == -1.0
-    assert iv.sin(A(1.5), A(1.6))[1][0] == 1.0
-    assert iv.sin(A(-1.6), A(-1.5))[0][0] == -1.0
+    assert ops.cos(A(-0.1), A(0.1))[1][0] == 1.0
+    assert ops.cos(A(6.2), A(6.3))[1][0] == 1.0
+    assert ops.cos(A(3.1), A(3.2))[0][0] == -1.0
+    assert ops.sin(A(1.5), A(1.6))[1][0] == 1.0
+    assert ops.sin(A(-1.6), A(-1.5))[0][0] == -1.0
     # a tight result away from extrema
-    lo, hi = iv.cos(A(1.0), A(1.0))
+    lo, hi = ops.cos(A(1.0), A(1.0))
     assert holds((lo, hi), mpmath.cos(1)) and hi[0] - lo[0] < 1e-14
     # tan: the whole line over a pole, finite otherwise
-    assert iv.tan(A(1.5), A(1.6))[0][0] == -INF
-    lo, hi = iv.tan(A(-1.0), A(1.0))
+    assert ops.tan(A(1.5), A(1.6))[0][0] == -INF
+    lo, hi = ops.tan(A(-1.0), A(1.0))
     assert math.isfinite(lo[0]) and math.isfinite(hi[0])
     # the float nearest π/2 is below π/2: no pole in [1, fl(π/2)] (the bound may still be loose)
-    assert holds(iv.tan(A(1.0), A(math.pi / 2)), mpmath.tan(mpf(math.pi / 2)))
+    assert holds(ops.tan(A(1.0), A(math.pi / 2)), mpmath.tan(mpf(math.pi / 2)))
 
 
-def test_unbounded_and_overflowing_results_are_not_nan():
+def test_unbounded_and_overflowing_results_are_not_nan(ops):
     """Regression: the transcendental margins turned ±inf into NaN (NaN counts as empty)."""
     cases = [
-        (iv.exp, (710.0, 720.0), mpmath.exp(715)),
-        (iv.exp, (-INF, 0.0), mpf(0.5)),
-        (iv.log, (1.0, INF), mpmath.log(10 ** 100)),
-        (iv.log, (0.0, 1.0), mpmath.log(mpf("1e-320"))),
-        (iv.log, (-1.0, 1.0), mpmath.log(mpf("0.5"))),
+        (ops.exp, (710.0, 720.0), mpmath.exp(715)),
+        (ops.exp, (-INF, 0.0), mpf(0.5)),
+        (ops.log, (1.0, INF), mpmath.log(10 ** 100)),
+        (ops.log, (0.0, 1.0), mpmath.log(mpf("1e-320"))),
+        (ops.log, (-1.0, 1.0), mpmath.log(mpf("0.5"))),
     ]
     for f, (lo, hi), v in cases:
         r = f(A(lo), A(hi))
         assert holds(r, v), (f.__name__, lo, hi, r)
-    r = iv.pow_int(A(1e200), A(1e201), 3)
+    r = ops.pow_int(A(1e200), A(1e201), 3)
     assert holds(r, mpf(1e200) ** 3)
-    r = iv.pow_int(A(-INF), A(2.0), 3)
+    r = ops.pow_int(A(-INF), A(2.0), 3)
     assert holds(r, mpf(-1e308) ** 3) and holds(r, mpf(8))
-    r = iv.pow_int(A(-INF), A(INF), 4)
+    r = ops.pow_int(A(-INF), A(INF), 4)
     assert holds(r, mpf(0)) and holds(r, mpf(10) ** 400)
 
 
-def test_empty_results():
-    lo, hi = iv.sqrt(A(-2.0), A(-1.0))
+def test_empty_results(ops):
+    lo, hi = ops.sqrt(A(-2.0), A(-1.0))
     assert lo[0] > hi[0]
-    lo, hi = iv.log(A(-2.0), A(0.0))
+    lo, hi = ops.log(A(-2.0), A(0.0))
     assert lo[0] > hi[0]
-    lo, hi = iv.log(A(-2.0), A(-1.0))
+    lo, hi = ops.log(A(-2.0), A(-1.0))
     assert lo[0] > hi[0]
-    lo, hi = iv.div(A(1.0), A(1.0), A(0.0), A(0.0))
+    lo, hi = ops.div(A(1.0), A(1.0), A(0.0), A(0.0))
     assert lo[0] > hi[0]
     assert bool(iv.is_empty(np.array([[0.0, 2.0]]), np.array([[1.0, 1.0]]))[0])
     assert not bool(iv.is_empty(np.array([[0.0, 2.0]]), np.array([[1.0, 2.0]]))[0])
     assert bool(iv.is_empty(np.array([[np.nan]]), np.array([[1.0]]))[0])
 
 
-def test_sqrt_of_partly_negative_interval():
-    lo, hi = iv.sqrt(A(-1.0), A(4.0))
+def test_sqrt_of_partly_negative_interval(ops):
+    lo, hi = ops.sqrt(A(-1.0), A(4.0))
     assert lo[0] == 0.0 and 2.0 <= hi[0] < 2.0 + 1e-15
 
 
-def test_point_boxes_are_tight():
+def test_point_boxes_are_tight(ops):
     """A point argument gives an interval of a few ulps around the exact value."""
-    for f, v in [(iv.exp, mpmath.exp(mpf(0.7))), (iv.sin, mpmath.sin(mpf(0.7))),
-                 (iv.cos, mpmath.cos(mpf(0.7))), (iv.log, mpmath.log(mpf(0.7))),
-                 (iv.sqrt, mpmath.sqrt(mpf(0.7)))]:
+    for f, v in [(ops.exp, mpmath.exp(mpf(0.7))), (ops.sin, mpmath.sin(mpf(0.7))),
+                 (ops.cos, mpmath.cos(mpf(0.7))), (ops.log, mpmath.log(mpf(0.7))),
+                 (ops.sqrt, mpmath.sqrt(mpf(0.7)))]:
         lo, hi = f(A(0.7), A(0.7))
         assert holds((lo, hi), v) and hi[0] - lo[0] < 1e-14, f.__name__
-    lo, hi = iv.mul(A(3.0), A(3.0), A(7.0), A(7.0))
+    lo, hi = ops.mul(A(3.0), A(3.0), A(7.0), A(7.0))
     assert lo[0] < 21.0 < hi[0] and hi[0] - lo[0] < 1e-13
 
 
@@ -416,18 +443,19 @@ def widen(draw, v):
 
 
 BWD2 = {
-    "add": (iv.bwd_add, lambda a, b: a + b),
-    "sub": (iv.bwd_sub, lambda a, b: a - b),
-    "mul": (iv.bwd_mul, lambda a, b: a * b),
-    "div": (iv.bwd_div, lambda a, b: a / b),
+    "add": ("bwd_add", lambda a, b: a + b),
+    "sub": ("bwd_sub", lambda a, b: a - b),
+    "mul": ("bwd_mul", lambda a, b: a * b),
+    "div": ("bwd_div", lambda a, b: a / b),
 }
 
 
 @pytest.mark.parametrize("name", list(BWD2))
 @SETTINGS
 @given(data=st.data())
-def test_binary_projection_keeps_solutions(name, data):
+def test_binary_projection_keeps_solutions(ops, name, data):
     f, exact = BWD2[name]
+    f = getattr(ops, f)
     el = data.draw(st.sampled_from([finite, small]))
     x, p = data.draw(box_and_point(el, unbounded=data.draw(st.booleans())))
     y, q = data.draw(box_and_point(el, unbounded=data.draw(st.booleans())))
@@ -441,9 +469,10 @@ def test_binary_projection_keeps_solutions(name, data):
 
 
 @pytest.mark.parametrize("name", list(BWD2))
-def test_binary_projection_zero_products(name):
+def test_binary_projection_zero_products(ops, name):
     """Points where y = 0 (so x·y = 0) or z touches 0: the classic relational cases."""
     f, exact = BWD2[name]
+    f = getattr(ops, f)
     rng = np.random.default_rng(7)
     for _ in range(300):
         x = sorted(rng.choice([-2.0, -1.0, 0.0, -0.0, 1.0, 3.0], 2))
@@ -461,23 +490,24 @@ def test_binary_projection_zero_products(name):
 
 
 BWD1 = {
-    "neg": (iv.bwd_neg, lambda v: -v, None),
-    "sqr": (iv.bwd_sqr, lambda v: v * v, None),
-    "sqrt": (iv.bwd_sqrt, mpmath.sqrt, lambda v: v >= 0),
-    "exp": (iv.bwd_exp, mpmath.exp, None),
-    "log": (iv.bwd_log, mpmath.log, lambda v: v > 0),
-    "abs": (iv.bwd_abs, abs, None),
-    "sin": (iv.bwd_sin, mpmath.sin, None),
-    "cos": (iv.bwd_cos, mpmath.cos, None),
-    "tan": (iv.bwd_tan, mpmath.tan, None),
+    "neg": ("bwd_neg", lambda v: -v, None),
+    "sqr": ("bwd_sqr", lambda v: v * v, None),
+    "sqrt": ("bwd_sqrt", mpmath.sqrt, lambda v: v >= 0),
+    "exp": ("bwd_exp", mpmath.exp, None),
+    "log": ("bwd_log", mpmath.log, lambda v: v > 0),
+    "abs": ("bwd_abs", abs, None),
+    "sin": ("bwd_sin", mpmath.sin, None),
+    "cos": ("bwd_cos", mpmath.cos, None),
+    "tan": ("bwd_tan", mpmath.tan, None),
 }
 
 
 @pytest.mark.parametrize("name", list(BWD1))
 @SETTINGS
 @given(data=st.data())
-def test_unary_projection_keeps_solutions(name, data):
+def test_unary_projection_keeps_solutions(ops, name, data):
     f, exact, domain = BWD1[name]
+    f = getattr(ops, f)
     el = data.draw(st.sampled_from([finite, small, small]))
     x, p = data.draw(box_and_point(el, unbounded=data.draw(st.booleans())))
     if domain is not None:
@@ -492,9 +522,10 @@ def test_unary_projection_keeps_solutions(name, data):
 @pytest.mark.parametrize("name", ["sin", "cos"])
 @settings(max_examples=400, deadline=None)
 @given(data=st.data())
-def test_trig_projection_keeps_solutions_on_kinematic_ranges(name, data):
+def test_trig_projection_keeps_solutions_on_kinematic_ranges(ops, name, data):
     """Angles in [-4π, 4π], intervals up to 3π wide (wider than a period), tight z."""
     f, exact, _ = BWD1[name]
+    f = getattr(ops, f)
     lo = data.draw(st.floats(-4 * math.pi, 4 * math.pi))
     w = data.draw(st.one_of(st.floats(0.0, 3 * math.pi), st.sampled_from([0.0, 1e-12, 2 * math.pi])))
     x = (lo, lo + w)
@@ -506,95 +537,95 @@ def test_trig_projection_keeps_solutions_on_kinematic_ranges(name, data):
 
 @SETTINGS
 @given(data=st.data(), c=st.one_of(finite, st.sampled_from([0.0, -1.0, 3.0, -0.5])))
-def test_scale_projection_keeps_solutions(data, c):
+def test_scale_projection_keeps_solutions(ops, data, c):
     x, p = data.draw(box_and_point(unbounded=True))
     v = M(c) * M(p)
     assume(abs(v) < M(MAX))
     z = widen(data.draw, v)
-    r = iv.bwd_scale(c, A(z[0]), A(z[1]), A(x[0]), A(x[1]))
+    r = ops.bwd_scale(c, A(z[0]), A(z[1]), A(x[0]), A(x[1]))
     assert keeps(r, p), (c, x, z, p, r)
 
 
 @SETTINGS
 @given(data=st.data(), n=st.integers(-4, 7))
-def test_pow_projection_keeps_solutions(data, n):
+def test_pow_projection_keeps_solutions(ops, data, n):
     x, p = data.draw(box_and_point(unbounded=data.draw(st.booleans())))
     if n < 0:
         assume(p != 0.0)
     v = M(p) ** n
     assume(abs(v) < M(MAX) and (v == 0 or abs(v) > M(1e-300)))
     z = widen(data.draw, v)
-    r = iv.bwd_pow_int(A(z[0]), A(z[1]), A(x[0]), A(x[1]), n)
+    r = ops.bwd_pow_int(A(z[0]), A(z[1]), A(x[0]), A(x[1]), n)
     assert keeps(r, p), (x, z, p, n, r)
 
 
-def test_odd_roots_of_huge_and_tiny_values():
+def test_odd_roots_of_huge_and_tiny_values(ops):
     """Regression: z**(1/3) in floats is off by ~60 ulps for z = 1e±300."""
     for z in (1e300, 1e-300, -1e300, 3e200, 7e-250):
         for n in (3, 5, 7):
             p = mpmath.root(abs(mpf(z)), n) * (1 if z > 0 else -1)
-            r = iv.bwd_pow_int(A(z), A(z), A(-INF), A(INF), n)
+            r = ops.bwd_pow_int(A(z), A(z), A(-INF), A(INF), n)
             assert holds(r, p), (z, n, r)
     for z in (1e300, 1e-300):
-        r = iv.bwd_pow_int(A(z), A(z), A(0.0), A(INF), 6)
+        r = ops.bwd_pow_int(A(z), A(z), A(0.0), A(INF), 6)
         assert holds(r, mpmath.root(mpf(z), 6))
-    r = iv.bwd_pow_int(A(-INF), A(8.0), A(-INF), A(INF), 3)
+    r = ops.bwd_pow_int(A(-INF), A(8.0), A(-INF), A(INF), 3)
     assert not math.isnan(r[0][0]) and holds(r, mpf(2)) and holds(r, -mpf(10) ** 100)
 
 
-def test_consistent_box_is_kept():
+def test_consistent_box_is_kept(ops):
     """A box on which the constraint holds everywhere it can is not narrowed."""
-    nxl, nxh, nyl, nyh = iv.bwd_add(A(0.0), A(2.0), A(0.0), A(1.0), A(0.0), A(1.0))
+    nxl, nxh, nyl, nyh = ops.bwd_add(A(0.0), A(2.0), A(0.0), A(1.0), A(0.0), A(1.0))
     assert (nxl[0], nxh[0], nyl[0], nyh[0]) == (0.0, 1.0, 0.0, 1.0)
-    nxl, nxh, nyl, nyh = iv.bwd_mul(A(-4.0), A(4.0), A(-1.0), A(2.0), A(-2.0), A(2.0))
+    nxl, nxh, nyl, nyh = ops.bwd_mul(A(-4.0), A(4.0), A(-1.0), A(2.0), A(-2.0), A(2.0))
     assert (nxl[0], nxh[0], nyl[0], nyh[0]) == (-1.0, 2.0, -2.0, 2.0)
-    lo, hi = iv.bwd_cos(A(-1.0), A(1.0), A(0.5), A(2.5))
+    lo, hi = ops.bwd_cos(A(-1.0), A(1.0), A(0.5), A(2.5))
     assert (lo[0], hi[0]) == (0.5, 2.5)
-    lo, hi = iv.bwd_sqr(A(0.0), A(9.0), A(-3.0), A(3.0))
+    lo, hi = ops.bwd_sqr(A(0.0), A(9.0), A(-3.0), A(3.0))
     assert (lo[0], hi[0]) == (-3.0, 3.0)
 
 
-def test_point_box_projection():
+def test_point_box_projection(ops):
     """A point box that is a solution stays; one that is not becomes empty."""
-    lo, hi = iv.bwd_sin(A(0.0), A(0.0), A(0.0), A(0.0))
+    lo, hi = ops.bwd_sin(A(0.0), A(0.0), A(0.0), A(0.0))
     assert lo[0] <= 0.0 <= hi[0]
-    lo, hi = iv.bwd_cos(A(1.0), A(1.0), A(0.0), A(0.0))
+    lo, hi = ops.bwd_cos(A(1.0), A(1.0), A(0.0), A(0.0))
     assert lo[0] <= 0.0 <= hi[0]
-    lo, hi = iv.bwd_cos(A(1.0), A(1.0), A(1.0), A(1.0))
+    lo, hi = ops.bwd_cos(A(1.0), A(1.0), A(1.0), A(1.0))
     assert lo[0] > hi[0]
-    nxl, nxh, nyl, nyh = iv.bwd_mul(A(6.0), A(6.0), A(2.0), A(2.0), A(3.0), A(3.0))
+    nxl, nxh, nyl, nyh = ops.bwd_mul(A(6.0), A(6.0), A(2.0), A(2.0), A(3.0), A(3.0))
     assert nxl[0] <= 2.0 <= nxh[0] and nyl[0] <= 3.0 <= nyh[0]
 
 
-def test_projection_to_empty():
-    assert np.greater(*iv.bwd_add(A(10.0), A(11.0), A(0.0), A(1.0), A(0.0), A(1.0))[:2])
-    assert np.greater(*iv.bwd_mul(A(5.0), A(6.0), A(0.0), A(1.0), A(0.0), A(1.0))[:2])
-    assert np.greater(*iv.bwd_cos(A(2.0), A(3.0), A(0.0), A(1.0)))
-    assert np.greater(*iv.bwd_sin(A(-3.0), A(-2.0), A(0.0), A(1.0)))
-    assert np.greater(*iv.bwd_sqrt(A(-2.0), A(-1.0), A(0.0), A(4.0)))
-    assert np.greater(*iv.bwd_sqr(A(-2.0), A(-1.0), A(-4.0), A(4.0)))
-    assert np.greater(*iv.bwd_sqr(A(4.0), A(9.0), A(-1.0), A(1.0)))
-    assert np.greater(*iv.bwd_log(A(0.0), A(1.0), A(-2.0), A(0.5)))
-    assert np.greater(*iv.bwd_exp(A(-2.0), A(-1.0), A(0.0), A(1.0)))
+def test_projection_to_empty(ops):
+    assert np.greater(*ops.bwd_add(A(10.0), A(11.0), A(0.0), A(1.0), A(0.0), A(1.0))[:2])
+    assert np.greater(*ops.bwd_mul(A(5.0), A(6.0), A(0.0), A(1.0), A(0.0), A(1.0))[:2])
+    assert np.greater(*ops.bwd_cos(A(2.0), A(3.0), A(0.0), A(1.0)))
+    assert np.greater(*ops.bwd_sin(A(-3.0), A(-2.0), A(0.0), A(1.0)))
+    assert np.greater(*ops.bwd_sqrt(A(-2.0), A(-1.0), A(0.0), A(4.0)))
+    assert np.greater(*ops.bwd_sqr(A(-2.0), A(-1.0), A(-4.0), A(4.0)))
+    assert np.greater(*ops.bwd_sqr(A(4.0), A(9.0), A(-1.0), A(1.0)))
+    assert np.greater(*ops.bwd_log(A(0.0), A(1.0), A(-2.0), A(0.5)))
+    assert np.greater(*ops.bwd_exp(A(-2.0), A(-1.0), A(0.0), A(1.0)))
 
 
-def test_trig_projection_contracts():
+def test_trig_projection_contracts(ops):
     """The projections are not only sound but narrow: cos x ∈ [0.9, 1], x ∈ [0, 2π]."""
-    lo, hi = iv.bwd_cos(A(0.9), A(1.0), A(0.0), A(2 * math.pi))
+    lo, hi = ops.bwd_cos(A(0.9), A(1.0), A(0.0), A(2 * math.pi))
     assert lo[0] == 0.0 and hi[0] == 2 * math.pi  # both ends are solutions
-    lo, hi = iv.bwd_cos(A(0.9), A(1.0), A(0.5), A(6.0))
+    lo, hi = ops.bwd_cos(A(0.9), A(1.0), A(0.5), A(6.0))
     a = math.acos(0.9)
     assert abs(lo[0] - (2 * math.pi - a)) < 1e-12 and hi[0] == 6.0
-    lo, hi = iv.bwd_sin(A(0.99), A(1.0), A(0.0), A(3.0))
+    lo, hi = ops.bwd_sin(A(0.99), A(1.0), A(0.0), A(3.0))
     assert abs(lo[0] - math.asin(0.99)) < 1e-12 and abs(hi[0] - (math.pi - math.asin(0.99))) < 1e-12
-    lo, hi = iv.bwd_cos(A(-1.0), A(-0.99), A(-10.0), A(-5.0))
+    lo, hi = ops.bwd_cos(A(-1.0), A(-0.99), A(-10.0), A(-5.0))
     assert lo[0] < -3 * math.pi + 0.2 and hi[0] < -3 * math.pi + 0.2 and lo[0] > -3 * math.pi - 0.2
 
 
 @SETTINGS
 @given(k=st.integers(-50, 50), left=st.floats(0, 1.4), right=st.floats(0, 1.4), t=st.floats(0, 1),
        d=st.floats(0, 10))
-def test_bwd_tan_around_a_pole_keeps_every_preimage(k, left, right, t, d):
+def test_bwd_tan_around_a_pole_keeps_every_preimage(ops, k, left, right, t, d):
     # a box around the pole π/2 + kπ, a point in it, and z around tan(point):
     # the point must stay (computed in 2300-bit arithmetic, far from any pole)
     pole = (k + 0.5) * math.pi
@@ -603,11 +634,11 @@ def test_bwd_tan_around_a_pole_keeps_every_preimage(k, left, right, t, d):
     exact = mpmath.tan(mpf(x))
     assume(abs(exact) < 1e12)
     zlo, zhi = float(exact) - d - 1e-9 * (1 + abs(float(exact))), float(exact) + d + 1e-9 * (1 + abs(float(exact)))
-    nlo, nhi = iv.bwd_tan(A(zlo), A(zhi), A(lo), A(hi))
+    nlo, nhi = ops.bwd_tan(A(zlo), A(zhi), A(lo), A(hi))
     assert nlo[0] <= x <= nhi[0], (lo, hi, x, zlo, zhi, nlo, nhi)
 
 
-def test_bwd_tan_empties_a_thin_box_around_a_pole():
+def test_bwd_tan_empties_a_thin_box_around_a_pole(ops):
     pole = 2.5 * math.pi
-    lo, hi = iv.bwd_tan(A(1.0), A(1.0), A(pole - 1e-3), A(pole + 1e-3))
+    lo, hi = ops.bwd_tan(A(1.0), A(1.0), A(pole - 1e-3), A(pole + 1e-3))
     assert lo[0] > hi[0]
