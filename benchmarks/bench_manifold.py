@@ -5,7 +5,7 @@
 
 For each set it prints the boxes processed, the certified manifold boxes, the boxes
 left at epsilon (boundary, unknown) and the seconds of the solve, measured after a
-first small solve has compiled the kernel (numba's compilation is not counted).
+first small solve has built the store's programs (that is not counted).
 With ``--figures`` it draws ``docs/img/torus-cover.png`` (the centres of the torus's
 certified boxes), ``docs/img/five-bar-surface.png`` (the configuration surface of a
 five-bar, two degrees of freedom) and the traces of the Grashof four-bars
@@ -53,7 +53,7 @@ def row(name, result, seconds) -> None:
 
 
 def measure() -> dict:
-    Solver(store_of(*SETS[0][1:]), max_boxes=4).solve()   # compile the kernel first
+    Solver(store_of(*SETS[0][1:]), max_boxes=4).solve()   # a first solve, not counted
     results = {}
     for name, eqs, variables in SETS:
         store = store_of(eqs, variables)

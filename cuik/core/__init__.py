@@ -16,7 +16,7 @@ Imports nothing above it (no kinematics, no application, no front end)::
     polish      stronger contraction of uncertified solution boxes
     result      Status, Cluster, SolveResult
     solver      SolverOptions, Solver: branch-and-prune
-    kernel      the compiled backend (numba): tapes as data, one interpreter (kernel_ops)
+    kernel      the compiled engine's Python side: tapes as data, run by cuik.core._engine (kernel_ops)
     xtaylor     the X-Taylor linear relaxation, LPs with safe bounds
     quadratic_relaxation  Cuik's linear relaxation of quadratic systems (--relax)
     inequality  proofs of the inequalities on a box
