@@ -4,9 +4,10 @@
 operation and :mod:`tests.core.test_interval` the scalar operations against mpmath, on
 both paths. Here the operations that work on a whole store at once: the propagation
 to a fixpoint, CID shaving, one interval Newton step (Hansen-Sengupta and Krawczyk) and
-the SE(2) suffix scan of the planar loop contractor. Each must keep a planted solution,
-never grow a box and, where the numpy reference runs the same steps, agree with it
-(the same emptiness, an enclosure of its result).
+the SE(2) suffix scan of the planar loop contractor. Each must keep a planted solution
+and never grow a box; the suffix scan must contain numpy's; and the whole compiled
+search must count the numpy loop's solutions where both certify every cluster (17 of
+20 random systems when this was written).
 """
 
 from __future__ import annotations
@@ -161,3 +162,24 @@ def test_compiled_suffixes_contain_numpys_and_the_exact_products(chain, t):
             for (lo, hi), val in zip(zip(got[0::2], got[1::2]), (tt, xx, yy)):
                 tol = 1e-9 * (1.0 + abs(val))
                 assert lo[k, col] - tol <= val <= hi[k, col] + tol, (kind, v, k)
+
+
+# -- the whole search: the same solutions as the numpy loop -------------------------------------
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(system=planted(n_range=(2, 3)), method=st.sampled_from(["cid", "3bcid", "acid"]))
+def test_the_compiled_search_finds_the_numpy_loops_solutions(system, method):
+    """A planted root is found by both loops; where both end with every cluster certified
+    (each holds exactly one solution), they count the same solutions."""
+    from cuik import solve
+
+    store, exprs, p, _, _ = system
+    runs = {}
+    for backend in ("compiled", "numpy"):
+        with kernel.use(backend):
+            runs[backend] = solve(store, epsilon=1e-9, max_boxes=3000, shave_method=method)
+    for backend, result in runs.items():
+        boxes = [(cl.lo, cl.hi) for cl in result.solutions] + list(result.unfinished)
+        assert any(np.all(lo <= p) and np.all(p <= hi) for lo, hi in boxes), (backend, exprs)
+    if all(r.status.value == "solved" and all(c.certified for c in r.solutions) for r in runs.values()):
+        assert len(runs["compiled"].solutions) == len(runs["numpy"].solutions), exprs
