@@ -267,6 +267,10 @@ def run_slam(args) -> int:
     if args.plot:  # before the work, not after
         from cuik.app.plotting import check_image_path
         _on_flag("--plot", check_image_path, args.plot)
+    from .datasets3d import is_3d_pose_graph
+    if is_3d_pose_graph(args.model):   # SE(3) pose graphs: the 3-D path (slam/cli3d.py)
+        from .cli3d import run_slam3d
+        return run_slam3d(args, t0)
     minimal = getattr(args, "outliers", "reject") == "minimal"
     if getattr(args, "ambiguity", None) is not None and not minimal:
         raise CuikInputError("--ambiguity goes with --outliers minimal", field="--ambiguity")

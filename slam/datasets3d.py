@@ -56,6 +56,7 @@ holds them all).
 
 from __future__ import annotations
 
+import functools
 import math
 import sys
 from dataclasses import dataclass, field
@@ -355,6 +356,12 @@ def omega_bounds(rotation: str, half) -> tuple[float, float, float]:
     >>> all(0.1 < x < 0.12 for x in w)
     True
     """
+    # one computation per distinct bound (a file repeats its noise on every edge)
+    return _omega_bounds(rotation, tuple(float(x) for x in half))
+
+
+@functools.lru_cache(maxsize=4096)
+def _omega_bounds(rotation: str, half: tuple) -> tuple[float, float, float]:
     h = [float(x) for x in half]
     if rotation == "qv":
         s = math.sqrt(sum(x * x for x in h)) * (1 + 1e-15)

@@ -280,8 +280,10 @@ def rotate_box(q, r, lo, hi):
     blo, bhi = matvec_box(C, lo, hi)
     e = (chord(r) + 3 * MAT_EPS) * norm_max(lo, hi)
     e = e[:, None]
+    # and |R v| = |v|: every component lies within |v|max of 0
+    n = norm_max(lo, hi)[:, None]
     with iv.quiet():
-        return iv.down(blo - e), iv.up(bhi + e)
+        return np.maximum(iv.down(blo - e), -n), np.minimum(iv.up(bhi + e), n)
 
 
 def _add_box(alo, ahi, blo, bhi):
