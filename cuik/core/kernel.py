@@ -168,6 +168,11 @@ class Program:
             self._native = ko._engine.forward_program(self.code, self.ipar, self.fpar, self.var_cols, self.outputs)
         return self._native
 
+    def __getstate__(self):
+        # the engine's copy is not picklable (a store with its tapes travels to Dask
+        # workers): it is built again from the arrays on first use
+        return {**self.__dict__, "_native": None}
+
     def targets(self, targets=None) -> np.ndarray:
         """The targets of the outputs as a float array ``(len(outputs), 2)`` (kept per value).
 
@@ -424,6 +429,9 @@ class FusedProgram:
 
             self._native = ko._engine.fused(*self.arrays)
         return self._native
+
+    def __getstate__(self):
+        return {**self.__dict__, "_native": None}  # as Program's
 
     def readers(self, v: int) -> np.ndarray:
         """The contractors that read box column ``v``."""

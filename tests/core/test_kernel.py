@@ -438,6 +438,23 @@ def test_an_unbuilt_engine_or_stale_constants_fall_back_to_numpy(monkeypatch):
             pass
 
 
+def test_programs_pickle_without_the_engines_copy():
+    """A tape's program travels (pickled, to a Dask worker) and is rebuilt there."""
+    import pickle
+
+    c = HC4Contractor([x ** 2 + y ** 2 - 1, x - y], SYMS)
+    prog = kernel.Program.of(c.tape)
+    fp = kernel.FusedProgram([prog], [prog.targets()], 2)
+    assert prog.native is not None and fp.native is not None  # built
+    lo, hi = np.array([[0.0, 0.0]]), np.array([[1.0, 1.0]])
+    ref = kernel.propagate(fp, lo.copy(), hi.copy())
+    fp2 = pickle.loads(pickle.dumps(fp))
+    assert fp2._native is None and pickle.loads(pickle.dumps(prog))._native is None
+    got = kernel.propagate(fp2, lo.copy(), hi.copy())
+    assert_same(got[0], ref[0])
+    assert_same(got[1], ref[1])
+
+
 def test_unsupported_instruction_stays_on_numpy():
     tape = Tape([x + y], SYMS)
     tape.instructions = [Instruction("atan", 2, (0,))]
