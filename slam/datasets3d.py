@@ -461,3 +461,29 @@ def note(graph: PoseGraph3) -> None:
     """Print the graph's reading notes on stderr (``cuik: note: ...``)."""
     for n in graph.notes:
         print(f"cuik: note: {n}", file=sys.stderr)
+
+
+def chain_poses(graph: PoseGraph3) -> dict[int, tuple]:
+    """The poses ``(q, t)`` of a graph in the frame of its first pose, made by chaining its
+    odometry edges (``k-1 → k`` by rank): a ground-truth file of relative poses
+    (``sphere2500_groundtruth.txt``) becomes the true poses.
+
+    Examples
+    --------
+    >>> e = [Edge3(0, 1, (1.0, 0, 0, 0), (1.0, 0, 0), (0.1,) * 6, "rpy", 1)]
+    >>> chain_poses(PoseGraph3("g", [0, 1], e))[1][1].tolist()
+    [1.0, 0.0, 0.0]
+    """
+    ids = graph.ids
+    out = {ids[0]: (np.array([1.0, 0, 0, 0]), np.zeros(3))}
+    odo = {}
+    for e in graph.edges:
+        odo.setdefault((e.a, e.b), e)
+    for a, b in zip(ids, ids[1:]):
+        e = odo.get((a, b))
+        if e is None:
+            raise ValueError(f"no edge {a} -> {b} to chain")
+        q, t = out[a]
+        R = se3.quat_to_matrix(q)
+        out[b] = (se3.quat_normalize(se3.quat_mul(q, np.array(e.q))), t + R @ np.array(e.t))
+    return out
