@@ -12,7 +12,6 @@ import sys
 
 import numpy as np
 import pytest
-import sympy as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
