@@ -15,17 +15,32 @@ solutions. :func:`trace` follows it from the certified manifold boxes of a solve
   ``[x, y]`` passes the parametric Krawczyk test: it holds one sheet of the curve
   (exactly one solution for every value of its parameter), so ``x`` and ``y`` are on
   the same arc and the trace never jumps to another branch. A failed step is
-  halved; below ``min_step`` the branch ends there: a **singular point** (the
-  Jacobian loses rank: two branches cross, as at a four-bar's change point), or
-  a point where the certification gives up.
+  halved; below ``min_step`` the branch ends there. That end is a singular point
+  only where the Jacobian is numerically rank-deficient (below); anywhere else it
+  is ``"stalled"``: a point where the certification gave up, an unfinished end.
+- **Step sizes.** The largest step must be at least ``min_step`` (below it no step
+  would be tried, and every seed would end where it starts), and large enough that
+  the curve, of the length its manifold boxes give (:func:`curve_length`), takes at
+  most :data:`STEP_BUDGET` of ``max_steps`` certified steps: :func:`smallest_step`.
+  :func:`trace` refuses a smaller step with a :class:`StepError`, before any step
+  is taken.
 - **Branches.** A trace from a seed goes forward and, unless it closes into a
   loop, backward; the branch is the ordered list of its points, from one end to
   the other, and the certified step boxes that chain them. A manifold box whose
   arc point lies in a step box of a branch is covered by it (that box holds only
   one sheet); seeds are taken from the uncovered boxes until every box is covered.
-- **Singular points** are the clusters of the solve's ``unknown`` boxes (a point
-  of rank-deficient Jacobian is in no manifold box), with the branch ends that
-  reach them; the smallest singular value of ``J`` at each is reported.
+  The boxes still uncovered when the timeout or ``max_steps`` stops the trace are
+  counted (``untraced_boxes``): the result is then unfinished.
+- **Singular points.** A point of rank-deficient Jacobian is in no manifold box: the
+  solve's ``unknown`` boxes cluster there. A point of the curve is taken as
+  singular only on numerical evidence: its smallest singular value of ``J``, over
+  the largest (:meth:`_Curve.sigma`), at most :data:`SINGULAR_SIGMA`. The evidence
+  for a cluster is its centre projected on the curve, and the stalled branch ends
+  that reach it; the point reported is the one of least ``sigma``. A cluster with no
+  such evidence is **unresolved** (boxes the solve could not certify, with no sign
+  of a singularity: listed apart, never as a singular point). A stalled end of
+  small ``sigma`` that no cluster explains is a singular point of its own; a
+  stalled end of large ``sigma`` stays ``"stalled"``.
 - **Turning points** of an unknown ``x_j``: where the tangent's component ``t_j``
   changes sign along a branch, refined by bisection to a point where
   ``det J_{-j} = 0``. There ``x_j`` is extremal along the branch, and the Jacobian
@@ -48,10 +63,14 @@ from cuik.core.manifold import ParametricKrawczyk
 #: the largest step along the curve (in the unknowns' own units, radians for angles; also
 #: ``mechanisms.trace_cli.DEFAULT_STEP``, which the parser of ``cuik trace`` holds without importing this)
 MAX_STEP = 0.05
-#: the smallest step tried before a branch ends (a singular point, or no certificate)
+#: the smallest step tried before a branch ends (a singular point, or no certificate); the
+#: largest step may not be smaller (no step would be tried: every seed a branch of one point)
 MIN_STEP = 1e-7
-#: steps per branch, at most
-MAX_STEPS = 20000
+#: certified steps per trace, all branches together, at most (a few minutes of work)
+MAX_STEPS = 200_000
+#: a largest step is refused when the curve's estimated length over it is more than this share of
+#: ``max_steps`` (the estimate is within a few per cent: the trace should not run out of steps)
+STEP_BUDGET = 0.8
 #: Newton iterations of the corrector, at most
 NEWTON_ITERATIONS = 12
 #: relative residual under which Newton has converged
@@ -64,6 +83,22 @@ BOX_EPS = 1e-12
 TURNING_BISECTIONS = 60
 #: a branch end this close to a singular point's box (in every unknown) reaches it
 SINGULAR_REACH = 1e-4
+#: a point of the curve is singular when :meth:`_Curve.sigma` there is at most this. A trace
+#: that stalls by a crossing stops within about ``MIN_STEP`` of it, where sigma is 1e-7 to 1e-6
+#: on the shipped curves; elsewhere on them it is 0.11 or more (0.16 to 0.47 at the four-bars' seeds)
+SINGULAR_SIGMA = 1e-4
+#: projections of a point on the curve: Gauss-Newton iterations, and the relative rank cut
+PROJECT_ITERATIONS = 30
+PROJECT_RCOND = 1e-10
+
+
+class StepError(ValueError):
+    """A largest step the trace cannot certify: below ``min_step``, or so small that the
+    curve would take more than ``max_steps`` steps. ``smallest`` is the smallest step accepted."""
+
+    def __init__(self, message: str, smallest: float):
+        super().__init__(message)
+        self.smallest = smallest
 
 
 @dataclass
@@ -79,8 +114,9 @@ class Branch:
     ends : tuple of two str
         How each end is reached: ``"closed"``, ``"singular"`` (index in
         :attr:`Trace.singular` in ``end_singular``), ``"boundary"`` (the initial box's
-        border), ``"stalled"`` (no certified step, away from any known singular
-        point) or ``"limit"``.
+        border), ``"stalled"`` (no step of at least ``min_step`` certified there, and
+        no sign of a singularity: an unfinished end) or ``"limit"`` (the timeout, or
+        ``max_steps``: unfinished too).
     end_singular : tuple of two int
         The singular point at each end (``-1``: none).
     boxes : list of (lo, hi)
@@ -96,10 +132,13 @@ class Branch:
 
 @dataclass
 class SingularPoint:
-    """A point of the curve where the Jacobian loses rank (or could not be proved regular).
+    """A point of the curve where the Jacobian is numerically rank-deficient.
 
-    ``point`` is the middle of ``lo, hi`` (the hull of the solve's boxes there);
-    ``sigma`` the smallest singular value of ``J`` at ``point`` over the largest.
+    ``point`` is the point of least ``sigma`` (:meth:`_Curve.sigma`, at most
+    :data:`SINGULAR_SIGMA`) among the evidence: the centre of a cluster of the
+    solve's ``unknown`` boxes projected on the curve, and the stalled branch ends
+    that reach it. ``lo, hi`` is the hull of that cluster and of ``point`` (just
+    ``point`` for a singular point no cluster holds).
     """
 
     point: np.ndarray
@@ -107,6 +146,17 @@ class SingularPoint:
     hi: np.ndarray
     sigma: float
     branches: list[int] = field(default_factory=list)
+
+
+@dataclass
+class Unresolved:
+    """A cluster of the solve's ``unknown`` boxes with no evidence of a singular point:
+    the hull ``lo, hi``, and ``sigma`` at its centre projected on the curve (NaN when
+    the projection failed)."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+    sigma: float
 
 
 @dataclass
@@ -120,7 +170,14 @@ class TurningPoint:
 
 @dataclass
 class Trace:
-    """What :func:`trace` found."""
+    """What :func:`trace` found.
+
+    ``stats`` holds, besides the counts, ``stalled_ends`` (branch ends where no step
+    could be certified, with no sign of a singularity), ``untraced_boxes`` (manifold
+    boxes no branch passed through, because the timeout or ``max_steps`` stopped the
+    trace) and ``unresolved``; :attr:`finished` is False when any of the first two, or
+    a ``"limit"`` end, is there.
+    """
 
     variables: list[str]
     branches: list[Branch]
@@ -128,6 +185,13 @@ class Trace:
     turning: list[TurningPoint]
     periodic: tuple[int, ...]
     stats: dict
+    unresolved: list[Unresolved] = field(default_factory=list)
+
+    @property
+    def finished(self) -> bool:
+        """Every manifold box traced, and every branch end closed, singular or on the border."""
+        return (not self.stats.get("untraced_boxes", 0)
+                and not any(e in ("stalled", "limit") for b in self.branches for e in b.ends))
 
 
 class _Curve:
@@ -144,6 +208,9 @@ class _Curve:
         self.periodic = tuple(j for j, v in enumerate(store.variables)
                               if v.periodic and abs((v.hi - v.lo) - 2 * np.pi) <= 1e-12 * (1 + abs(v.hi)))
         self.bounded = np.array([j not in self.periodic for j in range(self.n)])
+        # the size of J at regular points of the curve (set by trace from its seeds): with one
+        # equation J has one singular value, and its ratio to itself says nothing
+        self.scale = 0.0
 
     def f(self, x) -> np.ndarray:
         return np.array(self._f(*x), dtype=float)
@@ -162,9 +229,34 @@ class _Curve:
         return (t / norm if norm > 0 and np.isfinite(norm) else None), norm
 
     def sigma(self, x) -> float:
-        """The smallest singular value of ``J(x)`` over the largest (0: rank lost)."""
+        """The smallest singular value of ``J(x)`` over the largest, there or at the curve's
+        regular points (:attr:`scale`), whichever is larger (0: rank lost).
+
+        With ``m = 1`` the Jacobian is one gradient, whose one singular value over
+        itself is 1 everywhere: the ratio to :attr:`scale` is what drops at a singular
+        point. With ``m > 1`` the largest singular value hardly changes there, and this
+        is the usual ratio.
+        """
         s = np.linalg.svd(self.jac(x), compute_uv=False)
-        return float(s[-1] / s[0]) if s[0] > 0 else 0.0
+        ref = max(float(s[0]), self.scale)
+        return float(s[-1] / ref) if ref > 0 and np.isfinite(ref) else 0.0
+
+    def project(self, x):
+        """A point of the curve near ``x``: Gauss-Newton with the least-squares step, which
+        keeps working where ``J`` loses rank. None if it does not converge."""
+        y = np.array(x, dtype=float)
+        scale = 1.0 + float(np.max(np.abs(y)))
+        for _ in range(PROJECT_ITERATIONS):
+            F = self.f(y)
+            if not np.all(np.isfinite(F)):
+                return None
+            if np.max(np.abs(F)) <= 1e-14 * scale:
+                break
+            d = np.linalg.lstsq(self.jac(y), F, rcond=PROJECT_RCOND)[0]
+            if not np.all(np.isfinite(d)):
+                return None
+            y = y - d
+        return y if np.max(np.abs(self.f(y))) <= 1e-10 * scale else None
 
     def inside(self, x) -> bool:
         b = self.bounded
@@ -248,9 +340,16 @@ def _arc_points(curve: _Curve, boxes):
 class _Tracer:
     """One trace: the state shared by the branches."""
 
-    def __init__(self, curve: _Curve, max_step: float, min_step: float, deadline: float | None):
+    def __init__(self, curve: _Curve, max_step: float, min_step: float, deadline: float | None,
+                 max_steps: int = MAX_STEPS):
         self.curve, self.max_step, self.min_step, self.deadline = curve, max_step, min_step, deadline
+        self.max_steps = max_steps
         self.steps = self.failed = 0
+
+    @property
+    def stopped(self) -> bool:
+        """The timeout has passed, or the trace has taken its ``max_steps`` steps."""
+        return self.steps >= self.max_steps or (self.deadline is not None and time.perf_counter() > self.deadline)
 
     def walk(self, start, sign: float, stop_at=None):
         """From ``start`` along ``sign · t``: ``(points, boxes, end)`` with ``end`` in
@@ -264,8 +363,8 @@ class _Tracer:
         if t0 is None:
             return points, boxes, "stalled"
         t0 = sign * t0
-        for _ in range(MAX_STEPS):
-            if self.deadline is not None and time.perf_counter() > self.deadline:
+        while True:  # each round takes a step or returns
+            if self.stopped:
                 return points, boxes, "limit"
             t, _ = c.unit_tangent(x)
             if t is None:
@@ -306,7 +405,6 @@ class _Tracer:
             self.steps += 1
             x = y
             h = min(1.5 * h, self.max_step)
-        return points, boxes, "limit"
 
     def _to_border(self, points, boxes, x, y):
         """End a walk where it leaves the initial box: the curve's point on the border."""
@@ -323,8 +421,111 @@ class _Tracer:
         return points, boxes, "boundary"
 
 
+def smallest_step(store, result, *, min_step: float = MIN_STEP, max_steps: int = MAX_STEPS) -> float:
+    """The smallest largest step :func:`trace` accepts on the curve of ``store`` that ``result`` covers.
+
+    It is ``min_step`` (no smaller step is ever tried), or the curve's length
+    (:func:`curve_length`) over :data:`STEP_BUDGET` times ``max_steps``, whichever
+    is larger, rounded up to two digits: a smaller step would take, by that
+    estimate, most of ``max_steps`` or more, and the trace would likely stop
+    unfinished.
+
+    Examples
+    --------
+    The unit circle, of length 2π, would take 2π / 1e-5 = 628,000 steps of 1e-5:
+
+    >>> from cuik import ConstraintStore, Solver
+    >>> store = ConstraintStore()
+    >>> _ = store.add_variable("x", -2, 2), store.add_variable("y", -2, 2)
+    >>> store.add_equation("x^2 + y^2 = 1")
+    >>> result = Solver(store).solve()
+    >>> round(curve_length(store, result), 1)
+    6.2
+    >>> smallest_step(store, result)
+    3.9e-05
+    """
+    return _smallest_step(_Curve(store, *store.initial_box()), result, min_step, max_steps)
+
+
+def curve_length(store, result) -> float:
+    """The length of the curve in the manifold boxes of ``result``, estimated.
+
+    The arc in a manifold box spans the box's parameter range (it is a graph over
+    it): the chord between its two ends (float Newton at each end of the range) is
+    added up, or the range's width where Newton fails. Each chord is shorter than
+    its arc, but the boxes of a solve may overlap a little (the certified boxes are
+    grown, :mod:`cuik.core.manifold`): on the shipped curves the sum is within 3 %
+    of the traced length.
+    """
+    return _curve_length(_Curve(store, *store.initial_box()), result)
+
+
+def _curve_length(curve: _Curve, result) -> float:
+    total = 0.0
+    for b in result.manifold:
+        p = list(b.parameters)
+        width = float(np.sum(b.hi[p] - b.lo[p]))
+        ends = None
+        if len(p) == 1:
+            mid = 0.5 * (b.lo + b.hi)
+            ends = [curve.correct(mid, fixed=(p[0], v)) for v in (b.lo[p[0]], b.hi[p[0]])]
+        if ends is None or any(e is None for e in ends):
+            total += width
+        else:
+            total += max(width, float(np.linalg.norm(ends[1] - ends[0])))
+    return total
+
+
+def _smallest_step(curve: _Curve, result, min_step: float, max_steps: int) -> float:
+    return max(min_step, _round_up(_curve_length(curve, result) / (STEP_BUDGET * max_steps)))
+
+
+def check_step(store, result, max_step: float, *, min_step: float = MIN_STEP, max_steps: int = MAX_STEPS) -> None:
+    """Raise :class:`StepError` unless ``max_step`` is at least :func:`smallest_step`."""
+    _check_step(_Curve(store, *store.initial_box()), result, max_step, min_step, max_steps)
+
+
+def _check_step(curve: _Curve, result, max_step: float, min_step: float, max_steps: int) -> None:
+    if not max_step >= min_step:
+        raise StepError(f"a step of {max_step:g} is below {min_step:g}, the smallest step the trace tries: "
+                        "none could be taken", min_step)
+    smallest = _smallest_step(curve, result, min_step, max_steps)
+    if max_step < smallest:
+        length = _curve_length(curve, result)
+        raise StepError(f"a step of {max_step:g} takes about {_count(length / max_step)} certified steps on "
+                        f"this curve (about {length:.2g} long, by its manifold boxes), and a trace takes "
+                        f"{_count(max_steps)} at most: use {smallest:g} or more", smallest)
+
+
+def _count(n: float) -> str:
+    """A large count in words: ``1.3 million``.
+
+    Examples
+    --------
+    >>> _count(1.3e7), _count(628318.5), _count(200_000)
+    ('13 million', '630,000', '200,000')
+    """
+    if n >= 1e6:
+        return f"{float(f'{n / 1e6:.2g}'):g} million"
+    return f"{float(f'{n:.2g}'):,.0f}"
+
+
+def _round_up(x: float) -> float:
+    """``x`` rounded up to two significant digits (a step to suggest must be accepted itself).
+
+    Examples
+    --------
+    >>> _round_up(3.1416e-05), _round_up(2e-05), _round_up(0.0)
+    (3.2e-05, 2e-05, 0.0)
+    """
+    if not (x > 0 and math.isfinite(x)):
+        return x
+    unit = 10.0 ** (math.floor(math.log10(x)) - 1)
+    return float(f"{math.ceil(x / unit * (1 - 1e-12)) * unit:.2g}")
+
+
 def trace(store, result, *, max_step: float = MAX_STEP, min_step: float = MIN_STEP,
-          timeout: float | None = None) -> Trace:
+          timeout: float | None = None, max_steps: int = MAX_STEPS) -> Trace:
     """Follow the curve of solutions of ``store`` from the manifold boxes of ``result``.
 
     Parameters
@@ -337,10 +538,21 @@ def trace(store, result, *, max_step: float = MAX_STEP, min_step: float = MIN_ST
         The largest step along the curve, and the smallest tried before a branch ends.
     timeout : float, optional
         Seconds; the branch being traced then ends with ``"limit"``.
+    max_steps : int
+        Certified steps, all branches together; the branch being traced then ends
+        with ``"limit"``.
 
     Returns
     -------
     Trace
+        :attr:`Trace.finished` says whether it is complete.
+
+    Raises
+    ------
+    StepError
+        ``max_step`` below :func:`smallest_step` (:func:`check_step`).
+    ValueError
+        Not a curve: the unknowns are not one more than the equations.
 
     Examples
     --------
@@ -351,11 +563,20 @@ def trace(store, result, *, max_step: float = MAX_STEP, min_step: float = MIN_ST
     >>> store = ConstraintStore()
     >>> x, y = store.add_variable("x", -2, 2), store.add_variable("y", -2, 2)
     >>> store.add_equation("x^2 + 4*y^2 = 1")
-    >>> curve = trace(store, Solver(store).solve())
-    >>> [b.closed for b in curve.branches], len(curve.singular)
-    ([True], 0)
+    >>> result = Solver(store).solve()
+    >>> curve = trace(store, result)
+    >>> [b.closed for b in curve.branches], len(curve.singular), curve.finished
+    ([True], 0, True)
     >>> sorted((store.names[t.variable], round(float(t.point[t.variable]), 9)) for t in curve.turning)
     [('x', -1.0), ('x', 1.0), ('y', -0.5), ('y', 0.5)]
+
+    A step no trace can certify is refused:
+
+    >>> try:
+    ...     trace(store, result, max_step=1e-8)
+    ... except StepError as exc:
+    ...     print(exc)
+    a step of 1e-08 is below 1e-07, the smallest step the trace tries: none could be taken
     """
     t_start = time.perf_counter()
     deadline = None if timeout is None else t_start + timeout
@@ -364,49 +585,85 @@ def trace(store, result, *, max_step: float = MAX_STEP, min_step: float = MIN_ST
         raise ValueError(f"a trace follows a curve: {m} equations in {n} unknowns leave {n - m} degrees of freedom")
     lo0, hi0 = store.initial_box()
     curve = _Curve(store, lo0, hi0)
-    tracer = _Tracer(curve, max_step, min_step, deadline)
-    singular = _singular_points(curve, result)
+    _check_step(curve, result, max_step, min_step, max_steps)
+    tracer = _Tracer(curve, max_step, min_step, deadline, max_steps)
     boxes = list(result.manifold)
     seeds = _arc_points(curve, boxes)
-    covered = np.array([s is None for s in seeds], dtype=bool)
-    # a box by a singular point holds an arc that ends there: the branches that reach it cover it
-    for k, z in enumerate(seeds):
-        if z is not None and any(_near(curve, z, sp_) for sp_ in singular):
-            covered[k] = True
+    scales = [np.linalg.svd(curve.jac(z), compute_uv=False)[0] for z in seeds if z is not None]
+    curve.scale = float(np.median(scales)) if scales else 0.0
+    clusters = _unknown_clusters(curve, result)
     branches: list[Branch] = []
-    while not covered.all():
-        if deadline is not None and time.perf_counter() > deadline:
-            break
-        i = int(np.nonzero(~covered)[0][0])
-        start = seeds[i]
-        fwd, fboxes, fend = tracer.walk(start, +1.0, stop_at=start)
-        if fend == "closed":
-            points, sboxes, ends = fwd, fboxes, ("closed", "closed")
-        else:
-            back, bboxes, bend = tracer.walk(start, -1.0)
-            points = back[::-1] + fwd[1:]
-            sboxes = [b for b in bboxes[::-1]] + fboxes
-            ends = (bend, fend)
-        branch = Branch(np.array(points), ends[0] == "closed", ends, boxes=sboxes)
-        covered[i] = True
-        if sboxes:
-            blo = np.array([b[0] for b in sboxes])
-            bhi = np.array([b[1] for b in sboxes])
-            todo = np.nonzero(~covered)[0]
-            pts = np.array([seeds[k] for k in todo]) if len(todo) else np.zeros((0, n))
-            hit = _in_boxes(pts, blo, bhi, curve.periodic, tol=1e-9).any(axis=1)
-            covered[todo[hit]] = True
-        branches.append(branch)
-    _link_ends(curve, branches, singular)
+    blo = np.zeros((0, n))
+    bhi = np.zeros((0, n))
+
+    def in_step_boxes(k: int) -> bool:
+        return bool(len(blo)) and bool(_in_boxes(seeds[k][None], blo, bhi, curve.periodic, tol=1e-9).any())
+
+    def trace_seeds(covered):
+        """Branches from the uncovered seeds, until all are covered or the trace is stopped."""
+        nonlocal blo, bhi
+        while not covered.all() and not tracer.stopped:
+            i = int(np.nonzero(~covered)[0][0])
+            start = seeds[i]
+            fwd, fboxes, fend = tracer.walk(start, +1.0, stop_at=start)
+            if fend == "closed":
+                points, sboxes, ends = fwd, fboxes, ("closed", "closed")
+            else:
+                back, bboxes, bend = tracer.walk(start, -1.0)
+                points = back[::-1] + fwd[1:]
+                sboxes = [b for b in bboxes[::-1]] + fboxes
+                ends = (bend, fend)
+            branches.append(Branch(np.array(points), ends[0] == "closed", ends, boxes=sboxes))
+            covered[i] = True
+            if sboxes:
+                blo = np.vstack([blo, [b[0] for b in sboxes]])
+                bhi = np.vstack([bhi, [b[1] for b in sboxes]])
+                todo = np.nonzero(~covered)[0]
+                hit = np.array([in_step_boxes(k) for k in todo], dtype=bool)
+                covered[todo[hit]] = True
+
+    missing = np.array([z is None for z in seeds], dtype=bool)
+    # a box by a cluster of unknown boxes (a singular point, most often) holds an arc that ends
+    # there: the branches that reach it cover it, and a trace from it would retrace part of one.
+    # It is traced after the others if no branch passed through it after all
+    deferred = np.array([z is not None and any(_reaches(curve, z, c.centre, c.lo, c.hi) for c in clusters)
+                         for z in seeds], dtype=bool)
+    covered = missing | deferred
+    trace_seeds(covered)
+    for k in np.nonzero(deferred)[0]:
+        if not in_step_boxes(k):
+            covered[k] = False
+    trace_seeds(covered)
+    untraced = int(np.count_nonzero(~covered))
+    # a box whose arc point Newton did not find: traced if a step box meets it
+    untraced += sum(1 for k in np.nonzero(missing)[0] if not _meets(boxes[k].lo, boxes[k].hi, blo, bhi, curve.periodic))
+    singular, unresolved = _classify(curve, branches, clusters)
     turning = [tp for k, b in enumerate(branches) for tp in _turning_points(curve, b, k)]
     stats = {"branches": len(branches), "singular_points": len(singular), "turning_points": len(turning),
              "steps": tracer.steps, "failed_steps": tracer.failed, "manifold_boxes": len(boxes),
+             "stalled_ends": sum(e == "stalled" for b in branches for e in b.ends),
+             "untraced_boxes": untraced, "unresolved": len(unresolved),
              "seconds": round(time.perf_counter() - t_start, 6)}
-    return Trace(list(store.names), branches, singular, turning, curve.periodic, stats)
+    return Trace(list(store.names), branches, singular, turning, curve.periodic, stats, unresolved)
 
 
-def _singular_points(curve: _Curve, result) -> list[SingularPoint]:
-    """The clusters of the solve's ``unknown`` boxes, each one point where the curve may be singular."""
+@dataclass
+class _Cluster:
+    """A cluster of the solve's ``unknown`` boxes: the hull, its centre, and the evidence of a
+    singular point in it, ``(sigma, point)`` pairs of small sigma."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+    centre: np.ndarray
+    centre_sigma: float
+    evidence: list = field(default_factory=list)
+
+
+def _unknown_clusters(curve: _Curve, result) -> list[_Cluster]:
+    """The clusters of the solve's ``unknown`` boxes (where the curve may be singular), each with
+    its centre projected on the curve as the first evidence where sigma is small there."""
+    from cuik.core.clusters import periodic_hull
+
     boxes = [(lo, hi) for lo, hi, _ in getattr(result, "unknown", [])]
     if not boxes:
         return []
@@ -416,44 +673,102 @@ def _singular_points(curve: _Curve, result) -> list[SingularPoint]:
         lo = np.min([boxes[i][0] for i in g], axis=0)
         hi = np.max([boxes[i][1] for i in g], axis=0)
         for j in curve.periodic:  # the shortest arc, as for clusters
-            from cuik.core.clusters import periodic_hull
-
             lo[j], hi[j] = periodic_hull([(boxes[i][0][j], boxes[i][1][j]) for i in g], curve.lo0[j], curve.hi0[j])
-        point = 0.5 * (lo + hi)
-        out.append(SingularPoint(point, lo, hi, curve.sigma(point)))
+        centre = 0.5 * (lo + hi)
+        # the centre of the hull need not be on the curve (nor is a zero of J off the curve a
+        # singular point of it): the evidence is taken at a point of the curve near it
+        z = curve.project(centre)
+        if z is not None and not _reaches(curve, z, centre, lo, hi):
+            z = None
+        cluster = _Cluster(lo, hi, centre, math.nan if z is None else curve.sigma(z))
+        if z is not None and cluster.centre_sigma <= SINGULAR_SIGMA:
+            cluster.evidence.append((cluster.centre_sigma, z))
+        out.append(cluster)
     return out
 
 
-def _near(curve: _Curve, x, point: SingularPoint) -> bool:
-    """True when ``x`` is within :data:`SINGULAR_REACH` of the singular point's box, in every unknown."""
-    d = _wrapped_delta(point.point, x, curve.periodic)
-    return bool(np.all(np.abs(d) <= np.maximum(0.5 * (point.hi - point.lo), 0) + SINGULAR_REACH))
+def _reaches(curve: _Curve, x, centre, lo, hi) -> bool:
+    """True when ``x`` is within :data:`SINGULAR_REACH` of the box ``lo, hi`` (centre ``centre``),
+    in every unknown (the periodic ones modulo 2π)."""
+    d = _wrapped_delta(centre, x, curve.periodic)
+    return bool(np.all(np.abs(d) <= np.maximum(0.5 * (hi - lo), 0) + SINGULAR_REACH))
 
 
-def _link_ends(curve: _Curve, branches: list[Branch], singular: list[SingularPoint]) -> None:
-    """Attach each stalled branch end to the singular point it reached (a new one if none):
-    the point is appended to the branch, the branch to the point."""
+def _meets(lo, hi, blo, bhi, periodic) -> bool:
+    """True when the box ``lo, hi`` meets one of the boxes ``blo, bhi`` (the periodic columns
+    brought to the same turn)."""
+    if not len(blo):
+        return False
+    shift = np.zeros_like(blo)
+    for j in periodic:
+        shift[:, j] = 2 * np.pi * np.round((0.5 * (lo[j] + hi[j]) - 0.5 * (blo[:, j] + bhi[:, j])) / (2 * np.pi))
+    return bool(np.any(np.all((blo + shift <= hi) & (lo <= bhi + shift), axis=1)))
+
+
+def _classify(curve: _Curve, branches: list[Branch], clusters: list[_Cluster]):
+    """The singular points and the unresolved clusters; each stalled branch end of small sigma
+    becomes ``"singular"``, linked to the point it reaches (which is appended to the branch).
+
+    Returns
+    -------
+    singular : list of SingularPoint
+        The clusters with evidence, in their order, then the points only branch ends show.
+    unresolved : list of Unresolved
+    """
+    alone: list[list] = []          # singular points of branch ends alone: [(sigma, point), ...]
+    links = []                      # (branch, side, ("cluster" | "alone", index))
     for k, b in enumerate(branches):
         if b.closed:
             continue
-        ends, links = list(b.ends), [-1, -1]
         for side in (0, 1):
-            if ends[side] != "stalled":
+            if b.ends[side] != "stalled":
                 continue
             x = b.points[0] if side == 0 else b.points[-1]
-            best, where = np.inf, -1
-            for s, sp_ in enumerate(singular):
-                d = float(np.max(np.abs(_wrapped_delta(sp_.point, x, curve.periodic))))
-                if _near(curve, x, sp_) and d < best:
-                    best, where = d, s
-            if where < 0:  # a branch end that no unknown box explains: a point the trace could not pass
-                singular.append(SingularPoint(x.copy(), x.copy(), x.copy(), curve.sigma(x)))
-                where = len(singular) - 1
-            ends[side], links[side] = "singular", where
-            singular[where].branches.append(k)
-            target = x + _wrapped_delta(x, singular[where].point, curve.periodic)
-            b.points = np.vstack([target[None], b.points]) if side == 0 else np.vstack([b.points, target[None]])
-        b.ends, b.end_singular = tuple(ends), tuple(links)
+            s = curve.sigma(x)
+            if not s <= SINGULAR_SIGMA:
+                continue  # no sign of a singularity: the end stays stalled, unfinished
+            near = [(float(np.max(np.abs(_wrapped_delta(c.centre, x, curve.periodic)))), i)
+                    for i, c in enumerate(clusters) if _reaches(curve, x, c.centre, c.lo, c.hi)]
+            if near:
+                i = min(near)[1]
+                clusters[i].evidence.append((s, x))
+                links.append((k, side, ("cluster", i)))
+                continue
+            for i, ev in enumerate(alone):
+                p = min(ev, key=lambda e: e[0])[1]
+                if _reaches(curve, x, p, p, p):
+                    ev.append((s, x))
+                    links.append((k, side, ("alone", i)))
+                    break
+            else:
+                alone.append([(s, x)])
+                links.append((k, side, ("alone", len(alone) - 1)))
+    singular: list[SingularPoint] = []
+    unresolved: list[Unresolved] = []
+    index = {}
+    for i, c in enumerate(clusters):
+        if not c.evidence:
+            unresolved.append(Unresolved(c.lo, c.hi, c.centre_sigma))
+            continue
+        s, p = min(c.evidence, key=lambda e: e[0])
+        p = c.centre + _wrapped_delta(c.centre, p, curve.periodic)  # in the cluster's turn
+        index["cluster", i] = len(singular)
+        singular.append(SingularPoint(p, np.minimum(c.lo, p), np.maximum(c.hi, p), s))
+    for i, ev in enumerate(alone):
+        s, p = min(ev, key=lambda e: e[0])
+        pts = np.array([p + _wrapped_delta(p, q, curve.periodic) for _, q in ev])
+        index["alone", i] = len(singular)
+        singular.append(SingularPoint(p.copy(), pts.min(axis=0), pts.max(axis=0), s))
+    for k, side, key in links:
+        b, where = branches[k], index[key]
+        ends, ends_at = list(b.ends), list(b.end_singular)
+        ends[side], ends_at[side] = "singular", where
+        singular[where].branches.append(k)
+        x = b.points[0] if side == 0 else b.points[-1]
+        target = x + _wrapped_delta(x, singular[where].point, curve.periodic)
+        b.points = np.vstack([target[None], b.points]) if side == 0 else np.vstack([b.points, target[None]])
+        b.ends, b.end_singular = tuple(ends), tuple(ends_at)
+    return singular, unresolved
 
 
 def _turning_points(curve: _Curve, b: Branch, k: int) -> list[TurningPoint]:

@@ -3,7 +3,13 @@ model with one equation fewer than its unknowns), its branches, singular and
 turning points, as a table or JSON, and drawn with ``--plot``.
 
 The command solves the model with certified manifold boxes (:mod:`cuik.core.manifold`),
-then follows the curve from them (:func:`mechanisms.trace.trace`). ``--plot FILE``
+then follows the curve from them (:func:`mechanisms.trace.trace`). A ``--step`` the
+trace cannot certify is refused (one line, exit 2): below 1e-7, the smallest step the
+trace tries, at once; too small for the curve to be traced in
+:data:`mechanisms.trace.MAX_STEPS` steps, after the solve (the curve's length is
+estimated from its manifold boxes). A trace that is not finished (a timeout, the step
+budget, or a branch end where no step could be certified and the Jacobian is not
+singular) exits with status 3, and says what is missing. ``--plot FILE``
 draws the branches in the plane of two unknowns (``--joints A,B``, default the first
 two) and, with ``--point LINK:X,Y``, the curve that the point ``(X, Y)`` of the body
 ``LINK`` (in its own frame) draws in the ground frame: the coupler curve.
@@ -22,6 +28,8 @@ from cuik.core.sigint import sigint_held
 
 #: the largest step along the curve when ``--step`` is not given (:data:`mechanisms.trace.MAX_STEP`)
 DEFAULT_STEP = 0.05
+#: the smallest ``--step`` accepted (:data:`mechanisms.trace.MIN_STEP`: the parser holds it without importing)
+SMALLEST_STEP = 1e-7
 
 # numpy, sympy and the tracer are imported by the functions that use them: building the
 # parser (``cuik --help``) imports none of them
@@ -39,7 +47,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--point", metavar="LINK:X,Y",
                         help="also the curve of the point (X, Y) of the body LINK, in the ground frame")
     parser.add_argument("--step", type=positive_float, default=DEFAULT_STEP,
-                        help=f"the largest step along the curve (default {DEFAULT_STEP})")
+                        help=f"the largest step along the curve (default {DEFAULT_STEP}; at least "
+                             f"{SMALLEST_STEP:g}, and large enough to trace the curve in a bounded number "
+                             "of steps: a smaller one is refused)")
 
 
 def parse_point(text: str, mech):
@@ -104,6 +114,9 @@ def trace_to_json(model, result, curve, coupler=None) -> dict:
                       "sigma": s.sigma, "branches": sorted(set(s.branches))} for s in curve.singular],
         "turning": [{"point": wrap(t.point, lo0, curve.periodic).tolist(), "variable": names[t.variable],
                      "branch": t.branch} for t in curve.turning],
+        "unresolved": [{"box": box_to_lists(u.lo, u.hi), "sigma": None if math.isnan(u.sigma) else u.sigma}
+                       for u in curve.unresolved],
+        "finished": curve.finished,
         "solve": dict(result.stats),
         "stats": dict(curve.stats),
     }
@@ -141,6 +154,11 @@ def trace_table(model, result, curve) -> str:
             out.append(f"singular point {k}: {at(s.point)} (smallest singular value {s.sigma:.2g}; branches {on})")
     else:
         out.append("no singular point")
+    for k, u in enumerate(curve.unresolved, 1):
+        sigma = ("no point of the curve found near its centre" if math.isnan(u.sigma)
+                 else f"smallest singular value {u.sigma:.2g} near its centre")
+        out.append(f"unresolved region {k}: {at(0.5 * (u.lo + u.hi))}, boxes the solve could not certify, "
+                   f"with no sign of a singular point ({sigma})")
     for name in names:
         pts = [t for t in curve.turning if names[t.variable] == name]
         if pts:
@@ -150,12 +168,26 @@ def trace_table(model, result, curve) -> str:
     out.append(f"{plural(s['branches'], 'branch')}, {plural(s['singular_points'], 'singular point')}, "
                f"{plural(s['turning_points'], 'turning point')}; {plural(s['steps'], 'certified step')}, "
                f"solve {result.stats['seconds']:.3g} s, trace {s['seconds']:.3g} s")
+    if not curve.finished:
+        missing = []
+        if s["stalled_ends"]:
+            missing.append(f"{plural(s['stalled_ends'], 'branch end')} where no step could be certified "
+                           "(the Jacobian is not singular there)")
+        limits = sum(e == "limit" for b in curve.branches for e in b.ends)
+        if limits:
+            missing.append(f"{plural(limits, 'branch end')} at the timeout or the step budget")
+        if s["untraced_boxes"]:
+            missing.append(f"{plural(s['untraced_boxes'], 'certified manifold box', 'certified manifold boxes')} "
+                           "no branch went through")
+        out.append("unfinished trace: " + "; ".join(missing))
     return "\n".join(out)
 
 
 def _end(b, side: int) -> str:
     how = b.ends[side]
-    return f"singular point {b.end_singular[side] + 1}" if how == "singular" else how
+    if how == "singular":
+        return f"singular point {b.end_singular[side] + 1}"
+    return {"stalled": "an uncertified point (stalled)", "limit": "a limit"}.get(how, how)
 
 
 def plot_trace(model, curve, file, joints: tuple[int, int], coupler=None) -> None:
@@ -232,8 +264,12 @@ def run(args) -> int:
     from cuik.core.result import Status
     from cuik.core.solver import Solver
 
-    from .trace import trace
+    from .trace import MIN_STEP, StepError, check_step, trace
 
+    if not args.step >= MIN_STEP:  # before the solve: no curve can be traced with it
+        raise CuikInputError(f"{args.step:g} is below {MIN_STEP:g}, the smallest step the trace tries "
+                             f"(a failed step is halved down to it, no further); the default is {DEFAULT_STEP:g}",
+                             field="--step")
     model = load_model(args.model, solvable=True)
     store = model.store
     n, m = len(store.variables), len(store.primary_equations())
@@ -256,6 +292,10 @@ def run(args) -> int:
     opts = solver_options(args, model)
     opts = dataclasses.replace(opts, manifold=True)  # the trace starts from the manifold boxes
     result = Solver(store, opts).solve()
+    try:  # a step too small for this curve's length (known once the manifold boxes are)
+        check_step(store, result, args.step)
+    except StepError as exc:
+        raise CuikInputError(str(exc), file=args.model, field="--step") from None
     timeout = None if opts.timeout is None else max(remaining(args.timeout or opts.timeout, args), 0.5)
     curve = trace(store, result, max_step=args.step, timeout=timeout)
     coupler = None
@@ -271,6 +311,6 @@ def run(args) -> int:
         plot_trace(model, curve, args.plot, joints, coupler)
         if not args.json:
             print(f"plot written to {args.plot}")
-    if result.status is Status.SOLVED and any("limit" in b.ends for b in curve.branches):
+    if result.status is Status.SOLVED and not curve.finished:  # unfinished: the exit status of a limit
         return exit_code(Status.TIME_LIMIT)
     return exit_code(result.status)
