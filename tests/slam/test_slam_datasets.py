@@ -196,7 +196,7 @@ MALFORMED = [
     ("BR 0 5 0.1 -9 0.03 0.1\n", 1, "a range is >= 0"),
     ("BR 0 5 0.1 9 -0.03 0.1\n", 1, "a standard deviation is >= 0"),
     ("EDGE2 0 1 1 0 1 0.97 -0.01 0.02\nEDGE2 1 1 2 0 2 1 0 0\n", 2, "City10000"),
-    ("VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\n", 1, "3-D"),
+    ("VERTEX_SE2 0 0 0 0\nVERTEX_SE3:QUAT 1 0 0 0 0 0 0 1\n", 2, "3-D"),   # mixed 2-D/3-D
     ("VERTEX_SE2 0 0 0 0\nSPEED 0 3\n", 2, "unknown line type 'SPEED'"),
     ("FIX 0\n", None, "no pose in the file"),
 ]
