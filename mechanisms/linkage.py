@@ -6,6 +6,11 @@ Each joint is a kinematic link from its first body's frame to its second's:
 - prismatic: ``Trans(pA) · Trans(d · u) · Rot(angle) · Trans(-pB)``, ``u`` the unit
   axis, written ``Tx Ty · Rz(α) Tx(d) Rz(angle - α) · Tx Ty`` with ``α = atan2(u)``.
 
+Numbers are the decimals the file writes (:mod:`mechanisms.values`): a point's
+coordinate, a fixed offset or angle reaches the chain as the floats ``hi + lo``
+of its decimal, a range is rounded outward, and an axis's angle ``α`` is computed
+in 50-digit arithmetic (:func:`~mechanisms.values.axis_angles`).
+
 Every independent cycle of the body–joint graph (a breadth-first expansion tree
 from the ground; see :mod:`cuik.kinematics`) is a planar loop equation. The
 unknowns are the joint values that are not fixed, named by their joints.
@@ -13,21 +18,29 @@ unknowns are the joint values that are not fixed, named by their joints.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
 import networkx as nx
 import numpy as np
 
-from cuik.app.models import Model, check_fields, interval, short, vector
+from cuik.app.models import Model, check_fields, short, vector
 from cuik.core.errors import ModelError
 from cuik.core.store import ConstraintStore
 from cuik.kinematics import FULL_CIRCLE, KinematicGraph, Link, add_loops, link
 
 from .mechanism import Joint, Mechanism
 from .model import to_model
-from .values import angle, angle_range, length, length_range
+from .values import (
+    angle,
+    angle_range,
+    axis_angles,
+    exact,
+    exact_data,
+    exact_interval,
+    length_parts,
+    length_range,
+)
 
 TOP_FIELDS = {"kind", "name", "ground", "bodies", "joints", "solve", "description"}
 JOINT_FIELDS = {
@@ -92,6 +105,7 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
     """
     path = Path(path)
     check_fields(data, TOP_FIELDS, file=path)
+    data = exact_data(path, data)  # the decimals as the file writes them, not their floats
     name = _text(data.get("name", path.stem), file=path, field="name")
     ground = _text(data.get("ground", "ground"), file=path, field="ground")
     declared = _declared_bodies(data, ground, file=path)
@@ -139,10 +153,11 @@ def _add_joint(mech: Mechanism, nxg: nx.MultiGraph, joint: Any, k: int, seen: se
         chain = _prismatic_link(mech, joint, jname, where, pa, pb, file=file)
     mech.graph.add_link(a, b, chain, name=jname)
     nxg.add_edge(a, b, key=jname)
-    mech.anchors.setdefault(a, []).append(np.array([pa[0], pa[1], 0.0]))
-    mech.anchors.setdefault(b, []).append(np.array([pb[0], pb[1], 0.0]))
+    at_a, at_b = (np.array([sum(p[0]), sum(p[1]), 0.0]) for p in (pa, pb))  # drawn: floats will do
+    mech.anchors.setdefault(a, []).append(at_a)
+    mech.anchors.setdefault(b, []).append(at_b)
     if jtype == "prismatic":
-        mech.segments.append((a, np.array([pa[0], pa[1], 0.0]), b, np.array([pb[0], pb[1], 0.0])))
+        mech.segments.append((a, at_a, b, at_b))
 
 
 def _joint_head(joint: Any, k: int, seen: set[str], *, file: Path) -> tuple[str, str, str]:
@@ -182,19 +197,25 @@ def _joint_bodies(joint: dict, where: str, declared: list[str] | None, *, file: 
     return a, b
 
 
-def _joint_points(joint: dict, where: str, *, file: Path) -> tuple[list[float], list[float]]:
-    """The joint's point ``pA`` on its first body and ``pB`` on its second (default: both origins)."""
+def _joint_points(joint: dict, where: str, *, file: Path) -> tuple[list[tuple], list[tuple]]:
+    """The joint's point ``pA`` on its first body and ``pB`` on its second (default: both origins),
+    each coordinate as the :func:`~mechanisms.values.parts` of its decimal."""
     points = joint.get("points", [[0.0, 0.0], [0.0, 0.0]])
     if not isinstance(points, list) or len(points) != 2:
         raise ModelError("expected two points [[xA, yA], [xB, yB]]", file=str(file), field=f"{where}.points")
     return tuple(_point(p, file=file, field=f"{where}.points[{i}]") for i, p in enumerate(points))
 
 
-def _point(value: Any, *, file: Path, field: str) -> list[float]:
-    """A point ``[x, y]`` of two :func:`~mechanisms.values.length` s."""
+def _point(value: Any, *, file: Path, field: str) -> list[tuple[float, ...]]:
+    """A point ``[x, y]`` of two :func:`~mechanisms.values.length` s, as their parts."""
     if not isinstance(value, list) or len(value) != 2:
         raise ModelError(f"expected 2 numbers, got {short(value)}", file=str(file), field=field)
-    return [length(v, file=file, field=f"{field}[{i}]") for i, v in enumerate(value)]
+    return [length_parts(v, file=file, field=f"{field}[{i}]") for i, v in enumerate(value)]
+
+
+def _trans(p, sign: int) -> list[tuple[str, float]]:
+    """``Trans(±p)`` of a point given as parts: ``Tx(±x_hi) Tx(±x_lo) Ty(±y_hi) Ty(±y_lo)``."""
+    return [(kind, sign * v) for kind, c in (("Tx", p[0]), ("Ty", p[1])) for v in c]
 
 
 def _revolute_link(mech: Mechanism, joint: dict, jname: str, where: str, pa, pb, *, file: Path) -> Link:
@@ -210,39 +231,43 @@ def _revolute_link(mech: Mechanism, joint: dict, jname: str, where: str, pa, pb,
     if "angle" in joint:
         rotation = [("Rz", a) for a in angle(joint["angle"], file=file, field=f"{where}.angle")]
     else:
-        lo, hi = angle_range(*interval(joint.get("range", list(FULL_CIRCLE)), file=file, field=f"{where}.range"))
+        lo, hi = angle_range(*exact_interval(joint.get("range", list(FULL_CIRCLE)), file=file,
+                                             field=f"{where}.range"))
         mech.store.add_variable(jname, lo, hi, periodic=True)
         mech.joints.append(Joint(jname, "angle", lo, hi))
         rotation = [("Rz", jname)]
-    return link(("Tx", pa[0]), ("Ty", pa[1]), *rotation, ("Tx", -pb[0]), ("Ty", -pb[1]))
+    return link(*_trans(pa, 1), *rotation, *_trans(pb, -1))
 
 
 def _prismatic_link(mech: Mechanism, joint: dict, jname: str, where: str, pa, pb, *, file: Path) -> Link:
     """``Trans(pA) · Rz(α) Tx(d) Rz(angle - α) · Trans(-pB)``: d the fixed ``offset``, or an unknown.
 
     ``Rz(angle - α)`` is written ``Rz(angle) Rz(-α)`` (no rounding of the
-    difference), the angle reduced modulo 2π as a revolute joint's.
+    difference), the angle reduced modulo 2π as a revolute joint's; ``α`` is
+    ``atan2`` of the axis as written, in 50 digits, kept as two floats
+    (:func:`~mechanisms.values.axis_angles`).
     """
     f = str(file)
     if "axis" not in joint:
         raise ModelError("missing field 'axis'", file=f, field=f"{where}.axis")
-    ax = vector(joint["axis"], 2, file=file, field=f"{where}.axis")
-    if math.hypot(*ax) == 0.0:
+    vector(joint["axis"], 2, file=file, field=f"{where}.axis")
+    ax = [exact(v) for v in joint["axis"]]
+    if not any(ax):
         raise ModelError("the axis is the zero vector", file=f, field=f"{where}.axis")
-    alpha = math.atan2(ax[1], ax[0])
+    alpha, _ = axis_angles([ax[0], ax[1], 0])
     turn = [("Rz", a) for a in angle(joint.get("angle", 0.0), file=file, field=f"{where}.angle")]
     if ("range" in joint) == ("offset" in joint):
         raise ModelError("give exactly one of 'range' (unknown displacement) or 'offset' (fixed)",
                          file=f, field=f"{where}.range")
     if "offset" in joint:
-        d: Any = length(joint["offset"], file=file, field=f"{where}.offset")
+        slide = [("Tx", v) for v in length_parts(joint["offset"], file=file, field=f"{where}.offset")]
     else:
         lo, hi = length_range(joint["range"], file=file, field=f"{where}.range")
         mech.store.add_variable(jname, lo, hi)
         mech.joints.append(Joint(jname, "length", lo, hi))
-        d = jname
-    return link(("Tx", pa[0]), ("Ty", pa[1]), ("Rz", alpha), ("Tx", d), *turn, ("Rz", -alpha),
-                ("Tx", -pb[0]), ("Ty", -pb[1]))
+        slide = [("Tx", jname)]
+    return link(*_trans(pa, 1), *(("Rz", v) for v in alpha), *slide, *turn,
+                *(("Rz", -v) for v in reversed(alpha)), *_trans(pb, -1))
 
 
 def _check_connected(graph: KinematicGraph, nxg: nx.MultiGraph, *, file: Path) -> None:

@@ -10,6 +10,14 @@ frame to its child's, ``Origin · Motion(q)``:
 - prismatic: ``Motion = Trans(q · axis)``, written the same way with ``Tk``;
 - fixed (or a joint in ``[fixed]``): the motion at its constant value.
 
+Every number is the decimal the model writes (:mod:`mechanisms.values`): the
+URDF's ``xyz``, ``rpy``, ``axis`` and limits are read from its XML as rationals
+(yourdfpy's float matrices are not used), the TOML's targets, ``[fixed]``
+values, axes and ranges as the decimals of the file; each constant reaches the
+chain as the floats ``hi + lo`` of :func:`~mechanisms.values.parts`, a bound of
+a range rounded outward, and the axis angles ``α, β`` of a general axis are
+computed in 50-digit arithmetic (:func:`~mechanisms.values.axis_angles`).
+
 A ``pose`` closure is the constant link ``base -> link`` of its target pose
 (inverse kinematics), followed by a small slack ``Tx Ty Tz Rz Ry Rx`` over
 ``[-tolerance, tolerance]`` when the target has a tolerance (only ``Tx Ty Rz``
@@ -24,12 +32,13 @@ import logging
 import math
 import warnings
 import xml.etree.ElementTree as ET
+from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from cuik.app.models import Model, check_fields, interval, number, short, vector
+from cuik.app.models import Model, check_fields, number, short, vector
 from cuik.app.models import name as name_field
 from cuik.core.errors import ModelError, caused_by_interrupt
 from cuik.core.store import ConstraintStore
@@ -37,13 +46,26 @@ from cuik.kinematics import FULL_CIRCLE, PLANAR_KINDS, Elementary, KinematicGrap
 
 from .mechanism import Joint, Mechanism
 from .model import to_model
-from .values import angle, angle_range, length, length_range, tolerance
+from .values import (
+    angle,
+    angle_range,
+    axis_angles,
+    decimal,
+    exact,
+    exact_data,
+    exact_interval,
+    length,
+    length_parts,
+    length_range,
+    outward,
+    parts,
+    reduce_angle,
+    tolerance,
+)
 
 TOP_FIELDS = {"kind", "name", "urdf", "fixed", "closures", "solve", "description"}
 POSE_FIELDS = {"type", "link", "base", "xyz", "rpy", "tolerance"}
 JOINT_FIELDS = {"type", "name", "joint", "parent", "child", "xyz", "rpy", "axis", "range"}
-#: how close to ±1 a unit axis's component makes it that coordinate axis
-AXIS_TOL = 1e-12
 #: the tolerance of a pose target without one, when the mechanism is
 #: over-determined (more loop equations than unknowns): a target computed in
 #: floats is then reachable only up to its rounding (about 1e-16 of the robot's
@@ -72,82 +94,70 @@ def load(path: Path, data: dict[str, Any]) -> Model:
 def origin_chain(xyz, rpy) -> list[Elementary]:
     """``Trans(xyz) · Rz(yaw) · Ry(pitch) · Rx(roll)``, the URDF ``<origin>`` (zero terms left out).
 
-    Each angle of ``rpy`` is a number or a pair ``(hi, lo)`` standing for
-    ``hi + lo`` (an angle reduced modulo 2π, :func:`~mechanisms.values.reduce_angle`):
-    ``Rz(hi) Rz(lo)``.
+    Each coordinate and angle is a number or a tuple of floats standing for
+    their sum: the :func:`~mechanisms.values.parts` ``(hi, lo)`` of a decimal, or
+    an angle reduced modulo 2π (:func:`~mechanisms.values.reduce_angle`), which
+    give ``Tx(hi) Tx(lo)``, ``Rz(hi) Rz(lo)``.
 
     Examples
     --------
     >>> [(e.kind, e.value) for e in origin_chain([1.0, 0.0, 0.0], [0.0, 0.0, 0.5])]
     [('Tx', 1.0), ('Rz', 0.5)]
-    >>> [(e.kind, e.value) for e in origin_chain([0.0, 0.0, 0.0], [0.0, 0.0, (3.0, 1e-17)])]
-    [('Rz', 3.0), ('Rz', 1e-17)]
+    >>> [(e.kind, e.value) for e in origin_chain([(0.1, -5.551115123125783e-18), 0, 0], [0, 0, (3.0, 1e-17)])]
+    [('Tx', 0.1), ('Tx', -5.551115123125783e-18), ('Rz', 3.0), ('Rz', 1e-17)]
     """
-    turns = [(kind, v) for kind, a in (("Rz", rpy[2]), ("Ry", rpy[1]), ("Rx", rpy[0]))
+    terms = [(kind, v) for kind, a in (("Tx", xyz[0]), ("Ty", xyz[1]), ("Tz", xyz[2]),
+                                       ("Rz", rpy[2]), ("Ry", rpy[1]), ("Rx", rpy[0]))
              for v in (a if isinstance(a, tuple) else (a,))]
-    return list(link(("Tx", xyz[0]), ("Ty", xyz[1]), ("Tz", xyz[2]), *turns))
-
-
-def matrix_rpy(m: np.ndarray) -> tuple[list[float], list[float]]:
-    """``xyz, rpy`` of a 4×4 transform, ``R = Rz(y) Ry(p) Rx(r)``: the inverse of :func:`origin_chain`.
-
-    Examples
-    --------
-    >>> from cuik.kinematics import chain_transform
-    >>> xyz, rpy = matrix_rpy(chain_transform(origin_chain([1, 2, 3], [0.1, 0.2, 0.3]), {}))
-    >>> bool(np.allclose(xyz, [1, 2, 3]) and np.allclose(rpy, [0.1, 0.2, 0.3]))
-    True
-    """
-    r = m[:3, :3]
-    sp_ = -r[2, 0]
-    if abs(sp_) >= 1.0 - 1e-15:  # gimbal lock: roll folded into yaw
-        pitch = math.copysign(math.pi / 2, sp_)
-        yaw = math.atan2(-r[0, 1], r[1, 1])
-        roll = 0.0
-    else:
-        pitch = math.asin(sp_)
-        yaw = math.atan2(r[1, 0], r[0, 0])
-        roll = math.atan2(r[2, 1], r[2, 2])
-    return [float(v) for v in m[:3, 3]], [roll, pitch, yaw]
+    return list(link(*terms))
 
 
 def motion_chain(kind: str, axis, value) -> list[Elementary]:
     """``Rot(axis, value)`` (kind ``"R"``) or ``Trans(value · axis)`` (kind ``"T"``).
 
-    ``value`` is a number or the name of an unknown. About a coordinate axis
-    this is one elementary transform; otherwise the axis is turned onto ``z``
-    and back.
+    ``value`` is the name of an unknown, a number, or a tuple of floats
+    standing for their sum (a fixed value's parts). ``axis`` is read exactly
+    (rationals, or floats as their binary values). About a coordinate axis
+    (two components exactly zero) this is one elementary transform; otherwise
+    the axis is turned onto ``z`` and back, ``Rz(α) Ry(β) · Rz(value) · Ry(-β) Rz(-α)``
+    with the angles of :func:`~mechanisms.values.axis_angles`. (An axis near a coordinate axis is
+    not that axis: ``(0, 1e-6, 1)`` once counted as ``z``.)
 
     Examples
     --------
     >>> motion_chain("R", [0.0, 0.0, -2.0], "q")
     [Elementary(kind='Rz', value='q', sign=-1)]
     >>> [e.kind for e in motion_chain("T", [1.0, 1.0, 0.0], "d")]
-    ['Rz', 'Ry', 'Tz', 'Ry', 'Rz']
+    ['Rz', 'Rz', 'Ry', 'Ry', 'Tz', 'Ry', 'Ry', 'Rz', 'Rz']
     """
-    a = np.asarray(axis, dtype=float)
-    a = a / np.linalg.norm(a)
-    for k, name in enumerate("xyz"):
-        if abs(abs(a[k]) - 1.0) < AXIS_TOL:
-            sign = 1 if a[k] > 0 else -1
-            if isinstance(value, str):
-                return [Elementary(kind + name, value, sign)]
-            return list(link((kind + name, sign * value)))
-    beta = math.acos(max(-1.0, min(1.0, a[2])))
-    alpha = math.atan2(a[1], a[0])
-    core = [Elementary(kind + "z", value)] if isinstance(value, str) else list(link((kind + "z", value)))
-    return (list(link(("Rz", alpha), ("Ry", beta))) + core + list(link(("Ry", -beta), ("Rz", -alpha))))
+    a = [Fraction(c) for c in axis]
+    values = value if isinstance(value, tuple) else (value,)
+    along = [k for k in range(3) if a[k] != 0]
+    if len(along) == 1:
+        k = along[0]
+        sign = 1 if a[k] > 0 else -1
+        if isinstance(value, str):
+            return [Elementary(kind + "xyz"[k], value, sign)]
+        return list(link(*((kind + "xyz"[k], sign * v) for v in values)))
+    core = [Elementary(kind + "z", value)] if isinstance(value, str) else list(link(*((kind + "z", v) for v in values)))
+    if not core:
+        return []
+    alpha, beta = axis_angles(a)
+    turn = list(link(*(("Rz", v) for v in alpha), *(("Ry", v) for v in beta)))
+    back = list(link(*(("Ry", -v) for v in reversed(beta)), *(("Rz", -v) for v in reversed(alpha))))
+    return turn + core + back
 
 
 # -- reading -------------------------------------------------------------------------
 
 def _read_urdf(file: Path, model: Path):
-    """The ``yourdfpy.URDF`` of ``file`` (named by the model file ``model``), its structure checked first."""
-    _check_urdf_xml(file, model)
-    return _load_yourdfpy(file, model)
+    """The ``yourdfpy.URDF`` of ``file`` (named by the model file ``model``), its structure checked
+    first, and its ``<joint>`` elements by name (their numbers are read from them, as written)."""
+    root = _check_urdf_xml(file, model)
+    return _load_yourdfpy(file, model), {el.get("name"): el for el in root.findall("joint")}
 
 
-def _check_urdf_xml(file: Path, model: Path) -> None:
+def _check_urdf_xml(file: Path, model: Path) -> ET.Element:
     """Refuse a file that is not XML, not a ``<robot>``, or has a nameless link or joint, or a joint
     without parent or child: one-line errors where yourdfpy would give worse ones."""
     f = str(model)
@@ -177,6 +187,7 @@ def _check_urdf_xml(file: Path, model: Path) -> None:
             if sub is None or not sub.get("link"):
                 raise ModelError(f"joint {jname!r} has no <{tag} link=...>", file=f, field="urdf")
     _check_tree(root, f)
+    return root
 
 
 def _check_tree(root: ET.Element, f: str) -> None:
@@ -284,6 +295,9 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
 
     Notes
     -----
+    Numbers are read as written (see the module's notes): the TOML file at
+    ``path`` is read again for its decimals when it gives ``data``.
+
     The mechanism is first built with exact targets. A pose closure's
     ``tolerance`` (or :data:`DEFAULT_TOLERANCE` when it gives none and that
     mechanism is over-determined, with more primary loop equations than
@@ -306,25 +320,26 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
     """
     path = Path(path)
     check_fields(data, TOP_FIELDS, file=path)
+    data = exact_data(path, data)  # the decimals as the file writes them, not their floats
     name = _model_name(data, file=path)
-    robot = _read_urdf(_urdf_file(data, file=path), path)
+    robot, xml = _read_urdf(_urdf_file(data, file=path), path)
     fixed, closures = _fixed_and_closures(data, robot.robot.joints, file=path)
-    exact = _assemble(path, name, robot, fixed, closures, {}, planar=False)
-    slack = _pose_tolerances(exact, closures, file=path)
-    return _assemble(path, name, robot, fixed, closures, slack, planar=exact.planar) if slack else exact
+    targets = _assemble(path, name, robot, xml, fixed, closures, {}, planar=False)
+    slack = _pose_tolerances(targets, closures, file=path)
+    return _assemble(path, name, robot, xml, fixed, closures, slack, planar=targets.planar) if slack else targets
 
 
-def _assemble(path: Path, name: str, robot, fixed: dict, closures: list, slack: dict[int, float], *,
-              planar: bool) -> Mechanism:
-    """The mechanism of the URDF's joints and the closures; ``slack[k]``: pose closure ``k``'s tolerance
-    (its slack only ``Tx Ty Rz`` when ``planar``)."""
+def _assemble(path: Path, name: str, robot, xml: dict[str, ET.Element], fixed: dict, closures: list,
+              slack: dict[int, float], *, planar: bool) -> Mechanism:
+    """The mechanism of the URDF's joints (``xml``: their elements by name) and the closures;
+    ``slack[k]``: pose closure ``k``'s tolerance (its slack only ``Tx Ty Rz`` when ``planar``)."""
     links = set(robot.link_map)
     joints = robot.robot.joints
     root = _root_link(links, joints, file=path)
     mech = Mechanism(name=name, graph=KinematicGraph(root), store=ConstraintStore(name=name),
                      anchors={lk: [np.zeros(3)] for lk in links}, fk_graph=KinematicGraph(root))
     for j in joints:
-        _add_urdf_joint(mech, j, fixed, file=path)
+        _add_urdf_joint(mech, j, xml[j.name], fixed, file=path)
     slacks: list[tuple[str, str, float]] = []
     # every name an unknown may have: a slack takes none of them
     taken = {j.name for j in joints} | {c.get("name") for c in closures if isinstance(c, dict)}
@@ -407,13 +422,13 @@ def _root_link(links: set[str], joints: list, *, file: Path) -> str:
 
 def _unknown(mech: Mechanism, fixed: dict, jname: str, kind: str, lo: float, hi: float, *,
              file: Path, field: str) -> str | tuple[float, ...]:
-    """A joint's value in a link: a new unknown over ``[lo, hi]`` (an angle's range
-    :func:`~mechanisms.values.angle_range`), or its ``[fixed]`` value: a length, or
-    an angle reduced modulo 2π as the pair ``(hi, lo)``."""
+    """A joint's value in a link: a new unknown over ``[lo, hi]`` (floats already rounded outward;
+    an angle's range :func:`~mechanisms.values.angle_range`), or its ``[fixed]`` value as written:
+    a length's :func:`~mechanisms.values.parts`, or an angle reduced modulo 2π as the pair ``(hi, lo)``."""
     if jname in fixed:
         if kind == "angle":
             return angle(fixed[jname], file=file, field=f"fixed.{jname}")
-        return (length(fixed[jname], file=file, field=f"fixed.{jname}"),)
+        return length_parts(fixed[jname], file=file, field=f"fixed.{jname}")
     if jname in mech.store.names:
         raise ModelError(f"joint name {jname!r} used twice", file=str(file), field=field)
     if lo > hi:
@@ -425,55 +440,72 @@ def _unknown(mech: Mechanism, fixed: dict, jname: str, kind: str, lo: float, hi:
     return jname
 
 
-def _motion(kind: str, axis, q: str | tuple[float, ...]) -> list[Elementary]:
-    """:func:`motion_chain` of an unknown's name, or of a fixed value given in parts (summed)."""
-    if isinstance(q, str):
-        return motion_chain(kind, axis, q)
-    return [e for k, v in enumerate(q) if k == 0 or v != 0 for e in motion_chain(kind, axis, v)]
-
-
 # -- the URDF's joints ---------------------------------------------------------------
 
-def _add_urdf_joint(mech: Mechanism, j, fixed: dict, *, file: Path) -> None:
-    """Add an URDF joint's link ``Origin · Motion(q)`` to both graphs, and its anchor on the parent."""
-    _check_joint_kind(j, file=file)
-    xyz, rpy = _joint_origin(j, file=file)
-    axis = _joint_axis(j, file=file)
+def _add_urdf_joint(mech: Mechanism, j, el: ET.Element, fixed: dict, *, file: Path) -> None:
+    """Add an URDF joint's link ``Origin · Motion(q)`` to both graphs, and its anchor on the parent
+    (``el``: the joint's XML element, whose numbers are read as written)."""
+    _check_joint_kind(j, fixed, file=file)
+    xyz, rpy, anchor = _joint_origin(j, el, file=file)
+    axis = _joint_axis(j, el, file=file)
     _check_limits(j, file=file)
-    chain = origin_chain(xyz, rpy) + _joint_motion(mech, j, axis, fixed, file=file)
+    chain = origin_chain(xyz, rpy) + _joint_motion(mech, j, el, axis, fixed, file=file)
     mech.graph.add_link(j.parent, j.child, tuple(chain), name=j.name)
     mech.fk_graph.add_link(j.parent, j.child, tuple(chain), name=j.name)
-    mech.anchors.setdefault(j.parent, []).append(np.array(xyz))
+    mech.anchors.setdefault(j.parent, []).append(anchor)
 
 
-def _check_joint_kind(j, *, file: Path) -> None:
-    """Refuse a joint type this reader does not model, and mimic joints."""
+def _check_joint_kind(j, fixed: dict, *, file: Path) -> None:
+    """Refuse a joint type this reader does not model, and a mimic joint that is not in ``[fixed]``.
+
+    A mimic joint ``q = multiplier · q_other + offset`` held in ``[fixed]`` is
+    a fixed joint like any other (its value is the one given, the coupling not
+    imposed); the loop equations have no way to tie two unknowns.
+    """
     if j.type not in ("revolute", "continuous", "prismatic", "fixed"):
         raise ModelError(f"joint {j.name!r} has type {j.type!r}; supported: revolute, continuous, "
                          "prismatic, fixed", file=str(file), field="urdf")
-    if j.mimic is not None:
-        raise ModelError(f"joint {j.name!r} mimics another joint; mimic joints are not supported",
+    if j.mimic is not None and j.name not in fixed:
+        m = j.mimic
+        rule = f"{j.name} = {m.multiplier:g} * {m.joint} + {m.offset:g}"
+        raise ModelError(f"joint {j.name!r} mimics joint {m.joint!r} ({rule}); cuik cannot tie one joint to "
+                         f"another: hold {j.name!r} at the value it should take in the model's [fixed] table "
+                         f"(for example [fixed] {j.name} = 0.0), or remove the <mimic> and let it move freely",
                          file=str(file), field="urdf")
 
 
-def _joint_origin(j, *, file: Path) -> tuple[list[float], list[float]]:
-    """``xyz, rpy`` of the joint's ``<origin>`` (the identity when it has none)."""
-    origin = np.eye(4) if j.origin is None else np.asarray(j.origin, dtype=float)
-    if origin.shape != (4, 4) or not np.isfinite(origin).all():
-        raise ModelError(f"joint {j.name!r}: <origin xyz rpy> must be 3 + 3 finite numbers",
+def _xml_numbers(el: ET.Element | None, attr: str, default: str, count: int, what: str, j, *,
+                 file: Path) -> list[Fraction]:
+    """The ``count`` numbers of the attribute ``attr`` of ``el`` (``default`` when absent) as written:
+    rationals of the decimals (:func:`~mechanisms.values.decimal`)."""
+    text = default if el is None else el.get(attr, default)
+    values = [decimal(t) for t in text.split()]
+    if len(values) != count or any(v is None for v in values):
+        raise ModelError(f"joint {j.name!r}: {what} must be {count} finite numbers, got {short(text)}",
                          file=str(file), field="urdf")
-    xyz, rpy = matrix_rpy(origin)
+    return values
+
+
+def _joint_origin(j, el: ET.Element, *, file: Path) -> tuple[list, list, np.ndarray]:
+    """``xyz, rpy`` of the joint's ``<origin>`` as written (the identity when it has none): each
+    coordinate the :func:`~mechanisms.values.parts` of its decimal, each angle reduced modulo 2π
+    (:func:`~mechanisms.values.reduce_angle`); and ``xyz`` in floats, a point for the drawings.
+
+    The numbers are the XML's, not yourdfpy's matrix: rebuilding ``rpy`` from a
+    float matrix lost them (a pitch within 4.5e-8 of ±π/2 became ±π/2 exactly).
+    """
+    origin = el.find("origin")
+    xyz = _xml_numbers(origin, "xyz", "0 0 0", 3, "<origin xyz>", j, file=file)
+    rpy = _xml_numbers(origin, "rpy", "0 0 0", 3, "<origin rpy>", j, file=file)
     for v in xyz:
-        length(v, file=file, field=f"urdf: joint {j.name} <origin xyz>")
-    return xyz, rpy
+        length(float(v), file=file, field=f"urdf: joint {j.name} <origin xyz>")
+    return [parts(v) for v in xyz], [reduce_angle(a) for a in rpy], np.array([float(v) for v in xyz])
 
 
-def _joint_axis(j, *, file: Path) -> np.ndarray:
-    """The joint's ``<axis>`` (default ``x``); non-zero unless the joint is fixed."""
-    axis = np.array([1.0, 0.0, 0.0]) if j.axis is None else np.asarray(j.axis, dtype=float)
-    if axis.shape != (3,) or not np.isfinite(axis).all():
-        raise ModelError(f"joint {j.name!r}: <axis xyz> must be 3 finite numbers", file=str(file), field="urdf")
-    if j.type != "fixed" and not np.linalg.norm(axis) > 0:
+def _joint_axis(j, el: ET.Element, *, file: Path) -> list[Fraction]:
+    """The joint's ``<axis>`` as written (default ``x``); non-zero unless the joint is fixed."""
+    axis = _xml_numbers(el.find("axis"), "xyz", "1 0 0", 3, "<axis xyz>", j, file=file)
+    if j.type != "fixed" and not any(axis):
         raise ModelError(f"joint {j.name!r} has a zero axis", file=str(file), field="urdf")
     return axis
 
@@ -491,29 +523,40 @@ def _check_limits(j, *, file: Path) -> None:
             length(v, file=file, field=f"urdf: joint {j.name} <limit {bound}>")
 
 
-def _joint_motion(mech: Mechanism, j, axis: np.ndarray, fixed: dict, *, file: Path) -> list[Elementary]:
+def _limits(j, el: ET.Element) -> tuple[float, float] | None:
+    """The joint's ``<limit lower upper>`` as written, rounded outward; None without both."""
+    if j.limit is None or j.limit.lower is None or j.limit.upper is None:
+        return None
+    limit = el.find("limit")
+    ends = [decimal(limit.get(b)) if limit is not None and limit.get(b) is not None else None
+            for b in ("lower", "upper")]
+    lo, hi = (q if q is not None else Fraction(float(v)) for q, v in zip(ends, (j.limit.lower, j.limit.upper)))
+    return outward(lo, hi)
+
+
+def _joint_motion(mech: Mechanism, j, el: ET.Element, axis, fixed: dict, *, file: Path) -> list[Elementary]:
     """``Motion(q)`` of an URDF joint, ``q`` its unknown (or ``[fixed]`` value); empty for a fixed joint.
 
-    A revolute joint's range is its ``<limit>`` when that spans less than a
-    turn, else :data:`~cuik.kinematics.FULL_CIRCLE` (a continuous joint's too):
-    :func:`~mechanisms.values.angle_range`.
+    A revolute joint's range is its ``<limit>`` (rounded outward) when that
+    spans less than a turn, else :data:`~cuik.kinematics.FULL_CIRCLE` (a
+    continuous joint's too): :func:`~mechanisms.values.angle_range`.
     """
     field = f"urdf: joint {j.name}"
+    limits = _limits(j, el)
     if j.type in ("revolute", "continuous"):
         lo, hi = FULL_CIRCLE
-        if j.type == "revolute" and j.limit is not None and j.limit.lower is not None \
-                and j.limit.upper is not None:
-            lo, hi = float(j.limit.lower), float(j.limit.upper)
-        return _motion("R", axis, _unknown(mech, fixed, j.name, "angle", lo, hi, file=file, field=field))
+        if j.type == "revolute" and limits is not None:
+            lo, hi = limits
+        return motion_chain("R", axis, _unknown(mech, fixed, j.name, "angle", lo, hi, file=file, field=field))
     if j.type == "prismatic":
-        if j.limit is None or j.limit.lower is None or j.limit.upper is None:
+        if limits is None:
             if j.name not in fixed:
                 raise ModelError(f"prismatic joint {j.name!r} needs a <limit lower upper>",
                                  file=str(file), field="urdf")
             lo = hi = 0.0
         else:
-            lo, hi = float(j.limit.lower), float(j.limit.upper)
-        return _motion("T", axis, _unknown(mech, fixed, j.name, "length", lo, hi, file=file, field=field))
+            lo, hi = limits
+        return motion_chain("T", axis, _unknown(mech, fixed, j.name, "length", lo, hi, file=file, field=field))
     return []
 
 
@@ -566,10 +609,11 @@ def _add_pose_closure(mech: Mechanism, c: dict, where: str, links: set[str], sla
     mech.graph.add_link(base, target, tuple(chain), name=f"pose({target})")
 
 
-def _xyz_rpy(c: dict, where: str, *, file: Path) -> tuple[list[float], list[tuple[float, float]]]:
-    """A closure's ``xyz`` (lengths) and ``rpy`` (angles reduced modulo 2π), by default zero."""
+def _xyz_rpy(c: dict, where: str, *, file: Path) -> tuple[list[tuple[float, ...]], list[tuple[float, float]]]:
+    """A closure's ``xyz`` (lengths, as their :func:`~mechanisms.values.parts`) and ``rpy`` (angles
+    reduced modulo 2π), as written; by default zero."""
     out = []
-    for key, read in (("xyz", length), ("rpy", angle)):
+    for key, read in (("xyz", length_parts), ("rpy", angle)):
         value = c.get(key, [0.0, 0.0, 0.0])
         if not isinstance(value, list) or len(value) != 3:
             raise ModelError(f"expected 3 numbers, got {short(value)}", file=str(file), field=f"{where}.{key}")
@@ -588,7 +632,7 @@ def _add_joint_closure(mech: Mechanism, c: dict, where: str, fixed: dict, links:
     xyz, rpy = _xyz_rpy(c, where, file=file)
     chain = origin_chain(xyz, rpy) + _closure_motion(mech, c, where, jname, jkind, fixed, file=file)
     mech.graph.add_link(c["parent"], c["child"], tuple(chain), name=jname)
-    mech.anchors[c["parent"]].append(np.array(xyz))
+    mech.anchors[c["parent"]].append(np.array([sum(v) for v in xyz]))
 
 
 def _closure_joint_name(c: dict, where: str, links: set[str], joints: list, *, file: Path) -> str:
@@ -621,18 +665,20 @@ def _closure_motion(mech: Mechanism, c: dict, where: str, jname: str, jkind: str
             if key in c:
                 raise ModelError(f"a fixed closure takes no '{key}'", file=f, field=f"{where}.{key}")
         return []
-    axis = vector(c.get("axis", [1.0, 0.0, 0.0]), 3, file=file, field=f"{where}.axis")
-    if not np.linalg.norm(axis) > 0:
+    given = c.get("axis", [1.0, 0.0, 0.0])
+    vector(given, 3, file=file, field=f"{where}.axis")
+    axis = [exact(v) for v in given]
+    if not any(axis):
         raise ModelError("the axis is the zero vector", file=f, field=f"{where}.axis")
     if jkind == "revolute":
-        lo, hi = interval(c.get("range", list(FULL_CIRCLE)), file=file, field=f"{where}.range")
+        lo, hi = exact_interval(c.get("range", list(FULL_CIRCLE)), file=file, field=f"{where}.range")
         q = _unknown(mech, fixed, jname, "angle", lo, hi, file=file, field=f"{where}.range")
-        return _motion("R", axis, q)
+        return motion_chain("R", axis, q)
     if "range" not in c and jname not in fixed:
         raise ModelError("a prismatic closure needs a 'range'", file=f, field=f"{where}.range")
     lo, hi = length_range(c.get("range", 0.0), file=file, field=f"{where}.range")
     q = _unknown(mech, fixed, jname, "length", lo, hi, file=file, field=f"{where}.range")
-    return _motion("T", axis, q)
+    return motion_chain("T", axis, q)
 
 
 # -- the loops -----------------------------------------------------------------------

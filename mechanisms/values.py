@@ -3,7 +3,22 @@
 Both readers (:mod:`mechanisms.linkage`, :mod:`mechanisms.urdf`) read their
 numbers through these helpers, so that a value the solver cannot handle soundly
 is refused (a one-line :class:`~cuik.core.errors.ModelError` naming the file and
-the field) or brought to an equivalent one:
+the field) or brought to an equivalent one.
+
+A number is the decimal the model writes, not the float nearest to it: a TOML
+model is read again with every float kept as its decimal (:func:`exact_data`,
+:class:`ExactFloat`), an URDF's attributes are parsed as rationals, and
+:func:`exact` gives the rational a number stands for. It then reaches the
+kinematic chain as floats that carry it:
+
+- a constant of a link is the two floats ``hi + lo`` of :func:`parts` (within
+  ``2^-106`` of it), two elementary transforms ``Tx(hi) Tx(lo)``; the chain folds
+  them in 40-digit arithmetic and the tape encloses every folded constant in its
+  neighbouring floats, so the model's own number lies in the interval the
+  solver uses (a float alone was up to half an ulp off, with nothing to cover it);
+- a bound of a range is rounded outward (:func:`outward`);
+
+and:
 
 - a length or displacement is at most :data:`MAX_LENGTH` in magnitude;
 - a fixed angle of more than a turn is reduced modulo 2π (:func:`reduce_angle`),
@@ -17,6 +32,7 @@ the field) or brought to an equivalent one:
 from __future__ import annotations
 
 import math
+import tomllib
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -42,8 +58,140 @@ REDUCE_BEYOND = 2 * math.pi
 #: solution set that bisection must cover box by box)
 MAX_TOLERANCE = 1e-3
 
+#: digits of the axis angles ``α, β`` of a general axis (then kept as two floats each)
+AXIS_DPS = 50
+
 #: bits of π beyond an angle's own binary exponent used in a reduction
 _GUARD_BITS = 128
+
+
+#: the longest decimal, and the largest decimal exponent, read as an exact rational: a longer one
+#: (a hostile ``1e-999999999``, whose rational has a billion digits) is read as its float
+MAX_DECIMAL = 1000
+
+
+def decimal(text: str) -> Fraction | None:
+    """The rational a decimal string writes (``"0.1"`` is 1/10), or None when it is not a finite number.
+
+    A decimal longer than :data:`MAX_DECIMAL` characters or with a larger
+    exponent is its float (0 or an overflow: no model means such a number).
+
+    Examples
+    --------
+    >>> decimal("0.1"), decimal("-1.5e-3"), decimal("inf"), decimal("x")
+    (Fraction(1, 10), Fraction(-3, 2000), None, None)
+    """
+    try:
+        f = float(text)
+    except (ValueError, TypeError):
+        return None
+    if not math.isfinite(f):
+        return None
+    mantissa, _, exponent = text.strip().lower().partition("e")
+    try:
+        short_enough = len(text) <= MAX_DECIMAL and abs(int(exponent or "0")) <= MAX_DECIMAL
+    except ValueError:
+        short_enough = False
+    if not short_enough:
+        return Fraction(f)
+    try:
+        return Fraction(text.strip())
+    except ValueError:  # a form float() reads and Fraction() does not
+        return Fraction(f)
+
+
+class ExactFloat(float):
+    """A float read from a model file's decimal, with that decimal as the rational :attr:`exact`.
+
+    ``ExactFloat("0.1") == 0.1`` (it is the float, for every check that reads
+    floats), and ``ExactFloat("0.1").exact == Fraction(1, 10)``, the number the
+    model means (``None`` for ``inf`` and ``nan``, which are refused anyway).
+    A copy or a pickle of it is the plain float.
+
+    Examples
+    --------
+    >>> x = ExactFloat("100000.1")
+    >>> x == 100000.1, x.exact, float(Fraction(x) - x.exact)  # the float is 5.8e-12 above
+    (True, Fraction(1000001, 10), 5.820766091346741e-12)
+    """
+
+    __slots__ = ("exact",)
+
+    def __new__(cls, text: str):
+        self = super().__new__(cls, text)
+        self.exact = decimal(text)
+        return self
+
+    def __reduce__(self):
+        return float, (float(self),)
+
+
+def exact_data(path: Path, data: dict[str, Any]) -> dict[str, Any]:
+    """``data`` with every float that the TOML file ``path`` writes as an :class:`ExactFloat`.
+
+    The application parsed the file with floats; it is parsed again here with
+    ``parse_float=ExactFloat`` (the decimals kept). When the file cannot be read
+    again, or does not give the same table (``data`` built by a program, or a
+    file changed since), ``data`` is returned: its floats are then the numbers
+    meant, exactly.
+    """
+    from cuik.app.models import read_model_text  # the application's reader: its size limit, its errors
+
+    try:
+        again = tomllib.loads(read_model_text(path), parse_float=ExactFloat)
+    except (ModelError, tomllib.TOMLDecodeError, ValueError, OSError):
+        return data
+    return again if again == data else data
+
+
+def exact(value: Any) -> Fraction:
+    """The rational a model's (finite) number stands for: the decimal an :class:`ExactFloat` was
+    written as, else the binary value of the float or integer itself.
+
+    Examples
+    --------
+    >>> exact(ExactFloat("0.1")), exact(0.1) == Fraction(0.1), exact(3)
+    (Fraction(1, 10), True, Fraction(3, 1))
+    """
+    q = getattr(value, "exact", None)
+    return q if isinstance(q, Fraction) else Fraction(value)
+
+
+def parts(q: Fraction) -> tuple[float, ...]:
+    """The rational ``q`` as floats ``(hi, lo)``, ``hi = fl(q)``, ``lo = fl(q - hi)`` (one float when exact).
+
+    ``|q - hi - lo| <= ulp(lo)/2 <= 2^-106 |q|`` (CPython's ``float`` of a
+    Fraction is correctly rounded): a double-double, well below the 40-digit
+    rounding of the chain's constant folding and the one-ulp enclosure each
+    folded constant gets in the tape. Zero parts are left out.
+
+    Examples
+    --------
+    >>> parts(Fraction(1, 10))
+    (0.1, -5.551115123125783e-18)
+    >>> parts(Fraction(3, 4)), parts(Fraction(0))
+    ((0.75,), (0.0,))
+    """
+    hi = float(q)
+    lo = float(q - Fraction(hi))
+    return (hi, lo) if lo != 0.0 else (hi,)
+
+
+def outward(lo: Fraction, hi: Fraction) -> tuple[float, float]:
+    """The floats ``[fl_down(lo), fl_up(hi)]``: the smallest float interval holding ``[lo, hi]``.
+
+    Examples
+    --------
+    >>> outward(Fraction(1, 5), Fraction(7, 10))
+    (0.19999999999999998, 0.7000000000000001)
+    """
+    return _float_down(lo), _float_up(hi)
+
+
+def length_parts(value: Any, *, file: Path, field: str) -> tuple[float, ...]:
+    """A :func:`length`, as the :func:`parts` of the decimal written."""
+    length(value, file=file, field=field)
+    return parts(exact(value))
 
 
 def length(value: Any, *, file: Path, field: str) -> float:
@@ -72,11 +220,18 @@ def length(value: Any, *, file: Path, field: str) -> float:
 
 
 def length_range(value: Any, *, file: Path, field: str) -> tuple[float, float]:
-    """A range ``[lo, hi]`` of displacements, both ends :func:`length` s."""
-    lo, hi = interval(value, file=file, field=field)
+    """A range ``[lo, hi]`` of displacements, both ends :func:`length` s, rounded outward."""
+    lo, hi = exact_interval(value, file=file, field=field)
     for v in (lo, hi):
         length(v, file=file, field=field)
     return lo, hi
+
+
+def exact_interval(value: Any, *, file: Path, field: str) -> tuple[float, float]:
+    """A range ``[lo, hi]`` or a number (a point range), as written, rounded outward (:func:`outward`)."""
+    interval(value, file=file, field=field)  # the checks: two finite numbers, lo <= hi
+    ends = value if isinstance(value, list) else [value, value]
+    return outward(exact(ends[0]), exact(ends[1]))
 
 
 def _pi_enclosure(bits: int) -> tuple[Fraction, Fraction]:
@@ -88,9 +243,9 @@ def _pi_enclosure(bits: int) -> tuple[Fraction, Fraction]:
     return p - d, p + d
 
 
-def _turns(x: float) -> tuple[int, Fraction, Fraction]:
+def _turns(x: float | Fraction) -> tuple[int, Fraction, Fraction]:
     """``k`` nearest to ``x / 2π`` and rationals enclosing ``x - 2πk`` (width below ``2^-100``)."""
-    bits = max(math.frexp(x)[1], 0) + _GUARD_BITS
+    bits = max(math.frexp(float(x))[1], 0) + _GUARD_BITS
     p_lo, p_hi = _pi_enclosure(bits)
     k = round(Fraction(x) / (2 * p_lo))
     ends = (Fraction(x) - 2 * k * p_lo, Fraction(x) - 2 * k * p_hi)
@@ -109,20 +264,21 @@ def _float_up(q: Fraction) -> float:
     return math.nextafter(f, math.inf) if Fraction(f) < q else f
 
 
-def reduce_angle(theta: float) -> tuple[float, float]:
+def reduce_angle(theta: float | Fraction) -> tuple[float, float]:
     """``theta`` modulo 2π as two floats ``(hi, lo)``: the angle ``hi + lo``.
 
-    An angle of at most :data:`REDUCE_BEYOND` in magnitude is kept, ``(theta,
-    0.0)``. A larger one is reduced to about ``[-π, π]`` with π known to
-    ``exponent + 128`` bits (mpmath), rationals in between: ``hi + lo`` is
-    ``theta - 2πk`` to within ``2^-100``, far below the one-ulp enclosure every
-    constant of a loop equation gets, so no solution is lost. Two rotations
-    ``Rz(hi) Rz(lo)`` then stand for ``Rz(theta)``.
+    ``theta`` is a float or the rational a model writes (:func:`exact`). An
+    angle of at most :data:`REDUCE_BEYOND` in magnitude is kept, as its
+    :func:`parts` (``lo = 0`` for a float). A larger one is reduced to about
+    ``[-π, π]`` with π known to ``exponent + 128`` bits (mpmath), rationals in
+    between: ``hi + lo`` is ``theta - 2πk`` to within ``2^-100``, far below the
+    one-ulp enclosure every constant of a loop equation gets, so no solution is
+    lost. Two rotations ``Rz(hi) Rz(lo)`` then stand for ``Rz(theta)``.
 
     Examples
     --------
-    >>> reduce_angle(0.7)
-    (0.7, 0.0)
+    >>> reduce_angle(0.7), reduce_angle(Fraction(7, 10))
+    ((0.7, 0.0), (0.7, 4.4408920985006264e-17))
     >>> hi, lo = reduce_angle(1e300)
     >>> abs(hi) <= math.pi, abs(lo) <= 1e-15
     (True, True)
@@ -130,7 +286,8 @@ def reduce_angle(theta: float) -> tuple[float, float]:
     True
     """
     if abs(theta) <= REDUCE_BEYOND:
-        return theta, 0.0
+        hi, *lo = parts(Fraction(theta))
+        return hi, (lo[0] if lo else 0.0)
     _, r_lo, r_hi = _turns(theta)
     mid = (r_lo + r_hi) / 2
     hi = float(mid)
@@ -138,8 +295,10 @@ def reduce_angle(theta: float) -> tuple[float, float]:
 
 
 def angle(value: Any, *, file: Path, field: str) -> tuple[float, float]:
-    """A fixed angle, read as a number and reduced modulo 2π: :func:`reduce_angle`."""
-    return reduce_angle(number(value, file=file, field=field))
+    """A fixed angle, read as a number (the decimal written, :func:`exact`) and reduced
+    modulo 2π: :func:`reduce_angle`."""
+    number(value, file=file, field=field)
+    return reduce_angle(exact(value))
 
 
 def angle_range(lo: float, hi: float) -> tuple[float, float]:
@@ -171,15 +330,43 @@ def angle_range(lo: float, hi: float) -> tuple[float, float]:
 
 
 def tolerance(value: Any, *, file: Path, field: str) -> float:
-    """A pose tolerance: a number from 0 to :data:`MAX_TOLERANCE`.
+    """A pose tolerance: a number from 0 to :data:`MAX_TOLERANCE`, the decimal written rounded up
+    (the slack ``[-tol, tol]`` holds the one the model means).
 
     Examples
     --------
     >>> tolerance(1e-9, file=Path("m.toml"), field="closures[0].tolerance")
     1e-09
+    >>> tolerance(ExactFloat("3e-4"), file=Path("m.toml"), field="closures[0].tolerance")
+    0.00030000000000000003
     """
     v = number(value, file=file, field=field)
     if not 0.0 <= v <= MAX_TOLERANCE:
         raise ModelError(f"expected a tolerance from 0 to {MAX_TOLERANCE:g} (a slack for the rounding of the "
                          f"target, in its length unit and radians), got {v:g}", file=str(file), field=field)
-    return v
+    return _float_up(exact(value))
+
+
+def axis_angles(axis) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The angles ``α, β`` of a (non-zero) axis, ``axis / |axis| = (sin β cos α, sin β sin α, cos β)``,
+    each as the :func:`parts` of its :data:`AXIS_DPS`-digit value.
+
+    ``α = atan2(a_y, a_x)``, ``β = atan2(hypot(a_x, a_y), a_z)``, from the
+    components as written (rationals): in floats they were an ulp off, and the
+    axis with them.
+
+    Examples
+    --------
+    >>> alpha, beta = axis_angles([Fraction(1), Fraction(1), Fraction(0)])
+    >>> abs(sum(alpha) - math.pi / 4) < 1e-16, beta
+    (True, (1.5707963267948966, 6.123233995736766e-17))
+    """
+    with mpmath.workdps(AXIS_DPS):
+        x, y, z = (mpmath.mpf(q.numerator) / q.denominator for q in map(Fraction, axis))
+        return _mp_parts(mpmath.atan2(y, x)), _mp_parts(mpmath.atan2(mpmath.hypot(x, y), z))
+
+
+def _mp_parts(v) -> tuple[float, ...]:
+    """:func:`parts` of an mpmath number (its exact binary value)."""
+    man, exp = v.man_exp
+    return parts(Fraction(int(man)) * Fraction(2) ** int(exp))

@@ -12,6 +12,7 @@ import shutil
 import warnings
 from types import SimpleNamespace
 
+import mpmath
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -132,8 +133,12 @@ def test_describe_never_overflows():
 # -- row 9: angles of many turns ------------------------------------------------------
 
 def principal(theta):
-    """``theta`` modulo 2π from the C library's sine and cosine (their own exact reduction)."""
-    return math.atan2(math.sin(theta), math.cos(theta))
+    """``theta`` as a model file writes it, the decimal ``repr(theta)``, modulo 2π (mpmath, with
+    enough digits for its integer part): the readers take that decimal, not its float, and
+    ``1e+300`` is 10^300, 5e283 from the float."""
+    with mpmath.workdps(max(math.frexp(theta)[1] // 3, 0) + 40):
+        x = mpmath.mpf(repr(theta))
+        return float(mpmath.atan2(mpmath.sin(x), mpmath.cos(x)))
 
 
 @pytest.mark.parametrize("theta", [1e300, -1e300, 7.0e22, 12.0])
