@@ -4,7 +4,7 @@
     python benchmarks/bench_distributed.py FILE --workers 1,2,4 --json out.json
     python benchmarks/bench_distributed.py --repeat 3       # interleaved rounds, the fastest of each
 
-First a short throw-away run fills the compiled kernel's disk cache. Then each
+First a short throw-away run warms the disk cache (files, imports). Then each
 configuration runs in a process of its own, one after the other: the serial solve
 (``Solver(store).solve()``), then for each worker count a local cluster of that many
 processes (one thread each) is started (its start-up timed apart) and the solve
@@ -176,7 +176,7 @@ def main() -> None:
     ap.add_argument("--workers", default="1,2", help="the worker counts to run, comma-separated")
     ap.add_argument("--limit", type=float, default=1200.0, help="seconds allowed for each run")
     ap.add_argument("--json", help="write every run (task logs included) to this file")
-    ap.add_argument("--cold", action="store_true", help="no warm-up run first (the compiled kernel's disk cache)")
+    ap.add_argument("--cold", action="store_true", help="no warm-up run first (a cold disk cache)")
     ap.add_argument("--repeat", type=int, default=1,
                     help="rounds of every configuration, interleaved (serial, 1, 2, serial, ...); the fastest run "
                          "of each is kept (this machine's speed drifts by 10-15 %% between runs)")
@@ -189,7 +189,7 @@ def main() -> None:
         raise SystemExit(f"{args.model}: no such file (IBEX's suite is shipped in benchmarks/ibex-suite)")
     counts = [int(w) for w in args.workers.split(",")]
     print(f"{Path(args.model).name}: serial, then {', '.join(map(str, counts))} worker(s), one process each")
-    if not args.cold:  # numba compiles to a disk cache on first use: not a cost of the first run only
+    if not args.cold:  # the first run after a while reads every file from disk: not a cost of the runs compared
         subprocess.run([sys.executable, "-m", "cuik", "solve", args.model, "--timeout", "15", "--json"], cwd=ROOT,
                        capture_output=True, timeout=args.limit)
     best: dict[int, dict] = {}

@@ -175,7 +175,7 @@ def main():
             print(f"{name:12} {known:>5} | cannot read: {exc}")
             continue
         base = Solver(model.store)
-        # compiles the tapes (and, the first time, numba's kernel) outside the timings
+        # builds the tapes and the engine's programs outside the timings
         base.with_options(shave_slices=0, max_boxes=1).solve()
         for label, options in STRATEGIES.items():
             n, cert, boxes, sec, status = run_cuik(base, options, args.timeout, args.repeat)
