@@ -175,19 +175,28 @@ def _entry(name, box, ident=None):
     return out
 
 
-def read_input(path, *, sigma=None, steps=None):
+def read_input(path, *, sigma=None, steps=None, deadline=None):
     """The scenario of ``cuik slam PATH``: a TOML scenario or a pose graph, by content.
+
+    A pose graph is read as a stream, its numbers only for the first ``steps``
+    poses, and stopped at the :func:`time.perf_counter` time ``deadline``
+    (:class:`~slam.datasets.ReadStopped`).
 
     Raises
     ------
     CuikInputError
         On ``--sigma`` with a TOML scenario (which gives its own bounds), and
-        every fault of the file (:class:`~cuik.core.errors.ModelError`).
+        every fault of the file (:class:`~cuik.core.errors.ModelError`), a binary
+        file among them.
+    ReadStopped
+        When the deadline came while a pose graph was read.
     """
-    from .datasets import DEFAULT_SIGMA, is_pose_graph, read_pose_graph
+    from .datasets import DEFAULT_SIGMA, is_pose_graph, not_binary, read_pose_graph
     from .scenario import read_scenario
+    not_binary(path)
     if is_pose_graph(path):
-        return read_pose_graph(path, sigma=DEFAULT_SIGMA if sigma is None else sigma, max_poses=steps)
+        return read_pose_graph(path, sigma=DEFAULT_SIGMA if sigma is None else sigma, max_poses=steps,
+                               deadline=deadline)
     if sigma is not None:
         raise CuikInputError("goes with a pose graph (g2o, TORO, GTSAM): a scenario gives its own bounds",
                              field="--sigma")
@@ -274,7 +283,13 @@ def run_slam(args) -> int:
     minimal = getattr(args, "outliers", "reject") == "minimal"
     if getattr(args, "ambiguity", None) is not None and not minimal:
         raise CuikInputError("--ambiguity goes with --outliers minimal", field="--ambiguity")
-    scenario = read_input(args.model, sigma=getattr(args, "sigma", None), steps=args.steps)
+    timeout = getattr(args, "timeout", None)
+    deadline = None if timeout is None else t0 + timeout
+    from .datasets import ReadStopped
+    try:
+        scenario = read_input(args.model, sigma=getattr(args, "sigma", None), steps=args.steps, deadline=deadline)
+    except ReadStopped as stopped:
+        return _stopped_reading(args, stopped, t0)
     session = None if minimal else session_from_args(args, scenario)
     options = session_options(args, scenario) if minimal else {}
     if minimal:
@@ -285,8 +300,6 @@ def run_slam(args) -> int:
         print(f"cuik: note: --steps {args.steps}: {args.model} has only {what}; "
               f"running all of them", file=sys.stderr)
     todo = scenario.steps[: args.steps or len(scenario.steps)]
-    timeout = getattr(args, "timeout", None)
-    deadline = None if timeout is None else t0 + timeout
     stop = None
     if minimal:
         from .outliers import run_minimal
@@ -375,6 +388,34 @@ def run_slam(args) -> int:
         _on_flag("--plot", draw, [(poses, lms)], args.plot, truth=sub,
                  title=f"{scenario.name}: {'1 step' if done == 1 else f'{done} steps'}")
     return status
+
+
+def _stopped_reading(args, stopped, t0: float) -> int:
+    """The output of a run whose ``--timeout`` came while its pose graph was read: no
+    step done, no box (none was made), the stop named; exit 3."""
+    from cuik.app.report import plural
+    seconds = time.perf_counter() - t0
+    name = Path(args.model).stem
+    print(f"cuik: note: {args.model}: the timeout came while the pose graph was read "
+          f"({plural(stopped.line, 'line')} read): nothing solved", file=sys.stderr)
+    if args.json:
+        doc = {"scenario": name, "steps": 0, "poses": [], "landmarks": [], "rejected": [],
+               "stats": {"cycles": 0, "seconds": round(seconds, 6), "contractions": 0,
+                         "reduction": not args.no_reduction, "landmarks": not args.no_landmarks,
+                         "complete": False, "stopped": "timeout",
+                         "outliers": getattr(args, "outliers", "reject")}}
+        text = json.dumps(doc)
+    else:
+        text = (f"scenario {name}: 0 steps, {seconds:.3f} s\n"
+                f"stopped by --timeout while the file was read ({plural(stopped.line, 'line')} read): "
+                f"no step done")
+    from .enclosure import sigint_held
+    with sigint_held():
+        sys.stdout.write(text + "\n")
+        sys.stdout.flush()
+    if args.plot:
+        print(f"cuik: note: --plot {args.plot} not drawn: the run was stopped", file=sys.stderr)
+    return EXIT_LIMIT
 
 
 def run_simulate(args) -> int:

@@ -33,14 +33,32 @@ line                                            meaning
 ==============================================  =============================================
 
 Blank lines and ``#`` comments are skipped; a 3-D line (``VERTEX_SE3:QUAT``,
-``EDGE3``…), an unknown tag or a malformed line is a :class:`ModelError` naming
-the file and the line.
+``EDGE3``…), an unknown tag, a malformed line or a vertex id declared twice is a
+:class:`ModelError` naming the file and the line; so is a binary file
+(:func:`not_binary`), text that is not UTF-8 and a line longer than
+:data:`MAX_LINE`.
+
+Reading. The file is read as a stream, a chunk at a time (its size is not
+bounded, nor the memory by it), and stops at a deadline (:class:`ReadStopped`).
+With ``max_poses`` (``--steps K``) every line is still looked at, since an edge
+between two of the first K poses may come anywhere in the file, but a line
+about a later pose costs its tag, its number of values and its ids only: its
+numbers are not read, and its noise matrix not inverted (a 50 MB g2o file: about
+2 s with ``--steps 10``, where every number was read in 20 s).
 
 Bounds. An edge's noise becomes a box of ``±k·σ`` per component, ``σ_i`` the
 square root of the diagonal of the covariance (the inverse of the information
 matrix): the guarantee of the boxes holds for the data whose errors lie inside
 those bounds (k = 3 by default: ``--sigma K``). Correlations between
 components are not used (the box holds the ellipsoid of ``k·σ``).
+
+Rounding. The matrices are read as the exact rationals of their decimals
+(:func:`exact_decimal`); their positive definiteness and the covariance's
+diagonal are computed exactly (:func:`variances`), and each bound ``k·σ_i``
+rounded up (:func:`bound_above`). A measurement is the float nearest its
+decimal; the session's link box encloses that conversion
+(:func:`slam.online.measurement_interval`), so the boxes hold the decimals'
+own values.
 
 Order. Poses are ordered by id; step ``k`` is the k-th pose. An edge belongs to
 the step of its later pose: the edge ``k-1 -> k`` is that step's odometry, any
@@ -53,13 +71,13 @@ observations belong to the step of the pose that makes them.
 
 from __future__ import annotations
 
+import heapq
 import math
+import time
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 
-import numpy as np
-
-from cuik.app.models import read_model_text
 from cuik.core.errors import ModelError
 
 from .scenario import Closure, Observation, Scenario, Step, check_landmark_kinds, read_scenario
@@ -67,6 +85,8 @@ from .scenario import Closure, Observation, Scenario, Step, check_landmark_kinds
 #: standard deviations of every City10000 edge (the file has none): GTSAM's
 #: ``kPoseNoiseModel`` of its City10000 examples
 CITY10000_SIGMAS = (1.0 / 30.0, 1.0 / 30.0, 1.0 / 100.0)
+#: their variances, exactly (1/30 m, 1/100 rad)
+CITY10000_VARIANCES = (Fraction(1, 900), Fraction(1, 900), Fraction(1, 10000))
 #: the default k of the bounds ``±k·σ``
 DEFAULT_SIGMA = 3.0
 
@@ -85,26 +105,56 @@ THREE_D = ("VERTEX_SE3", "EDGE_SE3", "VERTEX3", "EDGE3", "VERTEX_TRACKXYZ", "EDG
 
 @dataclass
 class PoseEdge:
-    """A pose-pose edge of the file: pose ``b`` measured in the frame of pose ``a``."""
+    """A pose-pose edge of the file: pose ``b`` measured in the frame of pose ``a``.
+
+    ``variance`` is the exact diagonal of the covariance (rationals of the file's
+    decimals), from which :func:`read_pose_graph` makes the bounds ``±k·σ``;
+    ``value`` the measurement, each float the nearest to the file's decimal.
+    """
 
     a: int
     b: int
     value: tuple[float, float, float]
-    sigma: tuple[float, float, float]
+    variance: tuple[Fraction, Fraction, Fraction]
     line: int
     hypotheses: tuple = ()      # City10000: the other hypotheses of the measurement
 
 
 @dataclass
 class Sighting:
-    """A landmark observation of the file: pose ``pose`` sees ``landmark``."""
+    """A landmark observation of the file: pose ``pose`` sees ``landmark``
+    (``variance`` as :class:`PoseEdge`'s)."""
 
     pose: int
     landmark: str
     kind: str
     value: tuple[float, float]
-    sigma: tuple[float, float]
+    variance: tuple[Fraction, Fraction]
     line: int
+
+
+class ReadStopped(Exception):
+    """The deadline came while a pose graph was read: nothing of it is used.
+
+    Attributes
+    ----------
+    path : Path
+        The file.
+    line : int
+        The lines read by then.
+    """
+
+    def __init__(self, path: Path, line: int):
+        super().__init__(f"{path}: stopped at line {line}")
+        self.path, self.line = path, line
+
+
+#: the head of a file looked at to tell a binary file from text
+HEAD_BYTES = 4096
+#: the longest line read: a text file without line ends is not a pose graph
+MAX_LINE = 1 << 16
+#: bytes read at a time (some 10,000 lines; the deadline is looked at between two)
+CHUNK_BYTES = 1 << 20
 
 
 def _first_line(path: Path) -> str | None:
@@ -118,6 +168,28 @@ def _first_line(path: Path) -> str | None:
     except OSError:
         return None
     return None
+
+
+def is_binary(path: str | Path) -> bool:
+    """True when the head of the file is binary: a NUL byte, or more than a tenth
+    control characters other than whitespace (False for a file that cannot be read).
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     p = os.path.join(d, "g.g2o")
+    ...     _ = open(p, "wb").write(bytes(range(256)))
+    ...     is_binary(p)
+    True
+    """
+    try:
+        with open(path, "rb") as f:
+            head = f.read(HEAD_BYTES)
+    except OSError:
+        return False
+    control = sum(1 for b in head if b < 32 and b not in (9, 10, 12, 13))
+    return b"\x00" in head or control > len(head) / 10
 
 
 def is_pose_graph(path: str | Path) -> bool:
@@ -140,10 +212,84 @@ def is_pose_graph(path: str | Path) -> bool:
                                                        .isalnum())
 
 
+def exact_decimal(text: str) -> Fraction:
+    """The exact rational of a number of the file (a decimal as Python's ``float``
+    reads it, underscores and all).
+
+    Examples
+    --------
+    >>> exact_decimal("0.1"), exact_decimal("4e-06"), exact_decimal("-1_0")
+    (Fraction(1, 10), Fraction(1, 250000), Fraction(-10, 1))
+    """
+    return Fraction(text.replace("_", ""))
+
+
+def variances(m: list[list[Fraction]], meaning: str) -> tuple[Fraction, ...] | None:
+    """The diagonal of the covariance of a symmetric 2×2 or 3×3 ``m``, an
+    ``"information"`` or a ``"covariance"`` matrix, exactly; None when ``m`` is
+    not positive definite.
+
+    Exact rational arithmetic: positive definiteness is Sylvester's criterion
+    (every leading minor > 0), and the inverse's diagonal the cofactors over the
+    determinant, so neither a near-singular matrix nor rounding can make a
+    variance smaller than the file's numbers give.
+
+    Examples
+    --------
+    >>> from fractions import Fraction as F
+    >>> variances([[F(2), F(1), F(0)], [F(1), F(2), F(0)], [F(0), F(0), F(1)]], "information")
+    (Fraction(2, 3), Fraction(2, 3), Fraction(1, 1))
+    >>> variances([[F(1), F(2)], [F(2), F(1)]], "covariance") is None
+    True
+    """
+    if len(m) == 2:
+        (a, b), (_, d) = m
+        det = a * d - b * b
+        if not (a > 0 and det > 0):
+            return None
+        return (a, d) if meaning == "covariance" else (d / det, a / det)
+    (a, b, c), (_, d, e), (_, _, f) = m
+    minor = a * d - b * b
+    cof = (d * f - e * e, a * f - c * c, minor)
+    det = a * cof[0] - b * (b * f - e * c) + c * (b * e - d * c)
+    if not (a > 0 and minor > 0 and det > 0):
+        return None
+    return (a, d, f) if meaning == "covariance" else tuple(x / det for x in cof)
+
+
+def bound_above(variance: Fraction, k: float) -> float:
+    """A float at least ``k·√variance`` (exactly: the nearest float above, or one ulp
+    more), ``inf`` when that is beyond the floats.
+
+    Examples
+    --------
+    >>> from fractions import Fraction as F
+    >>> bound_above(F(1, 100), 3.0) >= 0.3, bound_above(F(1), 3.0), bound_above(F(0), 3.0)
+    (True, 3.0, 0.0)
+    """
+    if variance <= 0:
+        return 0.0
+    try:
+        u = k * math.sqrt(variance)     # within a few ulps of the exact root
+    except OverflowError:
+        return math.inf
+    if not math.isfinite(u):
+        return math.inf
+    target = Fraction(k) ** 2 * variance
+    for _ in range(64):
+        if Fraction(u) ** 2 >= target:
+            return u
+        u = math.nextafter(u, math.inf)
+    return math.inf     # not reached: u started a few ulps from the root
+
+
 class _Reader:
     def __init__(self, path: Path):
         self.path = path
         self.layout2: str | None = None   # "toro" or "city" for EDGE2 lines, from the first one
+        #: noise numbers -> their variances: a file's edges mostly share one matrix, and
+        #: the exact arithmetic costs some 50 µs a matrix
+        self.cache: dict[tuple, tuple] = {}
 
     def fail(self, line: int, message: str):
         raise ModelError(message, file=str(self.path), field=f"line {line}")
@@ -170,21 +316,42 @@ class _Reader:
         if len(args) != n:
             self.fail(line, f"{tag} takes {n} values ({form}), got {len(args)}")
 
-    def sigmas(self, m: np.ndarray, kind: str, line: int) -> tuple:
-        """Standard deviations from an information or covariance matrix (positive definite)."""
-        try:
-            np.linalg.cholesky(m)
-        except np.linalg.LinAlgError:
-            self.fail(line, f"the {kind} matrix is not positive definite")
-        cov = np.linalg.inv(m) if kind == "information" else m
-        return tuple(float(math.sqrt(c)) for c in np.diag(cov))
+    def noise(self, toks: list[str], layout: str, meaning: str, line: int) -> tuple:
+        """The exact variances of the noise numbers ``toks`` (six, or three for a point)."""
+        key = (tuple(toks), layout, meaning)
+        hit = self.cache.get(key)
+        if hit is None:
+            v = _numbers(self, toks, line, "noise")
+            if layout in ("toro", "auto"):
+                layout = _auto_layout(v, "toro" if layout == "toro" else "g2o")
+            q = [exact_decimal(t) for t in toks]
+            m = [[q[0], q[1]], [q[1], q[2]]] if len(q) == 3 else _matrix3(q, layout)
+            hit = variances(m, meaning) or f"the {meaning} matrix is not positive definite"
+            if len(self.cache) > 1 << 16:
+                self.cache.clear()
+            self.cache[key] = hit
+        if isinstance(hit, str):
+            self.fail(line, hit)
+        return hit
 
 
-def _matrix3(v: list[float], layout: str) -> np.ndarray:
+def _numbers(r: _Reader, toks: list[str], line: int, what: str) -> tuple[float, ...]:
+    """The finite numbers ``toks`` of a line (every number of the file is read here),
+    the first that is not one named (:meth:`_Reader.number`)."""
+    try:
+        v = tuple(map(float, toks))
+    except ValueError:
+        v = None
+    if v is None or not all(map(math.isfinite, v)):
+        return tuple(r.number(t, line, what) for t in toks)     # raises, naming the token
+    return v
+
+
+def _matrix3(v: list, layout: str) -> list[list]:
     """The symmetric 3×3 matrix of six numbers: g2o's upper triangle or TORO's order."""
     if layout == "toro":       # xx xy yy θθ xθ yθ
-        return np.array([[v[0], v[1], v[4]], [v[1], v[2], v[5]], [v[4], v[5], v[3]]])
-    return np.array([[v[0], v[1], v[2]], [v[1], v[3], v[4]], [v[2], v[4], v[5]]])
+        return [[v[0], v[1], v[4]], [v[1], v[2], v[5]], [v[4], v[5], v[3]]]
+    return [[v[0], v[1], v[2]], [v[1], v[3], v[4]], [v[2], v[4], v[5]]]
 
 
 def _auto_layout(v: list[float], default: str) -> str:
@@ -196,110 +363,199 @@ def _auto_layout(v: list[float], default: str) -> str:
     return default
 
 
-def parse_lines(path: str | Path) -> tuple[list[int], list[PoseEdge], list[Sighting]]:
+def _batches(path: Path, deadline: float | None):
+    """``(number of the first line, lines)``: the file read as a stream, a chunk of
+    :data:`CHUNK_BYTES` at a time (a bounded memory whatever its size), with the
+    deadline looked at before each chunk (a few ms of work)."""
+    try:
+        f = open(path, "rb")
+    except FileNotFoundError:
+        raise ModelError("no such file", file=str(path)) from None
+    except IsADirectoryError:
+        raise ModelError("is a directory, not a pose graph", file=str(path)) from None
+    except OSError as exc:
+        raise ModelError(f"cannot read: {exc.strerror or exc}", file=str(path)) from None
+    n, rest = 0, b""
+    with f:
+        while True:
+            if deadline is not None and time.perf_counter() > deadline:
+                raise ReadStopped(path, n)
+            try:
+                chunk = f.read(CHUNK_BYTES)
+            except OSError as exc:
+                raise ModelError(f"cannot read: {exc.strerror or exc}", file=str(path)) from None
+            data = rest + chunk
+            if chunk:
+                cut = data.rfind(b"\n") + 1     # whole lines only: a character is never cut
+                if cut == 0:
+                    if len(data) > MAX_LINE:
+                        raise ModelError(f"a line longer than {MAX_LINE} bytes: not a pose graph",
+                                         file=str(path), field=f"line {n + 1}")
+                    rest = data
+                    continue
+                part, rest = data[:cut], data[cut:]
+            else:
+                part, rest = data, b""
+            try:
+                text = part.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                line = n + part.count(b"\n", 0, exc.start) + 1
+                raise ModelError("not UTF-8 text: not a pose graph", file=str(path), field=f"line {line}") from None
+            lines = text.splitlines()
+            yield n + 1, lines
+            n += len(lines)
+            if not chunk:
+                return
+
+
+def parse_lines(path: str | Path, *, max_poses: int | None = None, deadline: float | None = None,
+                ) -> tuple[list[int], list[PoseEdge], list[Sighting]]:
     """The poses (ids, sorted), pose-pose edges and landmark sightings of a file,
-    with their standard deviations (see the module docstring).
+    with their exact variances (see the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file, read as a stream.
+    max_poses : int, optional
+        Only the poses of the ``max_poses`` smallest ids are wanted: a line that
+        concerns another pose is checked (its tag, its number of values, its ids)
+        but its numbers are not read.
+    deadline : float, optional
+        A :func:`time.perf_counter` time: past it, :class:`ReadStopped`.
 
     Raises
     ------
     ModelError
         For a file that cannot be read, or the first malformed line (``field``
         is ``"line N"``).
+    ReadStopped
+        When the deadline came first.
     """
     path = Path(path)
     r = _Reader(path)
-    try:
-        text = read_model_text(path)
-    except ModelError as exc:
-        if "is a directory" in exc.message:
-            raise ModelError("is a directory, not a pose graph", file=str(path)) from None
-        raise
     poses: set[int] = set()
     points: dict[int, int] = {}        # g2o point ids -> the line that made them points
     pose_line: dict[int, int] = {}     # id -> the first line that made it a pose
+    vertex_line: dict[int, int] = {}   # id -> its VERTEX line
     edges: list[PoseEdge] = []
     sightings: list[Sighting] = []
+    # the max_poses smallest pose ids seen so far (a max-heap, negated): a line with a pose
+    # above the largest of them cannot concern the poses wanted, now or after any later line
+    smallest: list[int] = []
+    limit = math.inf
 
     def as_pose(i: int, line: int):
+        nonlocal limit
         if i in points:
             r.fail(line, f"id {i} is a point landmark (line {points[i]}), not a pose")
+        if i in poses:
+            return
         poses.add(i)
-        pose_line.setdefault(i, line)
+        pose_line[i] = line
+        if max_poses is not None and i < limit:
+            if len(smallest) < max_poses:
+                heapq.heappush(smallest, -i)
+            else:
+                heapq.heapreplace(smallest, -i)
+            if len(smallest) == max_poses:
+                limit = -smallest[0]
 
     def as_point(i: int, line: int):
         if i in pose_line:
             r.fail(line, f"id {i} is a pose (line {pose_line[i]}), not a point landmark")
         points.setdefault(i, line)
 
-    for n, raw in enumerate(text.splitlines(), start=1):
-        toks = raw.split("#", 1)[0].split()
-        if not toks:
-            continue
-        tag, args = toks[0], toks[1:]
-        if tag in SKIPPED:
-            continue
-        if tag.startswith(THREE_D):
-            r.fail(n, f"{tag} is 3-D: only planar (SE(2)) pose graphs are read")
-        if tag in POSE_VERTEX:
-            r.count(tag, args, 4, n, "id x y theta")
-            i = r.ident(args[0], n)
-            [r.number(a, n, "value") for a in args[1:]]
-            as_pose(i, n)
-        elif tag in POINT_VERTEX:
-            r.count(tag, args, 3, n, "id x y")
-            i = r.ident(args[0], n)
-            [r.number(a, n, "value") for a in args[1:]]
-            as_point(i, n)
-        elif tag == "EDGE2" and _city_layout(r, args):
-            a, b = r.ident(args[0], n), r.ident(args[2], n)
-            k = r.ident(args[4], n, "number of hypotheses")
-            if k < 1 or len(args) != 5 + 3 * k:
-                r.fail(n, f"EDGE2 (City10000) takes 5 + 3·n values (i k j ambiguous n, then n hypotheses "
-                          f"x y theta), got {len(args)}")
-            values = [tuple(r.number(x, n, "measurement") for x in args[5 + 3 * h:8 + 3 * h]) for h in range(k)]
-            as_pose(a, n)
-            as_pose(b, n)
-            edges.append(PoseEdge(a, b, values[0], CITY10000_SIGMAS, n, tuple(values[1:])))
-        elif tag in POSE_EDGE:
-            layout, meaning = POSE_EDGE[tag]
-            r.count(tag, args, 11, n, "i j x y theta and six noise numbers")
-            a, b = r.ident(args[0], n), r.ident(args[1], n)
-            value = tuple(r.number(x, n, "measurement") for x in args[2:5])
-            v = [r.number(x, n, "noise") for x in args[5:]]
-            if layout != "g2o":
-                layout = _auto_layout(v, "toro" if layout == "toro" else "g2o")
-            if a == b:
-                r.fail(n, f"an edge from pose {a} to itself")
-            as_pose(a, n)
-            as_pose(b, n)
-            edges.append(PoseEdge(a, b, value, r.sigmas(_matrix3(v, layout), meaning, n), n))
-        elif tag in POINT_EDGE:
-            meaning, shared = POINT_EDGE[tag]
-            r.count(tag, args, 7, n, "pose landmark x y and three noise numbers")
-            a, j = r.ident(args[0], n), r.ident(args[1], n, "landmark id")
-            value = tuple(r.number(x, n, "measurement") for x in args[2:4])
-            v = [r.number(x, n, "noise") for x in args[4:]]
-            m = np.array([[v[0], v[1]], [v[1], v[2]]])
-            as_pose(a, n)
-            if shared:
-                as_point(j, n)
-            sightings.append(Sighting(a, str(j) if shared else f"L{j}", "point", value,
-                                      r.sigmas(m, meaning, n), n))
-        elif tag == "BR":
-            r.count(tag, args, 6, n, "pose landmark bearing range sigma_bearing sigma_range")
-            a, j = r.ident(args[0], n), r.ident(args[1], n, "landmark id")
-            b, rng, sb, sr = (r.number(x, n, "value") for x in args[2:])
-            if rng < 0:
-                r.fail(n, f"a range is >= 0, got {rng}")
-            if sb < 0 or sr < 0:
-                r.fail(n, "a standard deviation is >= 0")
-            as_pose(a, n)
-            sightings.append(Sighting(a, f"L{j}", "bearing_range", (b, rng), (sb, sr), n))
-        else:
-            r.fail(n, f"unknown line type {tag!r} (read: {', '.join(sorted(TAGS))})")
+    def vertex(tag: str, i: int, line: int):
+        if i in vertex_line:
+            r.fail(line, f"{tag} {i}: the id is declared twice (first on line {vertex_line[i]})")
+        vertex_line[i] = line
+
+    def values(toks, n):
+        return _numbers(r, toks, n, "measurement")
+
+    for first, lines in _batches(path, deadline):
+        for n, raw in enumerate(lines, first):
+            toks = (raw.split("#", 1)[0] if "#" in raw else raw).split()
+            if not toks:
+                continue
+            tag, args = toks[0], toks[1:]
+            if tag in POSE_EDGE and not (tag == "EDGE2" and _city_layout(r, args)):
+                layout, meaning = POSE_EDGE[tag]
+                if len(args) != 11:
+                    r.count(tag, args, 11, n, "i j x y theta and six noise numbers")
+                try:            # the common line, most often about later poses: kept cheap
+                    a, b = int(args[0]), int(args[1])
+                except ValueError:
+                    a, b = r.ident(args[0], n), r.ident(args[1], n)
+                if a < 0 or b < 0:
+                    r.ident(args[0], n), r.ident(args[1], n)
+                if a == b:
+                    r.fail(n, f"an edge from pose {a} to itself")
+                if a not in poses:
+                    as_pose(a, n)
+                if b not in poses:
+                    as_pose(b, n)
+                if a <= limit and b <= limit:
+                    value = values(args[2:5], n)
+                    edges.append(PoseEdge(a, b, value, r.noise(args[5:], layout, meaning, n), n))
+            elif tag in SKIPPED:
+                continue
+            elif tag in POSE_VERTEX:
+                r.count(tag, args, 4, n, "id x y theta")
+                i = r.ident(args[0], n)
+                vertex(tag, i, n)
+                as_pose(i, n)
+                if i <= limit:
+                    _numbers(r, args[1:], n, "value")
+            elif tag in POINT_VERTEX:
+                r.count(tag, args, 3, n, "id x y")
+                i = r.ident(args[0], n)
+                vertex(tag, i, n)
+                as_point(i, n)
+                _numbers(r, args[1:], n, "value")
+            elif tag == "EDGE2":        # City10000's (decided on the first EDGE2 line)
+                a, b = r.ident(args[0], n), r.ident(args[2], n)
+                k = r.ident(args[4], n, "number of hypotheses")
+                if k < 1 or len(args) != 5 + 3 * k:
+                    r.fail(n, f"EDGE2 (City10000) takes 5 + 3·n values (i k j ambiguous n, then n hypotheses "
+                              f"x y theta), got {len(args)}")
+                as_pose(a, n)
+                as_pose(b, n)
+                if a <= limit and b <= limit:
+                    hyps = [values(args[5 + 3 * h:8 + 3 * h], n) for h in range(k)]
+                    edges.append(PoseEdge(a, b, hyps[0], CITY10000_VARIANCES, n, tuple(hyps[1:])))
+            elif tag in POINT_EDGE:
+                meaning, shared = POINT_EDGE[tag]
+                r.count(tag, args, 7, n, "pose landmark x y and three noise numbers")
+                a, j = r.ident(args[0], n), r.ident(args[1], n, "landmark id")
+                as_pose(a, n)
+                if shared:
+                    as_point(j, n)
+                if a <= limit:
+                    value = values(args[2:4], n)
+                    sightings.append(Sighting(a, str(j) if shared else f"L{j}", "point", value,
+                                              r.noise(args[4:], "2x2", meaning, n), n))
+            elif tag == "BR":
+                r.count(tag, args, 6, n, "pose landmark bearing range sigma_bearing sigma_range")
+                a, j = r.ident(args[0], n), r.ident(args[1], n, "landmark id")
+                as_pose(a, n)
+                if a <= limit:
+                    b, rng, sb, sr = _numbers(r, args[2:], n, "value")
+                    if rng < 0:
+                        r.fail(n, f"a range is >= 0, got {rng}")
+                    if sb < 0 or sr < 0:
+                        r.fail(n, "a standard deviation is >= 0")
+                    var = (exact_decimal(args[4]) ** 2, exact_decimal(args[5]) ** 2)
+                    sightings.append(Sighting(a, f"L{j}", "bearing_range", (b, rng), var, n))
+            elif tag.startswith(THREE_D):
+                r.fail(n, f"{tag} is 3-D: only planar (SE(2)) pose graphs are read")
+            else:
+                r.fail(n, f"unknown line type {tag!r} (read: {', '.join(sorted(TAGS))})")
     if not poses:
         raise ModelError("no pose in the file", file=str(path))
-    return sorted(poses), edges, sightings
+    ids = sorted(-i for i in smallest) if max_poses is not None and len(smallest) == max_poses else sorted(poses)
+    return ids, edges, sightings
 
 
 def _city_layout(r: _Reader, args: list[str]) -> bool:
@@ -315,7 +571,7 @@ def _city_layout(r: _Reader, args: list[str]) -> bool:
 
 
 def read_pose_graph(path: str | Path, *, sigma: float = DEFAULT_SIGMA,
-                    max_poses: int | None = None) -> Scenario:
+                    max_poses: int | None = None, deadline: float | None = None) -> Scenario:
     """A pose graph as a :class:`~slam.scenario.Scenario` (see the module docstring).
 
     Parameters
@@ -326,7 +582,10 @@ def read_pose_graph(path: str | Path, *, sigma: float = DEFAULT_SIGMA,
         The bounds are ``±sigma·σ`` per component (> 0).
     max_poses : int, optional
         Read the first ``max_poses`` poses (by id) only, and the edges and
-        observations among them.
+        observations among them: the other lines are checked for their form,
+        their numbers are not read (:func:`parse_lines`).
+    deadline : float, optional
+        A :func:`time.perf_counter` time: past it, :class:`ReadStopped`.
 
     Returns
     -------
@@ -340,6 +599,8 @@ def read_pose_graph(path: str | Path, *, sigma: float = DEFAULT_SIGMA,
     ModelError
         On a malformed line (naming it), a pose without an edge to an earlier
         one, or a ``sigma`` that is not positive.
+    ReadStopped
+        When the deadline came before the file was read.
 
     Examples
     --------
@@ -360,27 +621,36 @@ def read_pose_graph(path: str | Path, *, sigma: float = DEFAULT_SIGMA,
     path = Path(path)
     if not (isinstance(sigma, (int, float)) and math.isfinite(sigma) and sigma > 0):
         raise ModelError(f"the number of standard deviations must be positive, got {sigma!r}", file=str(path))
-    ids, edges, sightings = parse_lines(path)
+    ids, edges, sightings = parse_lines(path, max_poses=max_poses, deadline=deadline)
     if max_poses is not None:
         ids = ids[:max_poses]
     rank = {i: k for k, i in enumerate(ids, start=1)}
     steps = [Step(None, None) for _ in ids]
+    # variances -> bounds: a file mostly has a few, each one tuple shared by its edges (the
+    # reader's cache), so they are told apart by identity (hashing rationals costs µs)
+    bounds: dict[int, tuple] = {}
+
+    def bound(variance):
+        hit = bounds.get(id(variance))
+        if hit is None or hit[0] is not variance:
+            hit = bounds[id(variance)] = (variance, tuple(bound_above(q, sigma) for q in variance))
+        return hit[1]
+
     for e in edges:
         if e.a not in rank or e.b not in rank:
             continue
         ra, rb = rank[e.a], rank[e.b]
         later = max(ra, rb)
-        bound = tuple(sigma * s for s in e.sigma)
+        bound_e = bound(e.variance)
         st = steps[later - 1]
         if ra == later - 1 and rb == later and st.odometry is None:
-            st.odometry, st.odometry_noise = e.value, bound
+            st.odometry, st.odometry_noise = e.value, bound_e
             st.hypotheses = list(e.hypotheses)
         else:
-            st.closures.append(Closure(min(ra, rb), e.value, bound, outgoing=ra == later))
+            st.closures.append(Closure(min(ra, rb), e.value, bound_e, outgoing=ra == later))
     for s in sightings:
         if s.pose in rank:
-            steps[rank[s.pose] - 1].observations.append(
-                Observation(s.landmark, s.value, tuple(sigma * x for x in s.sigma), s.kind))
+            steps[rank[s.pose] - 1].observations.append(Observation(s.landmark, s.value, bound(s.variance), s.kind))
     for k, st in enumerate(steps[1:], start=2):
         if st.odometry is None and not st.closures:
             raise ModelError(f"pose {ids[k - 1]} has no edge to an earlier pose (an online run hangs every "
@@ -397,12 +667,30 @@ def read_pose_graph(path: str | Path, *, sigma: float = DEFAULT_SIGMA,
                     pose_ids=[str(i) for i in ids])
 
 
-def read_any(path: str | Path, *, sigma: float | None = None, max_poses: int | None = None) -> Scenario:
+def not_binary(path: str | Path) -> None:
+    """Refuse a binary file (:func:`is_binary`) with the message of ``cuik slam``: what
+    it reads instead.
+
+    Raises
+    ------
+    ModelError
+        When the file is binary.
+    """
+    if is_binary(path):
+        raise ModelError("a binary file, not a pose graph or a scenario: cuik slam reads 2-D g2o, TORO or "
+                         "GTSAM text files and TOML scenarios", file=str(path))
+
+
+def read_any(path: str | Path, *, sigma: float | None = None, max_poses: int | None = None,
+             deadline: float | None = None) -> Scenario:
     """A TOML scenario or a pose graph (:func:`is_pose_graph`), read by its content.
 
-    ``sigma`` and ``max_poses`` apply to pose graphs (``sigma=None``: the
-    default k); a scenario is read whole (its steps are cut by the caller).
+    ``sigma``, ``max_poses`` and ``deadline`` apply to pose graphs (``sigma=None``:
+    the default k); a scenario is read whole (its steps are cut by the caller).
+    A binary file is refused (:func:`not_binary`).
     """
+    not_binary(path)
     if is_pose_graph(path):
-        return read_pose_graph(path, sigma=DEFAULT_SIGMA if sigma is None else sigma, max_poses=max_poses)
+        return read_pose_graph(path, sigma=DEFAULT_SIGMA if sigma is None else sigma, max_poses=max_poses,
+                               deadline=deadline)
     return read_scenario(path)
