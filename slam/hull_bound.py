@@ -44,7 +44,7 @@ import numpy as np
 
 from cuik.core import interval as ia
 
-from .online import SlamSession, pose_frame
+from .online import SlamSession, measurement_interval, pose_frame
 
 #: rounds of bound tightening (each on the relaxation of the boxes of the last)
 ROUNDS = 2
@@ -146,11 +146,10 @@ class Relaxation:
         for f in self.frames:
             self.lo[list(self.col[f])] = boxes[f][0]
             self.hi[list(self.col[f])] = boxes[f][1]
-        for i, rec in enumerate(self.links):     # the link's measurement box
+        for i, rec in enumerate(self.links):     # the link's measurement box, as the session's
             w = nf + 4 * i
             for k in range(2):
-                self.lo[w + k] = _f(ia.sub(rec.value[k], rec.value[k], rec.noise[k], rec.noise[k])[0])
-                self.hi[w + k] = _f(ia.add(rec.value[k], rec.value[k], rec.noise[k], rec.noise[k])[1])
+                self.lo[w + k], self.hi[w + k] = measurement_interval(rec.value[k], rec.noise[k])
 
     def _theta(self, f):
         c = self.col[f][2]
@@ -230,9 +229,13 @@ class Relaxation:
             return
         ks = range(first, last)
         meet = []
+        measured = measurement_interval(z, e)
+        # Θ_b - Θ_a over the boxes, rounded outward: a band that might meet it counts as
+        # meeting it (a row is only written when one band alone can)
+        diff = _sub(tb, ta)
         for k in ks:
-            band = _add(_exact(z), _add((-e, e), _mul(ia.TWO_PI, _exact(k))))
-            if band[0] <= tb[1] - ta[0] and tb[0] - ta[1] <= band[1]:
+            band = _add(measured, _mul(ia.TWO_PI, _exact(k)))
+            if band[0] <= diff[1] and diff[0] <= band[1]:
                 meet.append(band)
         if len(meet) == 1:
             one = _exact(1.0)

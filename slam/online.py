@@ -110,6 +110,34 @@ def link_elements(kind: str, value, noise, *, hanging: bool = False) -> list[tup
     return out if hanging else out + [("Rz", "f", 0.0, None)]
 
 
+def measurement_interval(value: float, noise: float) -> tuple[float, float]:
+    """An enclosure of ``[v - e, v + e]`` for every real ``v`` within half an ulp of
+    ``value`` and every real ``e`` within half an ulp of ``noise``.
+
+    A scenario's numbers are decimals read from a file (TOML, g2o): the float of
+    ``0.3`` is not 0.3, and ``value ± noise`` rounded outward by one ulp does not
+    hold ``0.3 ± 0.1`` when the two nearly cancel. Each float stands here for any
+    real within half an ulp of it (a correctly rounded decimal, or a bound a reader
+    rounded up), so the conversion error of every number a file gives is enclosed.
+    Every link's measurement box (:meth:`SlamSession._add_vars`, the bound
+    tightening's relaxation) is this one.
+
+    Examples
+    --------
+    >>> lo, hi = measurement_interval(0.3, 0.1)
+    >>> from fractions import Fraction as F
+    >>> F(lo) <= F("0.3") - F("0.1") and F("0.3") + F("0.1") <= F(hi)
+    True
+    >>> measurement_interval(1.0, 0.0)[0] < 1.0 < measurement_interval(1.0, 0.0)[1]
+    True
+    """
+    v, e = float(value), float(noise)
+    # 2·max(ulp): a power of two, so exact, and at least the two half-ulps of the
+    # decimals plus the rounding of v ± e itself; nextafter then covers the sum's rounding
+    s = 2.0 * max(math.ulp(v), math.ulp(e))
+    return math.nextafter((v - e) - s, -math.inf), math.nextafter((v + e) + s, math.inf)
+
+
 def hypotheses_hull(values, noise) -> tuple[tuple, tuple]:
     """One pose link that holds every hypothesis of an ambiguous odometry: per
     component ``c``, the hull ``[min_h (v_h,c - n_c), max_h (v_h,c + n_c)]`` of
@@ -289,8 +317,7 @@ class SlamSession:
             if e is None:
                 lo, hi = FULL_CIRCLE
             else:
-                lo, hi = float(v) - float(e), float(v) + float(e)
-                lo, hi = float(np.nextafter(lo, -np.inf)), float(np.nextafter(hi, np.inf))
+                lo, hi = measurement_interval(v, e)
             self.store.add_variable(f"{prefix}.{comp}", lo, hi)
             self._lo[0, self.n], self._hi[0, self.n] = lo, hi
             cols.append(self.n)
