@@ -35,15 +35,17 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import sympy as sp
+from sympy.core.evalf import PrecisionExhausted
 
 from cuik.core.errors import ExpressionError, ModelError
 from cuik.core.parse import FUNCTIONS, Parser
 from cuik.core.store import ConstraintStore
-from cuik.core.tape import enclose_number
+from cuik.core.tape import Tape, enclose_number
 
 from .equations_model import check_finite
-from .models import Model, read_model_text
+from .models import Model, read_model_text, short
 
 #: the block keywords, each in the three spellings IBEX takes
 SECTIONS = ("constants", "variables", "parameters", "function", "minimize", "constraints", "end")
@@ -310,13 +312,43 @@ class _Reader:
             lo, hi = self.interval(f"the domain of {name!r}")
         else:
             lo = hi = self.constant(f"the domain of {name!r}")
-        flo = -math.inf if lo == -sp.oo else (math.inf if lo == sp.oo else enclose_number(lo)[0])
-        fhi = math.inf if hi == sp.oo else (-math.inf if hi == -sp.oo else enclose_number(hi)[1])
+        flo = -math.inf if lo == -sp.oo else (math.inf if lo == sp.oo else self.enclose(lo, pos)[0])
+        fhi = math.inf if hi == sp.oo else (-math.inf if hi == -sp.oo else self.enclose(hi, pos)[1])
         if not flo <= fhi:
             self.fail(f"empty domain [{lo}, {hi}] for {name!r}", pos)
         if flo == math.inf or fhi == -math.inf:
             self.fail(f"the domain of {name!r} holds no real number", pos)
         return float(flo), float(fhi)
+
+    def enclose(self, value: sp.Expr, pos: int) -> tuple[float, float]:
+        """Floats ``[a, b]`` holding the constant ``value`` (a bound of a domain).
+
+        A number (``0.1`` is the rational 1/10) is enclosed exactly
+        (:func:`~cuik.core.tape.enclose_number`). Another constant is its 30-digit
+        value from sympy's ``evalf(strict=True)``, which raises rather than return
+        digits it cannot vouch for, widened to the floats on either side; where
+        that fails (an unsimplified zero, ``sin(pi/7)^2 + cos(pi/7)^2 - 1``, whose
+        non-strict value is ``-1.4e-166`` and made ``[-1, that]`` exclude 0), the
+        interval evaluation of its tape.
+        """
+        if value.is_Number:
+            return enclose_number(value)
+        try:
+            v = float(sp.N(value, 30, strict=True))
+        except (PrecisionExhausted, ValueError, TypeError):
+            v = math.nan
+        if math.isfinite(v):
+            return math.nextafter(v, -math.inf), math.nextafter(v, math.inf)
+        try:
+            tape = Tape([value], [])
+            L, H = tape.forward(np.zeros((1, 0)), np.zeros((1, 0)))
+            out = tape.outputs[0]
+            a, b = (float(np.asarray(x[out], dtype=float).ravel()[0]) for x in (L, H))
+        except Exception:  # a constant the tape cannot compile: refused below
+            a = b = math.nan
+        if not a <= b:
+            self.fail(f"cannot enclose the bound {short(str(value), 60)}", pos)
+        return a, b
 
     def add_variable(self, name: str, lo: float, hi: float, pos: int) -> sp.Symbol:
         try:
