@@ -427,6 +427,47 @@ def link_bounds(edge: Edge3, k: float) -> tuple[np.ndarray, np.ndarray]:
     return -hw, hw
 
 
+def rotation_cap(edge: Edge3, k: float) -> float:
+    """The radius of a ball about the measured rotation that holds every rotation error the
+    format's own bounds ``±k·σ`` allow: the largest angle ``d(δR, I)`` over them.
+
+    * ``"rpy"`` (TORO): ``δR = Rz(c)Ry(b)Rx(a)`` has the quaternion
+      ``qz(c)⊗qy(b)⊗qx(a)`` whose scalar part is
+      ``w = cos(a/2)cos(b/2)cos(c/2) + sin(a/2)sin(b/2)sin(c/2)``; over ``|a| ≤ h_a``,
+      … (each ``h ≤ π``) it is at least ``w₀ = Π cos(h/2) - Π sin(h/2)``, so the
+      angle ``2·acos|w|`` is at most ``2·acos(w₀)`` where ``w₀ > 0``. On sphere2500
+      (±0.3, 0.3, 0.6 rad) 0.767 rad, where the ball of the box of ω
+      (:func:`omega_bounds`) has radius ``|(0.40, 0.39, 0.65)| = 0.86``.
+    * ``"qv"`` (g2o): ``sin(θ/2) = |qv| ≤ |h|₂``, so ``θ ≤ 2·asin(|h|₂)`` (the same as
+      the ball of the box of ω).
+
+    Rounded up, with the 10⁻¹² rad of :func:`link_bounds` for the file's decimals;
+    ``inf`` where the bounds allow every rotation.
+
+    Examples
+    --------
+    >>> e = Edge3(0, 1, (1.0, 0, 0, 0), (1.0, 0, 0), (0.3, 0.3, 0.3, 0.1, 0.1, 0.2), "rpy", 1)
+    >>> round(rotation_cap(e, 3.0), 4)
+    0.7668
+    """
+    h = [k * s for s in edge.sigma[3:]]
+    if edge.rotation == "qv":
+        s = math.sqrt(sum(x * x for x in h)) * (1 + 1e-15)
+        if s >= 1.0:
+            return math.inf
+        theta = 2.0 * math.asin(s)
+    else:
+        if max(h) >= math.pi:
+            return math.inf
+        c = math.prod(math.cos(0.5 * x) for x in h)
+        sn = math.prod(math.sin(0.5 * x) for x in h)
+        w0 = (c - sn) * (1 - 1e-15) - 1e-15       # lowered: an angle rounded up
+        if w0 <= 0.0:
+            return math.inf
+        theta = 2.0 * math.acos(w0)
+    return float(iv.up(theta * (1 + 1e-14) + 1e-12 + 2 * se3.ROT_EPS))
+
+
 def residual_ratios(edge: Edge3, qi, ti, qj, tj, k: float) -> np.ndarray:
     """The format's own error components of an edge at the poses ``T_i, T_j`` (quaternions
     and translations in a common frame), over their bounds ``k·σ``: six ratios (≤ 1

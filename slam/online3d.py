@@ -41,7 +41,7 @@ import numpy as np
 from cuik.core import interval as iv
 from cuik.kinematics import se3
 
-from .datasets3d import DEFAULT_SIGMA, PoseGraph3, link_bounds
+from .datasets3d import DEFAULT_SIGMA, PoseGraph3, link_bounds, rotation_cap
 
 REASON = "inconsistent with the map"
 #: a link shrank (and its other cycles go back on the agenda) when a width lost this fraction
@@ -153,6 +153,9 @@ class Session3D:
         self.tm = np.zeros((cap, 3))
         self.lo = np.zeros((cap, 6))
         self.hi = np.zeros((cap, 6))
+        # a radius about each link's measured rotation that holds it (the format's own
+        # rotation bounds, narrowed by the cycles; se3.link_poses keeps the smaller ball)
+        self.cap = np.full(cap, np.inf)
         self.n = 0
         self.links: list[Link3] = []
         self.adj: dict[str, list[tuple[str, int]]] = {pose_frame(1): []}
@@ -172,11 +175,12 @@ class Session3D:
             for a in ("qm", "tm", "lo", "hi"):
                 v = getattr(self, a)
                 setattr(self, a, np.concatenate([v, np.zeros_like(v)]))
+            self.cap = np.concatenate([self.cap, np.full(len(self.cap), np.inf)])
 
-    def _add(self, rec: Link3, q, t, lo, hi) -> int:
+    def _add(self, rec: Link3, q, t, lo, hi, cap=np.inf) -> int:
         self._grow()
         i = self.n
-        self.qm[i], self.tm[i], self.lo[i], self.hi[i] = q, t, lo, hi
+        self.qm[i], self.tm[i], self.lo[i], self.hi[i], self.cap[i] = q, t, lo, hi, cap
         self.n += 1
         self.links.append(rec)
         return i
@@ -192,7 +196,8 @@ class Session3D:
 
     def _edge_link(self, e, source: str, target: str, step: int, kind: str, other=None) -> int:
         lo, hi = link_bounds(e, self.sigma)
-        return self._add(Link3(source, target, step, kind, e.line, other), np.array(e.q), np.array(e.t), lo, hi)
+        return self._add(Link3(source, target, step, kind, e.line, other), np.array(e.q), np.array(e.t), lo, hi,
+                         rotation_cap(e, self.sigma))
 
     def _point_link(self, s, step: int, first: bool) -> int:
         hw = np.array([float(iv.up(self.sigma * x * (1 + 2.0 ** -40) + 2.0 ** -40 * abs(v)))
@@ -250,20 +255,27 @@ class Session3D:
 
     # -- contraction -----------------------------------------------------------------------
     def contract_cycle(self, idx: np.ndarray, fw: np.ndarray):
-        """The narrowed boxes of the links of one cycle (two passes of the spatial rule),
-        and whether it proved them empty."""
-        lo, hi = self.lo[idx], self.hi[idx]
+        """The narrowed boxes and rotation caps of the links of one cycle (two passes of
+        the spatial rule), and whether it proved them empty.
+
+        Each pass encloses every link by the product of the others
+        (:func:`~cuik.kinematics.se3.cycle_targets`), narrows its parameters
+        (:func:`~cuik.kinematics.se3.project_links`) and its cap (the ball about
+        ``R_m`` that holds the target ball, :func:`~cuik.kinematics.se3.target_cap`)."""
+        lo, hi, cap = self.lo[idx], self.hi[idx], self.cap[idx]
         qm, tm = self.qm[idx], self.tm[idx]
         for _ in range(2):
-            P = se3.link_poses(qm, tm, lo, hi)
-            nlo, nhi = se3.project_links(qm, tm, lo, hi, se3.cycle_targets(P, fw))
+            P = se3.link_poses(qm, tm, lo, hi, cap)
+            T = se3.cycle_targets(P, fw)
+            nlo, nhi = se3.project_links(qm, tm, lo, hi, T)
             if np.any(nlo > nhi) or np.isnan(nlo).any() or np.isnan(nhi).any():
-                return nlo, nhi, True
-            shrunk = _shrunk(lo, hi, nlo, nhi)
-            lo, hi = nlo, nhi
+                return nlo, nhi, cap, True
+            ncap = np.minimum(cap, se3.target_cap(qm, T))
+            shrunk = _shrunk(lo, hi, nlo, nhi).any(axis=1) | (ncap < cap * (1.0 - RATIO))
+            lo, hi, cap = nlo, nhi, ncap
             if not shrunk.any():
                 break
-        return lo, hi, False
+        return lo, hi, cap, False
 
     def _propagate(self, first: list[int]) -> bool:
         """Contract the cycles ``first`` and whatever their shrinking links reach; False
@@ -279,14 +291,14 @@ class Session3D:
             c = agenda.pop(0)
             queued.discard(c)
             idx, fw = self.cycle_links[c], self.cycle_forward[c]
-            lo0, hi0 = self.lo[idx], self.hi[idx]
-            lo, hi, empty = self.contract_cycle(idx, fw)
+            lo0, hi0, cap0 = self.lo[idx], self.hi[idx], self.cap[idx]
+            lo, hi, cap, empty = self.contract_cycle(idx, fw)
             done += 1
             self.contractions += 1
             if empty:
                 return False
-            shrunk = _shrunk(lo0, hi0, lo, hi).any(axis=1)
-            self.lo[idx], self.hi[idx] = lo, hi
+            shrunk = _shrunk(lo0, hi0, lo, hi).any(axis=1) | (cap < cap0 * (1.0 - RATIO))
+            self.lo[idx], self.hi[idx], self.cap[idx] = lo, hi, cap
             for li in idx[shrunk].tolist():
                 for c2 in self.link_cycles.get(li, ()):
                     if c2 != c and c2 not in queued:
@@ -309,12 +321,12 @@ class Session3D:
         self.cycle_forward.append(fw)
         for li in idx.tolist():
             self.link_cycles.setdefault(li, []).append(c)
-        lo0, hi0 = self.lo[: self.n].copy(), self.hi[: self.n].copy()
+        lo0, hi0, cap0 = self.lo[: self.n].copy(), self.hi[: self.n].copy(), self.cap[: self.n].copy()
         if self._propagate([c]):
             self._accept(i)
             self.cycles += 1
             return True
-        self.lo[: self.n], self.hi[: self.n] = lo0, hi0
+        self.lo[: self.n], self.hi[: self.n], self.cap[: self.n] = lo0, hi0, cap0
         for li in idx.tolist():
             self.link_cycles[li].pop()
         self.cycle_links.pop()
@@ -330,7 +342,7 @@ class Session3D:
         t0 = time.perf_counter()
         n0, links0, adj0 = self.n, len(self.links), {k: len(v) for k, v in self.adj.items()}
         ncyc, rej0 = len(self.cycle_links), len(self.rejected)
-        lo0, hi0 = self.lo[: self.n].copy(), self.hi[: self.n].copy()
+        lo0, hi0, cap0 = self.lo[: self.n].copy(), self.hi[: self.n].copy(), self.cap[: self.n].copy()
         cycles0 = self.cycles
         try:
             with iv.quiet():
@@ -353,7 +365,7 @@ class Session3D:
             del self.cycle_links[ncyc:]
             del self.cycle_forward[ncyc:]
             del self.rejected[rej0:]
-            self.lo[:n0], self.hi[:n0] = lo0, hi0
+            self.lo[:n0], self.hi[:n0], self.cap[:n0] = lo0, hi0, cap0
             self.cycles = cycles0
             self.steps -= 1
             raise
@@ -408,7 +420,8 @@ class Session3D:
 
     def link_pose(self, i: int):
         """The enclosure of link ``i`` (a batch of one)."""
-        return se3.link_poses(self.qm[i:i + 1], self.tm[i:i + 1], self.lo[i:i + 1], self.hi[i:i + 1])
+        return se3.link_poses(self.qm[i:i + 1], self.tm[i:i + 1], self.lo[i:i + 1], self.hi[i:i + 1],
+                              self.cap[i:i + 1])
 
 
 def _shrunk(lo, hi, nlo, nhi):
@@ -445,7 +458,7 @@ def tree_enclosures(session: Session3D, deadline: float | None = None) -> dict[s
         if not nxt_frames:
             break
         idx = np.array(links)
-        L = se3.link_poses(session.qm[idx], session.tm[idx], session.lo[idx], session.hi[idx])
+        L = se3.link_poses(session.qm[idx], session.tm[idx], session.lo[idx], session.hi[idx], session.cap[idx])
         Li = se3.inverse(L)
         fw = np.array(fws)
         el = tuple(np.where(fw[:, None] if np.ndim(a) == 2 else fw, a, b) for a, b in zip(L, Li))
@@ -472,7 +485,7 @@ def enclosures(session: Session3D, *, sweeps: int = 3, deadline: float | None = 
     acc = np.array([li for li in acc if li in accepted], dtype=int)
     if len(acc) == 0:
         return boxes
-    L = se3.link_poses(session.qm[acc], session.tm[acc], session.lo[acc], session.hi[acc])
+    L = se3.link_poses(session.qm[acc], session.tm[acc], session.lo[acc], session.hi[acc], session.cap[acc])
     Li = se3.inverse(L)
     s = np.array([pos[session.links[li].source] for li in acc])
     t = np.array([pos[session.links[li].target] for li in acc])

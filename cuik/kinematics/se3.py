@@ -387,8 +387,15 @@ def omega_ball(lo, hi):
     return quat_exp(np.where(np.isfinite(c), c, 0.0)), np.minimum(r, FULL)
 
 
-def link_poses(qm, tm, lo, hi):
+def link_poses(qm, tm, lo, hi, cap=None):
     """Enclosures of links ``L = (R_m Exp(ω), t_m + R_m δt)`` over their parameter boxes.
+
+    The rotation is the smaller of two balls that both hold it: ``(R_m Exp(c_ω), |h_ω|)``
+    from the box of ω, and ``(R_m, cap)`` when a radius ``cap`` about the measurement
+    is known (:func:`slam.datasets3d.rotation_cap`: the largest angle of the
+    format's own rotation bounds, tighter than the box of ω for TORO's Euler
+    angles, 0.767 against 0.86 rad on sphere2500; :func:`target_cap`: narrowed by a
+    cycle).
 
     Parameters
     ----------
@@ -398,11 +405,14 @@ def link_poses(qm, tm, lo, hi):
         The measured translations (floats; a file's decimal rounding is in the box).
     lo, hi : ndarray ``(N, 6)``
         The boxes of ``(δt_x, δt_y, δt_z, ω_x, ω_y, ω_z)``.
+    cap : ndarray ``(N,)``, optional
+        Radii of balls about ``R_m`` that hold the links' rotations (``inf``: none).
 
     Returns
     -------
     tuple ``(q, r, lo, hi)``
-        ``q = q_m ⊗ Exp(c_ω)``, ``r = |h_ω| + 2·ROT_EPS``, ``[t] = t_m + R_m[δt]``.
+        ``q = q_m ⊗ Exp(c_ω)``, ``r = |h_ω| + 2·ROT_EPS``, ``[t] = t_m + R_m[δt]``
+        (or ``q = q_m``, ``r = cap`` where that is smaller).
 
     Examples
     --------
@@ -414,9 +424,33 @@ def link_poses(qm, tm, lo, hi):
     """
     cq, r = omega_ball(lo[:, 3:], hi[:, 3:])
     q = quat_normalize(quat_mul(qm, cq))
+    r = r + ROT_EPS
+    if cap is not None:
+        # the ball about R_m itself (its float quaternion, so no product to round)
+        use = np.asarray(cap, dtype=float) < r
+        q = np.where(use[:, None], quat_normalize(qm), q)
+        r = np.where(use, cap, r)
     dlo, dhi = rotate_box(qm, np.zeros(len(qm)), lo[:, :3], hi[:, :3])
     tlo, thi = _add_box(tm, tm, dlo, dhi)
-    return q, np.minimum(r + ROT_EPS, FULL), tlo, thi
+    return q, np.minimum(r, FULL), tlo, thi
+
+
+def target_cap(qm, E):
+    """Radii of balls about the measurements ``R_m`` that hold the rotations of links
+    enclosed in ``E = (C, r, [t])``: ``d(R, R_m) ≤ d(R, C) + d(C, R_m) ≤ r + d(R_mᵀC, I)``
+    (the triangle inequality), rounded up (``inf`` where ``r`` is the whole group).
+
+    Examples
+    --------
+    >>> qm = np.array([[1.0, 0, 0, 0]])
+    >>> E = (quat_exp(np.array([[0.0, 0, 0.1]])), np.array([0.05]), np.zeros((1, 3)), np.zeros((1, 3)))
+    >>> bool(0.15 < float(target_cap(qm, E)[0]) < 0.1500001)
+    True
+    """
+    q, r = np.atleast_2d(E[0]), np.asarray(E[1], dtype=float)
+    ang = quat_angle(np.atleast_2d(qm), q)
+    cap = (ang + r) * (1 + 16 * EPS) + 2 * ROT_EPS
+    return np.where(r >= FULL, np.inf, cap)
 
 
 def _sinc_down(theta):
