@@ -1,5 +1,6 @@
 """The mechanisms front end's registration: the ``linkage`` and ``urdf`` model kinds
-(entry point ``cuik.frontends: mechanisms``), and the command ``cuik trace``."""
+(entry point ``cuik.frontends: mechanisms``), and the commands ``cuik trace`` and
+``cuik singular``."""
 
 from __future__ import annotations
 
@@ -34,9 +35,22 @@ def _run_trace(args):
     return run(args)
 
 
+def _lazy(module: str, name: str):
+    """``mechanisms.<module>.<name>``, imported when first called (``cuik --help`` imports none)."""
+
+    def call(arg):
+        import importlib
+
+        return getattr(importlib.import_module(f"mechanisms.{module}"), name)(arg)
+
+    return call
+
+
 def register(registry: Registry) -> None:
     """Add the ``linkage`` and ``urdf`` kinds, both solvable, and the command ``cuik trace``."""
     registry.add_kind(ModelKind("linkage", _load_linkage))
     registry.add_kind(ModelKind("urdf", _load_urdf))
     registry.add_command(Command("trace", "follow the curve of configurations of a one-dof mechanism",
                                  _configure_trace, _run_trace))
+    registry.add_command(Command("singular", "singular configurations of a mechanism, and the boxes off them",
+                                 _lazy("singular_cli", "configure"), _lazy("singular_cli", "run")))

@@ -1,0 +1,386 @@
+"""``cuik singular MODEL``: the singular configurations of a mechanism, certified.
+
+Two cases, by the model:
+
+- **one degree of freedom** (a linkage without its input): the loop singularities
+  (``rank J < m``), or with ``--inputs J`` the output singularities for the input
+  joint ``J``, or with ``--outputs J`` the input singularities for the output joint
+  ``J`` (:mod:`mechanisms.singular`): boxes holding every singular configuration of
+  the kind (certified when exactly one), and the certified manifold boxes of the
+  curve off the singular set, with the determinant's sign;
+- **a 3-RPR** (three RPR legs to one platform; :mod:`mechanisms.parallel`): the
+  parallel singularities ``det A = 0`` in the platform's pose, over a grid of
+  certified cells (``--resolution``), with the legs in ``--legs LO,HI`` (the model's
+  ranges where it has them); the assembly modes (the model's, legs fixed) and, for
+  each two of one sign, a certified singularity-free path or a proof that there is
+  none. ``--plot`` draws the constant-orientation section at ``--orientation``
+  (default: the first mode's) with the modes, and the determinant along a path.
+
+Exit status: 0 when the search was complete, 3 when a limit cut it short.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from cuik.core.errors import CuikInputError
+from cuik.core.sigint import sigint_held
+
+#: legs' range of a 3-RPR whose model holds its legs fixed
+DEFAULT_LEGS = (1.0, 40.0)
+#: pose cells per axis for a 3-RPR, and the sub-cells per axis of an undecided cell
+DEFAULT_RESOLUTION = 48
+REFINE = 3
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """The flags of ``cuik singular``."""
+    from cuik.app.arguments import add_solving_flags, positive_int
+
+    parser.add_argument("model", help="a one-dof mechanism, or a 3-RPR")
+    add_solving_flags(parser)
+    parser.add_argument("--inputs", metavar="JOINT", help="output singularities for this input joint (one dof)")
+    parser.add_argument("--outputs", metavar="JOINT", help="input singularities for this output joint (one dof)")
+    parser.add_argument("--plot", metavar="FILE", help="draw the singular set and the boxes off it (.png or .svg)")
+    parser.add_argument("--joints", metavar="A,B",
+                        help="the two unknowns the plot shows (one dof; default the first two)")
+    parser.add_argument("--legs", metavar="LO,HI",
+                        help=f"a 3-RPR's leg range (default the model's, or {DEFAULT_LEGS[0]:g},{DEFAULT_LEGS[1]:g})")
+    parser.add_argument("--resolution", type=positive_int, default=DEFAULT_RESOLUTION,
+                        help=f"a 3-RPR's pose cells per axis (default {DEFAULT_RESOLUTION})")
+    parser.add_argument("--orientation", type=float, metavar="PHI",
+                        help="the platform orientation of a 3-RPR's plotted section (default the first mode's)")
+
+
+def _column(name: str | None, names: list[str], flag: str) -> int | None:
+    if name is None:
+        return None
+    if name not in names:
+        raise CuikInputError(f"no unknown {name!r} (the unknowns are {', '.join(names)})", field=flag)
+    return names.index(name)
+
+
+def _legs(text: str | None):
+    if text is None:
+        return None
+    try:
+        lo, hi = (float(v) for v in text.split(","))
+    except ValueError:
+        raise CuikInputError(f"expected LO,HI, got {text!r}", field="--legs") from None
+    if not (0 < lo < hi and math.isfinite(hi)):
+        raise CuikInputError(f"expected 0 < LO < HI, got {text!r}", field="--legs")
+    return lo, hi
+
+
+def run(args) -> int:
+    """``cuik singular``: the exit status."""
+    from cuik.app.loading import load_model
+    from cuik.app.plotting import check_image_path
+
+    if args.plot:
+        try:
+            check_image_path(args.plot)
+        except CuikInputError as exc:
+            raise CuikInputError(exc.message, file=exc.file, field="--plot") from None
+    legs = _legs(args.legs)
+    model = load_model(args.model, solvable=True)
+    store = model.store
+    n, m = len(store.variables), len(store.primary_equations())
+    from .parallel import PlanarParallel
+
+    try:
+        par = PlanarParallel.from_file(model.path) if model.kind == "linkage" else None
+    except (CuikInputError, KeyError, TypeError, ValueError):
+        par = None
+    if par is not None:
+        return _run_parallel(args, model, par, legs)
+    if n - m != 1:
+        raise CuikInputError(f"cuik singular handles one-dof mechanisms and 3-RPRs: {m} equations in {n} unknowns "
+                             f"leave {n - m} degrees of freedom", file=args.model)
+    return _run_curve(args, model)
+
+
+# -- one degree of freedom ---------------------------------------------------------
+
+def _run_curve(args, model) -> int:
+    import time
+
+    from cuik.app.cli import remaining, solver_options
+    from cuik.app.exit_codes import exit_code
+    from cuik.core.result import Status
+
+    from .singular import singular
+
+    store = model.store
+    names = store.names
+    if args.inputs and args.outputs:
+        raise CuikInputError("give --inputs or --outputs, not both", field="--outputs")
+    drive = _column(args.inputs, names, "--inputs")
+    kind = "loop"
+    if drive is not None:
+        kind = "output"
+    elif args.outputs:
+        kind, drive = "input", _column(args.outputs, names, "--outputs")
+    opts = solver_options(args, model)
+    deadline = None if opts.timeout is None else time.perf_counter() + remaining(opts.timeout, args)
+    s = singular(store, kind, drive, opts, deadline=deadline)
+    with sigint_held():
+        if args.json:
+            print(json.dumps(curve_json(model, s)))
+        else:
+            print(curve_table(model, s))
+        sys.stdout.flush()
+    if args.plot:
+        plot_curve(model, s, args.plot, _pair(args.joints, names))
+        if not args.json:
+            print(f"plot written to {args.plot}")
+    return exit_code(Status.SOLVED if s.complete else Status.TIME_LIMIT)
+
+
+def _pair(text, names):
+    if text is None:
+        return 0, 1
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != 2 or any(p not in names for p in parts) or parts[0] == parts[1]:
+        raise CuikInputError(f"expected two different unknowns A,B among {', '.join(names)}, got {text!r}",
+                             field="--joints")
+    return names.index(parts[0]), names.index(parts[1])
+
+
+def _wrapped(x, periodic):
+    import numpy as np
+
+    x = np.array(x, dtype=float)
+    for j in periodic:
+        x[j] = math.remainder(x[j], 2 * math.pi)
+    return x
+
+
+def curve_json(model, s) -> dict:
+    """The ``cuik singular --json`` document of a one-dof mechanism."""
+    from cuik.app.jsonio import box_to_lists
+
+    return {"model": model.name, "kind": s.kind, "drive": s.drive, "variables": s.variables,
+            "complete": s.complete, "status": s.status,
+            "singular": [{"box": box_to_lists(p.lo, p.hi), "point": _wrapped(p.point, s.periodic).tolist(),
+                          "certified": p.certified, "loop": p.loop, "sigma": p.sigma} for p in s.points],
+            "regular": [{"box": box_to_lists(r.lo, r.hi), "sign": r.sign} for r in s.regular],
+            "undecided": [box_to_lists(lo, hi) for lo, hi in s.undecided], "stats": s.stats}
+
+
+def curve_table(model, s) -> str:
+    """The singular boxes and counts, in lines of text."""
+    from cuik.app.report import plural
+
+    what = {"loop": "loop singularities (rank J < m)",
+            "output": f"output singularities for the input {', '.join(s.drive)} (det J_-{''.join(s.drive)} = 0)",
+            "input": f"input singularities for the output {', '.join(s.drive)} (det J_-{''.join(s.drive)} = 0)"}
+    out = [f"model {model.name} ({model.kind}), {plural(len(s.variables), 'unknown')}: {what[s.kind]}"]
+    for k, p in enumerate(s.points, 1):
+        x = _wrapped(p.point, s.periodic)
+        at = ", ".join(f"{nm} = {v:.9g}" for nm, v in zip(s.variables, x))
+        width = float(max(p.hi - p.lo))
+        flag = "certified: exactly one" if p.certified else "not certified"
+        loop = "; a loop singularity (smallest singular value of J {:.2g})".format(p.sigma) if p.loop else ""
+        out.append(f"singular {k}: {at} (box width {width:.2g}, {flag}{loop})")
+    if not s.points:
+        out.append("no singular configuration" + (" (proved: the singular system has no solution)"
+                                                 if s.complete else ""))
+    signs = {1: 0, -1: 0, 0: 0}
+    for r in s.regular:
+        signs[r.sign] += 1
+    sign_text = (f" (det > 0 on {signs[1]}, det < 0 on {signs[-1]})" if s.kind != "loop" else "")
+    out.append(f"{plural(len(s.regular), 'certified box', 'certified boxes')} of the curve off the singular set"
+               f"{sign_text}, {len(s.undecided)} undecided; {s.stats['seconds']:.3g} s")
+    if not s.complete:
+        out.append(f"incomplete search ({s.status}): a singular configuration may lie outside the boxes above")
+    return "\n".join(out)
+
+
+def plot_curve(model, s, file, joints) -> None:
+    """The certified boxes off the singular set (by sign), the undecided ones, and the singular boxes."""
+    from cuik.app.plotting import pyplot, save_figure
+
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6.2, 5.6))
+    i, j = joints
+    colour = {1: "C0", -1: "C1", 0: "C2"}
+    for r in s.regular:
+        ax.add_patch(plt.Rectangle((r.lo[i], r.lo[j]), r.hi[i] - r.lo[i], r.hi[j] - r.lo[j],
+                                   fc=colour[r.sign], ec=colour[r.sign], alpha=0.45, lw=0.4))
+    for lo, hi in s.undecided:
+        ax.add_patch(plt.Rectangle((lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j], fc="none", ec="0.3", lw=0.6))
+    for p in s.points:
+        ax.plot(p.point[i], p.point[j], marker="X", ms=11, color="crimson", ls="none")
+    ax.set_xlim(-math.pi, math.pi)
+    ax.set_ylim(-math.pi, math.pi)
+    ax.set_xlabel(s.variables[i])
+    ax.set_ylabel(s.variables[j])
+    legend = ("certified boxes off the set" if s.kind == "loop"
+              else "certified boxes: blue det > 0, orange det < 0")
+    ax.set_title(f"{model.name}: {s.kind} singularities ({len(s.points)}, X)\n{legend}; grey: undecided",
+                 fontsize=9)
+    ax.grid(True, lw=0.3)
+    fig.tight_layout()
+    save_figure(fig, file)
+
+
+# -- 3-RPR -------------------------------------------------------------------------
+
+def assembly_modes(model, par, options=None):
+    """The assembly modes of a 3-RPR model with its legs fixed: ``[(pose, cluster)]``."""
+    import numpy as np
+
+    from cuik.core.solver import Solver
+
+    result = Solver(model.store, options).solve()
+    out = []
+    for c in result.solutions:
+        x = 0.5 * (np.asarray(c.lo) + np.asarray(c.hi))
+        out.append((par.pose(dict(zip(model.store.names, x))), c))
+    return out, result
+
+
+def analyse_parallel(model, par, legs=None, resolution=DEFAULT_RESOLUTION, options=None):
+    """Grid, modes and the connection of every two modes of one sign: a dict."""
+    import numpy as np
+
+    from .parallel import classify, connect
+
+    fixed = all(leg.lo == leg.hi for leg in par.legs)
+    if legs is None and fixed:
+        legs = DEFAULT_LEGS
+    ranges = [(leg.lo, leg.hi) for leg in par.legs]
+    modes, result = assembly_modes(model, par, options) if fixed else ([], None)   # at the fixed lengths
+    if legs is not None:
+        for leg in par.legs:
+            leg.lo, leg.hi = legs
+    if fixed:
+        for leg, (rho, _) in zip(par.legs, ranges):
+            if not leg.lo <= rho <= leg.hi:
+                raise CuikInputError(f"the leg length {rho:g} of {leg.names[1]} is outside --legs "
+                                     f"{leg.lo:g},{leg.hi:g}", field="--legs")
+    grid = classify(par, (resolution,) * 3, refine=(REFINE,))
+    links = []
+    for a in range(len(modes)):
+        for b in range(a + 1, len(modes)):
+            if np.sign(par.det(modes[a][0])) == np.sign(par.det(modes[b][0])):
+                links.append((a, b, connect(par, grid, modes[a][0], modes[b][0])))
+    return {"grid": grid, "modes": modes, "links": links, "result": result, "fixed_lengths": ranges}
+
+
+def _run_parallel(args, model, par, legs) -> int:
+    from cuik.app.cli import solver_options
+    from cuik.app.exit_codes import exit_code
+    from cuik.core.result import Status
+
+    if args.inputs or args.outputs:
+        raise CuikInputError("a 3-RPR's inputs are its legs: --inputs/--outputs are for one-dof mechanisms",
+                             field="--inputs" if args.inputs else "--outputs")
+    opts = solver_options(args, model)
+    info = analyse_parallel(model, par, legs, args.resolution, opts)
+    with sigint_held():
+        if args.json:
+            print(json.dumps(parallel_json(model, par, info)))
+        else:
+            print(parallel_table(model, par, info))
+        sys.stdout.flush()
+    if args.plot:
+        plot_parallel(model, par, info, args.plot, args.orientation)
+        if not args.json:
+            print(f"plot written to {args.plot}")
+    result = info["result"]
+    stopped = result is not None and result.status.stopped
+    return exit_code(Status.TIME_LIMIT if stopped else Status.SOLVED)
+
+
+def parallel_json(model, par, info) -> dict:
+    """The ``cuik singular --json`` document of a 3-RPR."""
+    grid = info["grid"]
+    return {"model": model.name, "kind": "parallel", "legs": [[leg.lo, leg.hi] for leg in par.legs],
+            "pose_bounds": grid.bounds.tolist(), "resolution": list(grid.shape), "cells": grid.stats,
+            "modes": [{"pose": q.tolist(), "det": float(par.det(q)), "certified": bool(c.certified)}
+                      for q, c in info["modes"]],
+            "links": [{"modes": [a, b], "verdict": cn.verdict, "reason": cn.reason,
+                       "path": None if cn.path is None else cn.path.tolist()} for a, b, cn in info["links"]]}
+
+
+def parallel_table(model, par, info) -> str:
+    """Modes, cells and the verdict for every two modes of one sign."""
+    grid = info["grid"]
+    st = grid.stats
+    out = [f"model {model.name}: a 3-RPR, parallel singularities det A = 0 in the platform pose (x, y, phi); "
+           f"legs in [{par.legs[0].lo:g}, {par.legs[0].hi:g}]",
+           f"pose grid {'x'.join(map(str, grid.shape))}: {st['certified_positive']} cells certified det > 0, "
+           f"{st['certified_negative']} det < 0, {st['outside']} outside the legs' ranges, "
+           f"{st['undecided']} undecided (the singular surface and the workspace boundary); {st['seconds']:.3g} s"]
+    for k, (q, c) in enumerate(info["modes"], 1):
+        out.append(f"mode {k}: x = {q[0]:.6g}, y = {q[1]:.6g}, phi = {q[2]:.6g}, det A = {par.det(q):.4g}"
+                   + (" (certified)" if c.certified else ""))
+    joined = 0
+    for a, b, cn in info["links"]:
+        joined += cn.verdict == "path"
+        out.append(f"modes {a + 1} and {b + 1}: {cn.verdict}: {cn.reason}")
+    if info["modes"]:
+        verdict = ("cuspidal: two assembly modes are joined without crossing a singularity"
+                   if joined else "no singularity-free assembly-mode change found")
+        out.append(verdict)
+    return "\n".join(out)
+
+
+def plot_parallel(model, par, info, file, orientation=None) -> None:
+    """The section at ``orientation`` (certified cells by sign, undecided, modes), and the
+    determinant and the leg lengths along the first certified path."""
+    import numpy as np
+
+    from cuik.app.plotting import pyplot, save_figure
+
+    from .parallel import densify, slice_boxes
+
+    plt = pyplot()
+    paths = [(a, b, cn) for a, b, cn in info["links"] if cn.path is not None]
+    fig, axes = plt.subplots(1, 2 if paths else 1, figsize=(12 if paths else 6.5, 5.6), squeeze=False)
+    ax = axes[0, 0]
+    modes = info["modes"]
+    phi = orientation if orientation is not None else (float(modes[0][0][2]) if modes else 0.0)
+    bounds, sign, inside = slice_boxes(par, phi, (240, 240))
+    img = np.full(sign.shape, 0.0)
+    img[(sign > 0) & (inside > 0)] = 1.0
+    img[(sign < 0) & (inside > 0)] = -1.0
+    img[inside < 0] = np.nan
+    ax.imshow(img.T, origin="lower", extent=(*bounds[0], *bounds[1]), cmap="coolwarm", vmin=-1.6, vmax=1.6,
+              interpolation="nearest")
+    und = ((sign == 0) | (inside == 0)) & (inside >= 0)
+    ys, xs = np.nonzero(und.T)
+    step = (bounds[:, 1] - bounds[:, 0]) / np.array(sign.shape)
+    ax.plot(bounds[0, 0] + (xs + 0.5) * step[0], bounds[1, 0] + (ys + 0.5) * step[1], ",", color="k")
+    for k, (q, _) in enumerate(modes, 1):
+        ax.plot(q[0], q[1], "o", ms=7, mfc="white" if par.det(q) > 0 else "k", mec="k")
+        ax.annotate(f"{k} (phi {q[2]:.2f})", (q[0], q[1]), fontsize=7, xytext=(4, 4), textcoords="offset points")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_title(f"{model.name}: section at phi = {phi:.4g}\nred det A > 0, blue det A < 0 (certified cells), "
+                 "black: undecided (singular curve, workspace boundary)", fontsize=8)
+    if paths:
+        a, b, cn = paths[0]
+        pts = densify(cn.path, 0.02)
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        bx = axes[0, 1]
+        bx.plot(s, par.det(pts), color="C3", label="det A")
+        bx.axhline(0.0, color="k", lw=0.6)
+        bx.set_xlabel("arc length in (x, y, phi)")
+        bx.set_ylabel("det A")
+        cx = bx.twinx()
+        for i in range(3):
+            cx.plot(s, par.lengths(pts)[:, i], lw=0.9, ls="--", color=f"C{i}", label=f"rho{i + 1}")
+        cx.set_ylabel("leg lengths")
+        bx.set_title(f"modes {a + 1} -> {b + 1} without crossing det A = 0 ({len(cn.path) - 2} certified cells)",
+                     fontsize=9)
+        bx.legend(loc="upper left", fontsize=7)
+        cx.legend(loc="upper right", fontsize=7)
+    fig.tight_layout()
+    save_figure(fig, file)
