@@ -162,19 +162,6 @@ def _seed(text: str) -> int:
     return v
 
 
-def _interval(lo, hi, i):
-    return [float(lo[i]), float(hi[i])]
-
-
-def _entry(name, box, ident=None):
-    lo, hi = box
-    out = {"name": name}
-    if ident is not None:
-        out["id"] = ident
-    out.update({"x": _interval(lo, hi, 0), "y": _interval(lo, hi, 1), "theta": _interval(lo, hi, 2)})
-    return out
-
-
 def read_input(path, *, sigma=None, steps=None, deadline=None):
     """The scenario of ``cuik slam PATH``: a TOML scenario or a pose graph, by content.
 
@@ -201,16 +188,6 @@ def read_input(path, *, sigma=None, steps=None, deadline=None):
         raise CuikInputError("goes with a pose graph (g2o, TORO, GTSAM): a scenario gives its own bounds",
                              field="--sigma")
     return read_scenario(path)
-
-
-def _row(name, box, truth):
-    from .enclosure import contains
-    lo, hi = box
-    c = [(a + b) / 2 for a, b in zip(lo, hi)]
-    h = [(b - a) / 2 for a, b in zip(lo, hi)]
-    inside = "-" if truth is None else ("yes" if contains(box, truth) else "NO")
-    return (f"{name:>12} {c[0]:10.4f} {c[1]:10.4f} {c[2]:9.4f}   ±{h[0]:<9.4f} ±{h[1]:<9.4f} "
-            f"±{h[2]:<8.5f} {inside}")
 
 
 #: the flags every solving command has that a SLAM run has no use for (it never bisects)
@@ -324,40 +301,23 @@ def run_slam(args) -> int:
     status = EXIT_OK if stop is None else EXIT_LIMIT
     seconds = time.perf_counter() - t0
     truth = scenario.truth
-    ids = scenario.pose_ids
+    from . import report as out
     if args.json:
-        doc = {"scenario": scenario.name, "steps": done,
-               "poses": [_entry(n, b, ids[int(n) - 1] if ids else None) for n, b in poses],
-               "landmarks": [_entry(n, b) for n, b in lms],
-               "rejected": session.rejected,
-               "stats": {"cycles": session.cycles, "seconds": round(seconds, 6),
-                         "contractions": session.prop.steps, "reduction": not args.no_reduction,
-                         "landmarks": not args.no_landmarks, "complete": status == EXIT_OK,
-                         "stopped": stop, "outliers": "minimal" if minimal else "reject"}}
+        stats = {"cycles": session.cycles, "seconds": round(seconds, 6),
+                 "contractions": session.prop.steps, "reduction": not args.no_reduction,
+                 "landmarks": not args.no_landmarks, "complete": status == EXIT_OK,
+                 "stopped": stop, "outliers": "minimal" if minimal else "reject"}
         if minimal:
             res = session.resolution
-            doc["stats"].update({"runs": res.rounds, "conflicts": len(res.conflicts),
-                                 "converged": res.converged,
-                                 "undecided": len({k[1] for k in res.undecided})})
-        lines = [json.dumps(doc)]
+            stats.update({"runs": res.rounds, "conflicts": len(res.conflicts), "converged": res.converged,
+                          "undecided": len({k[1] for k in res.undecided})})
+        lines = [out.document(scenario, session, poses, lms, done=done, stats=stats)]
     else:
         from cuik.app.report import plural
-        lines = [f"scenario {scenario.name}: {plural(done, 'step')}, {plural(session.cycles, 'cycle')}, "
-                 f"{'reduced' if not args.no_reduction else 'plain'} arithmetic, "
-                 f"{'with' if not args.no_landmarks else 'without'} landmarks, {seconds:.3f} s",
-                 f"{'frame':>12} {'x':>10} {'y':>10} {'theta':>9}   {'half-widths':<31} truth inside"]
-        for n, b in poses:
-            lines.append(_row(ids[int(n) - 1] if ids else n, b, truth.poses[int(n) - 1] if truth else None))
-        for n, b in lms:
-            lines.append(_row(n, b, truth.landmarks.get(n) if truth else None))
-        for r in session.rejected:
-            if r.get("closure"):
-                what = f"closure to pose {r['closure']}"
-            elif r.get("odometry") is not None:
-                what = f"odometry hypothesis {r['odometry'] + 1}"
-            else:
-                what = f"landmark {r['landmark']}"
-            lines.append(f"rejected: step {r['step']}, {what}: {r['reason']}")
+        head = (f"scenario {scenario.name}: {plural(done, 'step')}, {plural(session.cycles, 'cycle')}, "
+                f"{'reduced' if not args.no_reduction else 'plain'} arithmetic, "
+                f"{'with' if not args.no_landmarks else 'without'} landmarks, {seconds:.3f} s")
+        lines = out.table(scenario, session, poses, lms, head=head)
         if minimal:
             res = session.resolution
             lines.append(f"outliers: minimal: {len(session.rejected)} measurements dropped, "

@@ -646,11 +646,13 @@ def read_pose_graph(path: str | Path, *, sigma: float = DEFAULT_SIGMA,
         if ra == later - 1 and rb == later and st.odometry is None:
             st.odometry, st.odometry_noise = e.value, bound_e
             st.hypotheses = list(e.hypotheses)
+            st.odometry_line = e.line
         else:
-            st.closures.append(Closure(min(ra, rb), e.value, bound_e, outgoing=ra == later))
+            st.closures.append(Closure(min(ra, rb), e.value, bound_e, outgoing=ra == later, line=e.line))
     for s in sightings:
         if s.pose in rank:
-            steps[rank[s.pose] - 1].observations.append(Observation(s.landmark, s.value, bound(s.variance), s.kind))
+            steps[rank[s.pose] - 1].observations.append(Observation(s.landmark, s.value, bound(s.variance), s.kind,
+                                                                        line=s.line))
     for k, st in enumerate(steps[1:], start=2):
         if st.odometry is None and not st.closures:
             raise ModelError(f"pose {ids[k - 1]} has no edge to an earlier pose (an online run hangs every "

@@ -685,9 +685,10 @@ def run_minimal(scenario: Scenario, steps: int | None = None, *, deadline: float
         left_out = (left_out | tied | set(session.rejected_keys)) - settled
         state.dropped = set(left_out)   # the undecided hypotheses are out, their hulls in
     done = session.completed_steps
+    # the measurements of the steps done, each entry paired with its key (slam.report)
+    session.rejected_keys = [k for k in sorted(left_out) if k[1] <= done]
     session.rejected = [describe(scenario, k) | ({"reason": UNDECIDED} if k in state.undecided else {})
-                        for k in sorted(left_out) if k[1] <= done]
-    session.rejected_keys = sorted(left_out)
+                        for k in session.rejected_keys]
     session.resolution = state
     state.seconds = time.perf_counter() - t0
     return session

@@ -61,6 +61,8 @@ class Observation:
     pose: tuple
     noise: tuple
     kind: str = "pose"
+    #: the line of the file that gave it (a pose graph's; None for a TOML scenario)
+    line: int | None = None
 
 
 @dataclass
@@ -77,6 +79,8 @@ class Closure:
     pose: Triple
     noise: Triple
     outgoing: bool = False
+    #: the line of the file that gave it (a pose graph's; None for a TOML scenario)
+    line: int | None = None
 
 
 @dataclass
@@ -95,6 +99,8 @@ class Step:
     observations: list[Observation] = field(default_factory=list)
     closures: list[Closure] = field(default_factory=list)
     hypotheses: list[Triple] = field(default_factory=list)
+    #: the line of the file that gave the odometry (a pose graph's; None for a TOML scenario)
+    odometry_line: int | None = None
 
 
 @dataclass

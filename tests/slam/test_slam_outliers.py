@@ -208,17 +208,19 @@ def test_cli_outliers_minimal(tmp_path, capsys):
     path.write_text(to_toml(sc), encoding="utf-8")
     assert main(["slam", str(path), "--json", "--outliers", "minimal"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert doc["rejected"] == [{"step": 22, "landmark": None, "closure": 3, "reason": "inconsistent with the map"}]
+    assert doc["rejected"] == [{"kind": "closure", "from": "3", "to": "22", "line": None, "step": 22,
+                                "reason": "inconsistent with the map"}]
+    assert doc["stats"]["assumes"] == "the boxes hold if the accepted measurements are within their bounds"
     assert doc["stats"]["outliers"] == "minimal" and doc["stats"]["converged"] and doc["stats"]["runs"] == 2
     for p in doc["poses"]:
         box = (np.array([p["x"][0], p["y"][0], p["theta"][0]]), np.array([p["x"][1], p["y"][1], p["theta"][1]]))
         assert contains(box, sc.truth.poses[int(p["name"]) - 1], 1e-9)
     assert main(["slam", str(path)]) == 0
     text = capsys.readouterr().out
-    assert "rejected: step 22, closure to pose 3" not in text and text.count("rejected:") >= 8
+    assert "rejected: closure 3 -> 22:" not in text and text.count("rejected:") >= 8
     assert main(["slam", str(path), "--outliers", "minimal"]) == 0
     text = capsys.readouterr().out
-    assert "rejected: step 22, closure to pose 3: inconsistent with the map" in text
+    assert "rejected: closure 3 -> 22: inconsistent with the map" in text
     assert "outliers: minimal: 1 measurements dropped" in text
     assert main(["slam", str(path), "--outliers", "maximal"]) == 2
     assert "--outliers" in capsys.readouterr().err
