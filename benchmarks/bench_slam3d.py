@@ -1,6 +1,7 @@
 """cuik slam on GTSAM's 3-D pose graphs (issue 21), beside GTSAM.
 
-    python benchmarks/bench_slam3d.py [NAME ...] [--steps N] [--marginals K]
+    python benchmarks/bench_slam3d.py [NAME ...] [--steps N] [--marginals K] [--sqrt-information]
+                                      [--cut N] [--no-cut]
 
 NAME is a file of GTSAM's ``Data`` folder (default: sphere2500.txt,
 sphere_smallnoise.graph, pose3example.txt, Klaus3.g2o) or a path. GTSAM is
@@ -15,6 +16,19 @@ position extent (the largest of its marginal's x, y, z in the frame of pose 1);
 rotation width (the ball's diameter 2r) median / largest against GTSAM's ±3σ
 rotation extent; GTSAM within bounds (the largest residual over its bound, in
 each format's own error); GTSAM's estimate and the ground truth in every box.
+
+``--sqrt-information`` reads every ``EDGE3`` matrix as iSAM's square-root
+information (:func:`slam.datasets3d.parse_3d`).
+
+Then the **feasible extent** (:mod:`slam.hull3d`) on a small cut of the shipped
+``models/slam/sphere2500-100.txt``: poses ``0 … N-1`` and ``50 … 49+N`` (two
+rings of the sphere joined by ``N`` closures; default ``N = 6``, 12 poses), in
+each reading: the extreme x, y, z of every pose and the largest angle from its
+ball's centre over the feasible set, by SLSQP from the ground truth (lower
+bounds of the true extent), and the ratios box / extent (position: the largest
+axis width of the box over the largest axis width found; rotation: the ball's
+radius over the largest angle found), median and largest over the poses, and
+extremes found outside their box (must be 0).
 """
 
 from __future__ import annotations
@@ -87,8 +101,8 @@ def gtsam_estimate(g, ids, sigma, marginal_every):
     return est, ext, lm_s
 
 
-def row(path: Path, steps, marginal_every, truth_path=None):
-    g = parse_3d(path)
+def row(path: Path, steps, marginal_every, truth_path=None, sqrt=False):
+    g = parse_3d(path, sqrt_information=sqrt)
     s = Session3D(g.name)
     from slam.online3d import steps_of
     todo = steps_of(g, steps)
@@ -109,7 +123,7 @@ def row(path: Path, steps, marginal_every, truth_path=None):
            "pos_med": float(np.median(pw)), "pos_max": float(pw.max()),
            "rot_med": float(np.median(rw)), "rot_max": float(rw.max())}
     if truth_path is not None and truth_path.exists():
-        tr = chain_poses(parse_3d(truth_path))
+        tr = chain_poses(parse_3d(truth_path, sqrt_information=sqrt))
         q0, t0_ = tr[ids[0]]
         R0 = se3.quat_to_matrix(q0)
         inside = sum(bool(se3.contains_pose(b, se3.quat_mul(se3.quat_conj(q0), tr[i][0]), R0.T @ (tr[i][1] - t0_))[0])
@@ -132,11 +146,56 @@ def row(path: Path, steps, marginal_every, truth_path=None):
     return out
 
 
+CUT = Path(__file__).resolve().parent.parent / "models" / "slam" / "sphere2500-100.txt"
+
+
+def cut_row(n: int, sqrt: bool, sigma: float = 3.0, iterations: int = 60) -> dict:
+    """Boxes against the feasible extent on the two-ring cut of ``n`` poses per ring."""
+    from slam.datasets3d import PoseGraph3
+    from slam.hull3d import Problem3, extents
+    g = parse_3d(CUT, sqrt_information=sqrt)
+    tr = chain_poses(parse_3d(CUT.with_name(CUT.stem + "_groundtruth.txt")))
+    keep = list(range(n)) + list(range(50, 50 + n))
+    ks = set(keep)
+    edges = [e for e in g.edges if e.a in ks and e.b in ks]
+    s = Session3D(g.name, sigma=sigma)
+    t0 = time.perf_counter()
+    from slam.online3d import steps_of
+    for st in steps_of(PoseGraph3("cut", keep, edges)):
+        s.add_step(st, keep)
+    b = enclosures(s)
+    boxes = {i: b[pose_frame(k)] for k, i in enumerate(keep, 1)}
+    t1 = time.perf_counter()
+    q0, p0 = tr[keep[0]]
+    R0 = se3.quat_to_matrix(q0)
+    start = {i: (se3.quat_mul(se3.quat_conj(q0), tr[i][0]), R0.T @ (tr[i][1] - p0)) for i in keep}
+    # the feasible set in each format's own error: ±k·σ per component
+    P = Problem3(edges, keep, start, np.array([[s.sigma * x for x in e.sigma] for e in edges]))
+    ex = extents(P, boxes, iterations=iterations)
+    t2 = time.perf_counter()
+    pr, rr, pw, fw = [], [], [], []
+    for i, x in ex.items():
+        _, r, lo, hi = boxes[i]
+        bw, w = float((hi - lo).max()), float((x["hi"] - x["lo"]).max())
+        pw.append(bw)
+        fw.append(w)
+        pr.append(bw / w if w > 0 else np.inf)
+        rr.append(float(r[0]) / x["angle"] if x["angle"] > 0 else np.inf)
+    return {"poses": len(keep), "closures": n, "start_worst": P.worst(P.start_vector()),
+            "cuik_s": t1 - t0, "extent_s": t2 - t1, "box_med": float(np.median(pw)), "ext_med": float(np.median(fw)),
+            "pos_med": float(np.median(pr)), "pos_max": float(np.max(pr)),
+            "rot_med": float(np.median(rr)), "rot_max": float(np.max(rr)),
+            "outside": sum(x["outside"] for x in ex.values())}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("names", nargs="*", default=DEFAULT)
     ap.add_argument("--steps", type=int, default=None)
     ap.add_argument("--marginals", type=int, default=25, help="GTSAM marginals of every K-th pose (0: none)")
+    ap.add_argument("--sqrt-information", action="store_true", help="EDGE3 matrices as iSAM's square roots")
+    ap.add_argument("--cut", type=int, default=6, help="poses per ring of the feasible-extent cut")
+    ap.add_argument("--no-cut", action="store_true", help="skip the feasible extent")
     a = ap.parse_args(argv)
     d = data_dir()
     print("| data | poses / edges (cycles, rejected) | cuik online s | final s | per step median / largest | "
@@ -148,7 +207,7 @@ def main(argv=None):
         if not p.exists() and d is not None:
             p = d / name
         truth = (p.parent / TRUTH[p.name]) if p.name in TRUTH else None
-        r = row(p, a.steps, a.marginals, truth)
+        r = row(p, a.steps, a.marginals, truth, a.sqrt_information)
         gp = f" ({r['g_pos']:.3g})" if "g_pos" in r else ""
         gr = f" ({r['g_rot']:.3g})" if "g_rot" in r else ""
         print(f"| {r['data']} | {r['poses']:,} / {r['edges']:,} ({r['cycles']}, {r['rejected']}) | "
@@ -157,6 +216,21 @@ def main(argv=None):
               f"{r.get('gtsam_s', float('nan')):.3f} | {r.get('within', float('nan')):.2f} | "
               f"{r.get('gtsam_in', '-')} | "
               f"{r.get('truth', '-')} |", flush=True)
+    if a.no_cut:
+        return
+    print()
+    print("| reading of sphere2500's matrices | cut poses (closures) | truth within bounds | cuik s | extent s | "
+          "position width median: box / extent | position box / extent median / largest | "
+          "rotation radius box / extent median / largest | extremes outside their box |")
+    print("|" + " --- |" * 9)
+    # the square-root reading at ±4σ: at ±3σ the truth breaks a bound of the cut (1.08), and
+    # SLSQP must start from a feasible point
+    for sqrt, k in ((False, 3.0), (True, 4.0)):
+        c = cut_row(a.cut, sqrt, k)
+        print(f"| {'square-root information' if sqrt else 'information'}, ±{k:g}σ | {c['poses']} ({c['closures']}) | "
+              f"{c['start_worst']:.2f} | {c['cuik_s']:.2f} | {c['extent_s']:.0f} | "
+              f"{c['box_med']:.3g} / {c['ext_med']:.3g} m | {c['pos_med']:.2f} / {c['pos_max']:.2f} | "
+              f"{c['rot_med']:.2f} / {c['rot_max']:.2f} | {c['outside']} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -181,14 +181,22 @@ class _Reader:
             self.fail(line, "the quaternion is zero")
         return (w / n, x / n, y / n, z / n)
 
-    def sigmas(self, upper: list[float], n: int, line: int) -> tuple:
-        """Standard deviations from the upper triangle (row by row) of an information matrix."""
+    def sigmas(self, upper: list[float], n: int, line: int, sqrt: bool = False) -> tuple:
+        """Standard deviations from the upper triangle (row by row) of an information matrix
+        ``Λ``, or (``sqrt``) of its upper-triangular square root ``U`` (``Λ = UᵀU``, iSAM's
+        convention)."""
         m = np.zeros((n, n))
         k = 0
         for i in range(n):
             for j in range(i, n):
-                m[i, j] = m[j, i] = upper[k]
+                m[i, j] = upper[k]
+                if not sqrt:
+                    m[j, i] = upper[k]
                 k += 1
+        if sqrt:
+            if not np.all(np.abs(np.diag(m)) > 0):
+                self.fail(line, "the square-root information matrix is singular")
+            m = m.T @ m
         try:
             np.linalg.cholesky(m)
         except np.linalg.LinAlgError:
@@ -197,8 +205,16 @@ class _Reader:
         return tuple(float(math.sqrt(c)) for c in np.diag(cov))
 
 
-def parse_3d(path) -> PoseGraph3:
+def parse_3d(path, *, sqrt_information: bool = False) -> PoseGraph3:
     """The poses, edges and sightings of a 3-D pose graph file (module docstring).
+
+    ``sqrt_information``: read the 21 numbers of an ``EDGE3`` line as the upper
+    triangle of the square root ``U`` of the information (``Λ = UᵀU``), as iSAM
+    writes its sphere files (``sphere2500.txt`` comes from iSAM): the diagonal
+    ``10 10 10 100 100 25`` then says σ_t = 0.1 m and σ_r = (0.01, 0.01, 0.04)
+    rad, the root-mean-square errors of the ground truth (0.11, 0.11, 0.10 m;
+    0.010, 0.010, 0.044 rad), where the information reading (the default, TORO's
+    and GTSAM's) says 0.32 m and (0.1, 0.1, 0.2) rad.
 
     Raises
     ------
@@ -288,7 +304,7 @@ def parse_3d(path) -> PoseGraph3:
             a, b = r.ident(args[0], n), r.ident(args[1], n)
             v = [r.number(x, n, "measurement") for x in args[2:8]]
             if len(args) == 29:
-                sig = r.sigmas([r.number(x, n, "information") for x in args[8:]], 6, n)
+                sig = r.sigmas([r.number(x, n, "information") for x in args[8:]], 6, n, sqrt_information)
             else:
                 sig = (1.0,) * 6
                 if not identity_noted:
