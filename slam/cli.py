@@ -178,12 +178,13 @@ def read_input(path, *, sigma=None, steps=None, deadline=None):
     ReadStopped
         When the deadline came while a pose graph was read.
     """
-    from .datasets import DEFAULT_SIGMA, is_pose_graph, not_binary, read_pose_graph
+    from .datasets import DEFAULT_SIGMA, is_pose_graph, not_another_format, not_binary, read_pose_graph
     from .scenario import read_scenario
     not_binary(path)
     if is_pose_graph(path):
         return read_pose_graph(path, sigma=DEFAULT_SIGMA if sigma is None else sigma, max_poses=steps,
                                deadline=deadline)
+    not_another_format(path)
     if sigma is not None:
         raise CuikInputError("goes with a pose graph (g2o, TORO, GTSAM): a scenario gives its own bounds",
                              field="--sigma")

@@ -683,6 +683,77 @@ def not_binary(path: str | Path) -> None:
                          "GTSAM text files and TOML scenarios", file=str(path))
 
 
+def _numeric_head(path: Path, lines: int = 8) -> list[list[float]] | None:
+    """The first ``lines`` non-blank lines of a file as numbers, or None when one of
+    them is not a line of numbers (or the file cannot be read)."""
+    rows = []
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            for text in f.read(1 << 16).splitlines():
+                toks = text.split()
+                if not toks:
+                    continue
+                try:
+                    rows.append([float(t) for t in toks])
+                except ValueError:
+                    return None
+                if len(rows) == lines:
+                    break
+    except OSError:
+        return None
+    return rows or None
+
+
+def not_another_format(path: str | Path) -> None:
+    """Refuse, by name, a file of numbers in a format ``cuik slam`` does not read: a
+    bundle-adjustment file (BAL, GTSAM's ``5pointExample``, ``dubrovnik``), the
+    range-only data of GTSAM's Plaza examples (``Plaza*_TD.txt``: time, sensor,
+    beacon, range; ``Plaza*_DR.txt``: its dead reckoning) and a ground-truth
+    trajectory (``x y θ`` per line, ``ISAM2_GT_city10000.txt``). Without this the
+    file would be read as TOML and refused as a TOML syntax error.
+
+    Raises
+    ------
+    ModelError
+        Naming the file, its first line and the format.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     p = os.path.join(d, "gt.txt")
+    ...     _ = open(p, "w").write("0 0 0\\n1 0 0.01\\n2 0.1 0.02\\n")
+    ...     try:
+    ...         not_another_format(p)
+    ...     except ModelError as exc:
+    ...         print(exc.message.split(":")[0])
+    a ground-truth file (x y theta per line, no measurement), not a pose graph
+    """
+    path = Path(path)
+    rows = _numeric_head(path)
+    if rows is None:
+        return
+    reads = "cuik slam reads 2-D g2o, TORO or GTSAM pose graphs and TOML scenarios"
+    first = rows[0]
+
+    def integral(v):
+        return v == int(v) and v >= 0
+
+    if len(first) == 3 and all(integral(v) for v in first) and len(rows) > 1 and len(rows[1]) == 4:
+        what = "a bundle-adjustment file (BAL: cameras, points, observations), not a pose graph"
+    elif all(len(r) == 4 for r in rows) and all(integral(r[1]) and integral(r[2]) for r in rows):
+        what = ("range-only observations are not supported (time, sensor, beacon, range per line: "
+                "GTSAM's Plaza data)")
+    elif all(len(r) == 3 for r in rows) and path.stem.upper().endswith("_DR"):
+        what = ("the dead reckoning of a range-only data set (GTSAM's Plaza: time, distance, turn per line): "
+                "range-only observations are not supported")
+    elif all(len(r) in (3, 4) for r in rows):
+        what = "a ground-truth file (x y theta per line, no measurement), not a pose graph"
+    else:
+        what = "a table of numbers, not a pose graph"
+    raise ModelError(f"{what}: {reads}", file=str(path), field="line 1")
+
+
 def read_any(path: str | Path, *, sigma: float | None = None, max_poses: int | None = None,
              deadline: float | None = None) -> Scenario:
     """A TOML scenario or a pose graph (:func:`is_pose_graph`), read by its content.
@@ -695,4 +766,5 @@ def read_any(path: str | Path, *, sigma: float | None = None, max_poses: int | N
     if is_pose_graph(path):
         return read_pose_graph(path, sigma=DEFAULT_SIGMA if sigma is None else sigma, max_poses=max_poses,
                                deadline=deadline)
+    not_another_format(path)
     return read_scenario(path)
