@@ -54,11 +54,12 @@ def configure_slam_parser(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--closure-gap", type=_positive_int, metavar="K", default=None,
                         help="steps between two observations of a landmark that still make a local "
                              "cycle (default 2; with --no-closure)")
-    parser.add_argument("--outliers", choices=("reject", "minimal"), default="reject",
+    parser.add_argument("--outliers", type=_outliers, default="reject", metavar="reject|minimal|q=K",
                         help="a measurement that proves the map inconsistent: reject it, the newest "
                              "(default), or drop the smallest set of closures, observations and odometry "
                              "hypotheses that leaves the map consistent, revising earlier decisions "
-                             "(minimal)")
+                             "(minimal); q=K: boxes that hold with up to K wrong loop closures "
+                             "(the q-relaxed intersection, K+1 runs)")
     parser.add_argument("--ambiguity", choices=("hull", "first"), default=None,
                         help="with --outliers minimal, an odometry with two hypotheses that the data does "
                              "not tell apart: keep the hull of both (default: every box holds both "
@@ -74,6 +75,28 @@ def _positive_float(text: str) -> float:
     if not (v > 0 and v < float("inf")):
         raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
     return v
+
+
+def _outliers(text: str) -> str:
+    """argparse type of ``--outliers``: ``reject``, ``minimal`` or ``q=K`` (K >= 0)."""
+    if text in ("reject", "minimal"):
+        return text
+    if text.startswith("q="):
+        k = text[2:]
+        if k.isdigit():
+            return f"q={int(k)}"
+    raise argparse.ArgumentTypeError(f"expected reject, minimal or q=K (K an integer >= 0), got {text!r}")
+
+
+def relaxed_q(mode: str) -> int | None:
+    """K of ``--outliers q=K``, None for the other modes.
+
+    Examples
+    --------
+    >>> relaxed_q("q=3"), relaxed_q("reject")
+    (3, None)
+    """
+    return int(mode[2:]) if mode.startswith("q=") else None
 
 
 def _drop(text: str) -> tuple[int, str]:
@@ -268,6 +291,9 @@ def run_slam(args) -> int:
         scenario = read_input(args.model, sigma=getattr(args, "sigma", None), steps=args.steps, deadline=deadline)
     except ReadStopped as stopped:
         return _stopped_reading(args, stopped, t0)
+    q = relaxed_q(getattr(args, "outliers", "reject"))
+    if q is not None:
+        return _run_relaxed(args, scenario, q, t0, deadline)
     session = None if minimal else session_from_args(args, scenario)
     options = session_options(args, scenario) if minimal else {}
     if minimal:
@@ -349,6 +375,60 @@ def run_slam(args) -> int:
         _on_flag("--plot", draw, [(poses, lms)], args.plot, truth=sub,
                  title=f"{scenario.name}: {'1 step' if done == 1 else f'{done} steps'}")
     return status
+
+
+def _run_relaxed(args, scenario, q: int, t0: float, deadline) -> int:
+    """``--outliers q=K`` (:func:`slam.relaxed.run_relaxed`): the boxes, each with the
+    number of closures its proof rests on, and the weaker assumption stated."""
+    from . import report as out
+    from .enclosure import sigint_held
+    from .relaxed import run_relaxed
+    if getattr(args, "plot", None):
+        raise CuikInputError("does not go with --outliers q=K yet", field="--plot")
+    options = session_options(args, scenario)
+    if args.steps and args.steps > len(scenario.steps):
+        from cuik.app.report import plural
+        what = plural(len(scenario.steps), "pose" if scenario.pose_ids else "step")
+        print(f"cuik: note: --steps {args.steps}: {args.model} has only {what}; running all of them",
+              file=sys.stderr)
+    hull = {"auto": None, "on": True, "off": False}[getattr(args, "hull", "auto")]
+    try:
+        r = run_relaxed(scenario, q, args.steps, deadline=deadline, hull=hull, tight=getattr(args, "tight", False),
+                        **options)
+    except KeyboardInterrupt:
+        r = None
+    if r is None:       # Ctrl-C before the odometry's run ended: nothing sound is complete
+        print("cuik: interrupted", file=sys.stderr)
+        return EXIT_LIMIT
+    status = EXIT_OK if r.stopped is None else EXIT_LIMIT
+    seconds = time.perf_counter() - t0
+    assumes = out.assumption(q)
+    g = len(r.groups)
+    if args.json:
+        stats = {"cycles": r.cycles, "seconds": round(seconds, 6), "contractions": r.contractions,
+                 "reduction": not args.no_reduction, "landmarks": not args.no_landmarks,
+                 "complete": status == EXIT_OK, "stopped": r.stopped, "outliers": f"q={q}",
+                 "groups": g, "refuted_groups": r.refuted, "assumption_refuted": r.assumption_refuted}
+        lines = [out.document(scenario, r, r.poses, r.landmarks, done=r.completed_steps, stats=stats,
+                              assumes=assumes, rests_on=r.rests_on)]
+    else:
+        from cuik.app.report import plural
+        head = (f"scenario {scenario.name}: {plural(r.completed_steps, 'step')}, --outliers q={q}: "
+                f"{plural(g, 'group')} of closures ({r.refuted} refuted), {seconds:.3f} s")
+        lines = out.table(scenario, r, r.poses, r.landmarks, head=head, assumes=assumes)
+        most = max(r.rests_on.values(), default=0)
+        lines.append(f"rests on: each pose's box on at most {plural(most, 'closure')} "
+                     f"(--json: rests_on per pose; 0: the odometry's own box)")
+        if r.assumption_refuted:
+            lines.append(f"assumption refuted: more than {q} closures are wrong (more than {q} groups "
+                         f"proved inconsistent); the boxes are those of the odometry and sightings alone")
+        if r.stopped is not None:
+            lines.append(f"{'interrupted' if r.stopped == 'interrupted' else 'stopped by --timeout'}: "
+                         f"the groups not run count with the odometry's boxes")
+    with sigint_held() as held:
+        sys.stdout.write("\n".join(lines) + "\n")
+        sys.stdout.flush()
+    return EXIT_LIMIT if held.interrupted else status
 
 
 def _stopped_reading(args, stopped, t0: float) -> int:
