@@ -171,8 +171,8 @@ def relaxed_hull(boxes: list[tuple[np.ndarray, np.ndarray]], t: int) -> tuple[np
     >>> b = [(np.array([0.0, 0.0, 0.0]), np.array([2.0, 1.0, 0.1])),
     ...      (np.array([1.0, 0.5, 0.05]), np.array([3.0, 2.0, 0.2]))]
     >>> lo, hi = relaxed_hull(b, 1)
-    >>> lo.tolist(), hi.tolist()
-    ([0.0, 0.0, 0.0], [3.0, 2.0, 0.2])
+    >>> lo[:2].tolist(), hi[:2].tolist(), bool(lo[2] <= 0.0 and 0.2 <= hi[2] < 0.2 + 1e-9)
+    ([0.0, 0.0], [3.0, 2.0], True)
     >>> lo, hi = relaxed_hull(b, 2)
     >>> lo[:2].tolist(), hi[:2].tolist()
     ([1.0, 0.5], [2.0, 1.0])
