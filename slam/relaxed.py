@@ -102,7 +102,7 @@ def _circular(lo: np.ndarray, hi: np.ndarray, t: int) -> tuple[float, float] | N
     Examples
     --------
     >>> a = _circular(np.array([3.0, -3.2]), np.array([3.2, -3.0]), 1)
-    >>> round(a[0], 6), round(a[1], 6)
+    >>> round(float(a[0]), 6), round(float(a[1]), 6)
     (3.0, 3.283185)
     """
     if np.any(hi - lo >= TWO_PI):
