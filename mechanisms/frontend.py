@@ -1,6 +1,6 @@
 """The mechanisms front end's registration: the ``linkage`` and ``urdf`` model kinds
-(entry point ``cuik.frontends: mechanisms``), and the commands ``cuik trace`` and
-``cuik singular``."""
+(entry point ``cuik.frontends: mechanisms``), and the commands ``cuik trace``,
+``cuik singular`` and ``cuik plan``."""
 
 from __future__ import annotations
 
@@ -54,3 +54,5 @@ def register(registry: Registry) -> None:
                                  _configure_trace, _run_trace))
     registry.add_command(Command("singular", "singular configurations of a mechanism, and the boxes off them",
                                  _lazy("singular_cli", "configure"), _lazy("singular_cli", "run")))
+    registry.add_command(Command("plan", "a certified path between two configurations, or a proof there is none",
+                                 _lazy("plan_cli", "configure"), _lazy("plan_cli", "run")))

@@ -13,6 +13,8 @@ singular) exits with status 3, and says what is missing. ``--plot FILE``
 draws the branches in the plane of two unknowns (``--joints A,B``, default the first
 two) and, with ``--point LINK:X,Y``, the curve that the point ``(X, Y)`` of the body
 ``LINK`` (in its own frame) draws in the ground frame: the coupler curve.
+``--animate FILE`` writes the mechanism moving along branch ``--branch K``
+(:mod:`mechanisms.animate`), with the ``--point``'s curve drawn when given.
 """
 
 from __future__ import annotations
@@ -46,6 +48,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--joints", metavar="A,B", help="the two unknowns the plot shows (default: the first two)")
     parser.add_argument("--point", metavar="LINK:X,Y",
                         help="also the curve of the point (X, Y) of the body LINK, in the ground frame")
+    parser.add_argument("--animate", metavar="FILE",
+                        help="the mechanism moving along a branch (.gif, .html or .mp4; mechanisms/animate.py)")
+    parser.add_argument("--branch", type=int, default=1, metavar="K", help="the branch --animate draws (default 1)")
     parser.add_argument("--step", type=positive_float, default=DEFAULT_STEP,
                         help=f"the largest step along the curve (default {DEFAULT_STEP}; at least "
                              f"{SMALLEST_STEP:g}, and large enough to trace the curve in a bounded number "
@@ -283,6 +288,15 @@ def run(args) -> int:
             raise CuikInputError(exc.message, file=exc.file, field="--plot") from None
     joints = _joints(args.joints, store.names)
     mech = model.extra.get("mechanism")
+    if args.animate:
+        from .animate import check_animation_path
+
+        check_animation_path(args.animate)
+        if mech is None or not mech.planar:
+            raise CuikInputError("--animate draws planar mechanisms (a linkage model)", file=args.model,
+                                 field="--animate")
+        if args.branch < 1:
+            raise CuikInputError(f"expected a branch number from 1, got {args.branch}", field="--branch")
     point = None
     if args.point is not None:
         if mech is None:
@@ -311,6 +325,16 @@ def run(args) -> int:
         plot_trace(model, curve, args.plot, joints, coupler)
         if not args.json:
             print(f"plot written to {args.plot}")
+    if args.animate:
+        if args.branch > len(curve.branches):
+            raise CuikInputError(f"the trace has {len(curve.branches)} branch(es), not {args.branch}",
+                                 field="--branch")
+        from .animate import animate
+
+        animate(mech, curve.branches[args.branch - 1].points, args.animate,
+                title=f"{model.name}: branch {args.branch}", trail=point)
+        if not args.json:
+            print(f"animation written to {args.animate}")
     if result.status is Status.SOLVED and not curve.finished:  # unfinished: the exit status of a limit
         return exit_code(Status.TIME_LIMIT)
     return exit_code(result.status)

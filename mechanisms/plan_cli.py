@@ -1,0 +1,225 @@
+"""``cuik plan MODEL --from A --to B``: a certified path between two configurations of a
+one-dof mechanism, or a proof that none exists (:mod:`mechanisms.plan`).
+
+``--from`` and ``--to`` are joint values ``NAME=VALUE,...``. The first joint named is
+held at its value and the loop is solved for the others (:class:`cuik.Solver`); among
+the configurations found, the one nearest to the other values given is taken (an
+error lists them when they are several and nothing else tells them apart). Then
+the model is solved with certified manifold boxes, the curve traced
+(:func:`mechanisms.trace.trace`), and :func:`mechanisms.plan.plan` answers.
+
+Output: a table (or ``--json``: the verdict, the path's configurations by joint, its
+largest loop residual), ``--animate FILE.gif|.html|.mp4`` (the mechanism moving along
+the path, :mod:`mechanisms.animate`). Exit status 0 with a path, 1 when no path is
+proved, 3 when undecided or cut short (a timeout), 2 on bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+
+from cuik.core.errors import CuikInputError
+from cuik.core.sigint import sigint_held
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """The flags of ``cuik plan``."""
+    from cuik.app.arguments import add_solving_flags
+
+    parser.add_argument("model", help="a mechanism with one degree of freedom")
+    add_solving_flags(parser)
+    parser.add_argument("--from", dest="start", required=True, metavar="J=V,...",
+                        help="the start configuration: joint values (the first is held, the others choose)")
+    parser.add_argument("--to", dest="goal", required=True, metavar="J=V,...", help="the goal configuration")
+    parser.add_argument("--avoid-singular", action="store_true",
+                        help="no singular point on the path (nor a turning point of --inputs)")
+    parser.add_argument("--inputs", metavar="J,...", help="input joints: their turning points are singular too")
+    parser.add_argument("--animate", metavar="FILE", help="the mechanism moving along the path (.gif, .html, .mp4)")
+    parser.add_argument("--step", type=float, default=0.05, help="the trace's largest step (default 0.05)")
+
+
+def parse_values(text: str, names: list[str], flag: str) -> list[tuple[int, float]]:
+    """``NAME=VALUE,...`` as ``[(column, value)]``, in the order written.
+
+    Examples
+    --------
+    >>> parse_values("O2=0.5, B=-1", ["O2", "A", "B", "O4"], "--from")
+    [(0, 0.5), (2, -1.0)]
+    """
+    out = []
+    for part in [p.strip() for p in text.split(",") if p.strip()]:
+        name, sep, value = part.partition("=")
+        name = name.strip()
+        try:
+            v = float(value)
+        except ValueError:
+            v = math.nan
+        if not sep or not math.isfinite(v):
+            raise CuikInputError(f"expected NAME=VALUE,..., got {text!r}", field=flag)
+        if name not in names:
+            raise CuikInputError(f"no joint {name!r} (the unknowns are {', '.join(names)})", field=flag)
+        if any(c == names.index(name) for c, _ in out):
+            raise CuikInputError(f"{name} given twice", field=flag)
+        out.append((names.index(name), v))
+    if not out:
+        raise CuikInputError("expected NAME=VALUE,...: no joint given", field=flag)
+    return out
+
+
+def configuration(store, values, flag: str, options=None):
+    """The configuration with ``values[0]``'s joint held, nearest to the other values."""
+    import numpy as np
+
+    from cuik.core.solver import Solver
+
+    lo, hi = (np.array(a, dtype=float) for a in store.initial_box())
+    names = store.names
+    k, v = values[0]
+    var = store.variables[k]
+    vv = v
+    if var.periodic:
+        vv = var.lo + math.fmod(v - var.lo, 2 * math.pi) % (2 * math.pi)
+    if not lo[k] <= vv <= hi[k]:
+        raise CuikInputError(f"{names[k]} = {v:g} is outside its range [{lo[k]:g}, {hi[k]:g}]", field=flag)
+    lo[k] = hi[k] = vv
+    opts = dataclasses.replace(options, manifold=False, timeout=None) if options is not None else None
+    result = Solver(store, opts).solve(initial=(lo, hi)) if opts is not None else Solver(store).solve(
+        initial=(lo, hi))
+    points = [_polish(store, 0.5 * (np.asarray(c.lo) + np.asarray(c.hi)), k) for c in result.solutions]
+    points = [p for p in points if p is not None]
+    if not points:
+        raise CuikInputError(f"no configuration has {names[k]} = {v:g} (the loop cannot close there)", field=flag)
+    if len(values) == 1 and len(points) > 1:
+        listed = "; ".join(", ".join(f"{n} = {x:.4g}" for n, x in zip(names, _wrap(store, p))) for p in points)
+        raise CuikInputError(f"{len(points)} configurations have {names[k]} = {v:g} ({listed}): "
+                             "give another joint to choose", field=flag)
+
+    def miss(p):
+        return max((abs(math.remainder(p[c] - w, 2 * math.pi)) if store.variables[c].periodic else abs(p[c] - w))
+                   for c, w in values[1:]) if len(values) > 1 else 0.0
+
+    return min(points, key=miss)
+
+
+def _wrap(store, x):
+    return [math.remainder(v, 2 * math.pi) if var.periodic else v for v, var in zip(x, store.variables)]
+
+
+def _polish(store, x, held):
+    """Newton on the loop with joint ``held`` fixed, from ``x``; None if it does not converge."""
+    import numpy as np
+    import sympy as sp
+
+    eqs = [e.expr for e in store.primary_equations()]
+    f = sp.lambdify(store.symbols, eqs, "math")
+    J = sp.lambdify(store.symbols, sp.Matrix(eqs).jacobian(store.symbols).tolist(), "math")
+    y = np.array(x, dtype=float)
+    free = [j for j in range(len(y)) if j != held]
+    for _ in range(30):
+        F = np.array(f(*y), dtype=float)
+        if np.max(np.abs(F)) < 1e-15:
+            break
+        A = np.array(J(*y), dtype=float)[:, free]
+        try:
+            d = np.linalg.lstsq(A, F, rcond=None)[0]
+        except np.linalg.LinAlgError:
+            return None
+        y[free] -= d
+    return y if np.max(np.abs(np.array(f(*y), dtype=float))) < 1e-12 else None
+
+
+def run(args) -> int:
+    """``cuik plan``: solve, trace, plan; table or JSON; the animation; the exit status."""
+
+    from cuik.app.cli import remaining, solver_options
+    from cuik.app.exit_codes import EXIT_INFEASIBLE, EXIT_LIMIT, EXIT_OK
+    from cuik.app.loading import load_model
+    from cuik.core.solver import Solver
+
+    from .animate import animate, check_animation_path
+    from .plan import plan
+    from .trace import MIN_STEP, StepError, check_step, trace
+
+    if args.animate:
+        check_animation_path(args.animate)
+    if not (args.step >= MIN_STEP and math.isfinite(args.step)):
+        raise CuikInputError(f"{args.step:g} is below {MIN_STEP:g}, the smallest step the trace tries",
+                             field="--step")
+    model = load_model(args.model, solvable=True)
+    store = model.store
+    n, m = len(store.variables), len(store.primary_equations())
+    if n - m != 1:
+        raise CuikInputError(f"cuik plan moves one-dof mechanisms: {m} equations in {n} unknowns leave "
+                             f"{n - m} degrees of freedom", file=args.model)
+    names = store.names
+    start_values = parse_values(args.start, names, "--from")
+    goal_values = parse_values(args.goal, names, "--to")
+    inputs = [] if not args.inputs else [c for c, _ in parse_values(
+        ",".join(f"{p.strip()}=0" for p in args.inputs.split(",")), names, "--inputs")]
+    mech = model.extra.get("mechanism")
+    if args.animate and (mech is None or not mech.planar):
+        raise CuikInputError("--animate draws planar mechanisms (a linkage model)", field="--animate")
+    opts = solver_options(args, model)
+    start = configuration(store, start_values, "--from", opts)
+    goal = configuration(store, goal_values, "--to", opts)
+    result = Solver(store, dataclasses.replace(opts, manifold=True)).solve()
+    try:
+        check_step(store, result, args.step)
+    except StepError as exc:
+        raise CuikInputError(str(exc), file=args.model, field="--step") from None
+    timeout = None if opts.timeout is None else max(remaining(args.timeout or opts.timeout, args), 0.5)
+    curve = trace(store, result, max_step=args.step, timeout=timeout)
+    p = plan(store, result, curve, start, goal, avoid_singular=args.avoid_singular, inputs=inputs)
+    residual = max((mech.loop_residual(x) for x in p.points), default=0.0) if mech is not None else None
+    with sigint_held():
+        if args.json:
+            print(json.dumps(plan_json(model, p, start, goal, residual, result)))
+        else:
+            print(plan_table(model, p, start, goal, residual, result))
+        sys.stdout.flush()
+    if args.animate and p.verdict == "path":
+        animate(mech, p.points, args.animate, title=f"{model.name}: a certified path")
+        if not args.json:
+            print(f"animation written to {args.animate}")
+    if p.verdict == "path":
+        return EXIT_OK
+    if p.verdict == "no-path":
+        return EXIT_INFEASIBLE
+    return EXIT_LIMIT
+
+
+def plan_json(model, p, start, goal, residual, result) -> dict:
+    """The ``cuik plan --json`` document."""
+    from cuik.app.jsonio import box_to_lists
+
+    names = model.store.names
+    return {"model": model.name, "verdict": p.verdict, "reason": p.reason, "variables": list(names),
+            "from": _wrap(model.store, start), "to": _wrap(model.store, goal),
+            "path": p.points.tolist(), "singular": p.singular,
+            "boxes": [None if b is None else box_to_lists(*b) for b in p.boxes],
+            "components": [sorted(p.components[0]), sorted(p.components[1])],
+            "max_loop_residual": residual, "solve": {"status": result.status.value, **result.stats},
+            "stats": p.stats}
+
+
+def plan_table(model, p, start, goal, residual, result) -> str:
+    """The verdict and the path, in lines of text."""
+    names = model.store.names
+
+    def at(x):
+        return ", ".join(f"{nm} = {v:.6g}" for nm, v in zip(names, _wrap(model.store, x)))
+
+    out = [f"model {model.name} ({model.kind}): from {at(start)}", f"{' ' * (len(model.name) + 10)}to   {at(goal)}",
+           f"{p.verdict}: {p.reason}"]
+    if p.verdict == "path":
+        out.append(f"{len(p.points)} configurations, {len(p.boxes)} steps"
+                   + (f", through singular points at steps {', '.join(str(i) for i in p.singular)}"
+                      if p.singular else "")
+                   + (f"; largest loop residual {residual:.2g}" if residual is not None else ""))
+    out.append(f"solve {result.status.value}, {len(result.manifold)} certified manifold boxes, "
+               f"{len(result.solutions)} components")
+    return "\n".join(out)
