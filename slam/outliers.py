@@ -704,7 +704,7 @@ def _violates(truth_a, truth_b, value, noise) -> bool:
 
 
 def inject_false_closures(scenario: Scenario, count: int, *, seed: int = 0, truth=None, span: float = 10.0,
-                          min_gap: int = 5, noise=None) -> tuple[Scenario, set]:
+                          min_gap: int = 5, noise=None, kind: str = "uniform") -> tuple[Scenario, set]:
     """A copy of ``scenario`` with ``count`` false pose-to-pose closures planted.
 
     Each joins two poses drawn at random (at least ``min_gap`` steps apart), with
@@ -721,6 +721,10 @@ def inject_false_closures(scenario: Scenario, count: int, *, seed: int = 0, trut
         How many closures.
     seed : int
         Of the draws.
+    kind : {"uniform", "gross"}
+        ``"uniform"``: as above. ``"gross"``: two poses at least 50 steps and 20 m
+        apart (in the truth), measured near the identity (each component drawn
+        uniformly within its bound about 0): a place taken for another one.
 
     Returns
     -------
@@ -744,12 +748,23 @@ def inject_false_closures(scenario: Scenario, count: int, *, seed: int = 0, trut
     out = copy.deepcopy(scenario)
     bound = tuple(noise or scenario.odometry_noise)
     planted = set()
+    if kind not in ("uniform", "gross"):
+        raise ValueError(f"unknown kind of false closure {kind!r}")
+    gap = max(min_gap, 50) if kind == "gross" else min_gap
+    if n <= gap + 1:
+        raise ValueError(f"{n} steps: too few for closures {gap} steps apart")
     for _ in range(count):
         while True:
-            b = int(rng.integers(min_gap + 1, n + 1))            # steps from 1
-            a = int(rng.integers(1, b - min_gap + 1))
-            value = (float(rng.uniform(-span, span)), float(rng.uniform(-span, span)),
-                     float(rng.uniform(-math.pi, math.pi)))
+            b = int(rng.integers(gap + 1, n + 1))            # steps from 1
+            a = int(rng.integers(1, b - gap + 1))
+            if kind == "gross":
+                pa, pb = poses[a - 1], poses[b - 1]
+                if math.hypot(pa[0] - pb[0], pa[1] - pb[1]) < 20.0:
+                    continue
+                value = tuple(float(rng.uniform(-e, e)) for e in bound)
+            else:
+                value = (float(rng.uniform(-span, span)), float(rng.uniform(-span, span)),
+                         float(rng.uniform(-math.pi, math.pi)))
             if _violates(poses[a - 1], poses[b - 1], value, bound):
                 break
         st = out.steps[b - 1]

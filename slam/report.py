@@ -129,13 +129,25 @@ def describe(e: dict) -> str:
         text = f"hull of the odometry hypotheses {e['from']} -> {e['to']}"
     else:
         text = f"odometry {e['from']} -> {e['to']}, hypothesis {e['hypothesis'] + 1}"
-    return text + (f" (line {e['line']})" if e.get("line") is not None else "")
+    text += f" (line {e['line']})" if e.get("line") is not None else ""
+    return text + (f", margin {e['margin']:.2f}" if "margin" in e else "")
 
 
 def accepted(session: SlamSession, scenario: Scenario) -> list[dict]:
-    """The closures and sightings the boxes rest on (:func:`entry`), in the run's order."""
-    return [entry(scenario, rec.key) for rec in session.links
-            if rec.key is not None and rec.key[0] in ("closure", "observation")]
+    """The closures and sightings the boxes rest on (:func:`entry`), in the run's order;
+    a closure of a single run (a :class:`~slam.online.SlamSession`) with its
+    consistency ``margin`` (:func:`slam.margin.margin`)."""
+    from .margin import margin
+    out = []
+    single = isinstance(session, SlamSession)
+    for rec in session.links:
+        if rec.key is None or rec.key[0] not in ("closure", "observation"):
+            continue
+        e = entry(scenario, rec.key)
+        if single and rec.key[0] == "closure" and rec.is_pose_form:
+            e["margin"] = round(margin(session, rec), 4)
+        out.append(e)
+    return out
 
 
 def rejected(session: SlamSession, scenario: Scenario) -> list[dict]:

@@ -36,12 +36,15 @@ def test_an_accepted_false_closure_is_listed_by_file_id_and_line(tmp_path, capsy
     assert not all(contains(b, truth[int(n) - 1]) for n, b in poses)   # the truth has left a box
     assert main(["slam", str(path)]) == 0
     text = capsys.readouterr().out
-    assert "accepted: closure 101 -> 107 (line 17)" in text
-    assert "accepted: closure 100 -> 103 (line 16)" in text
+    assert "accepted: closure 101 -> 107 (line 17), margin " in text
+    assert "accepted: closure 100 -> 103 (line 16), margin " in text
     assert f"assumes: {ASSUMES}" in text and "rejected:" not in text
     assert main(["slam", str(path), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert {"kind": "closure", "from": "101", "to": "107", "line": 17, "step": 8} in doc["accepted"]
+    false = next(e for e in doc["accepted"] if e["from"] == "101")
+    assert {k: false[k] for k in ("kind", "from", "to", "line", "step")} == \
+        {"kind": "closure", "from": "101", "to": "107", "line": 17, "step": 8}
+    assert 0.0 <= false["margin"] <= 1.0
     assert doc["stats"]["assumes"] == ASSUMES and doc["rejected"] == []
 
 
