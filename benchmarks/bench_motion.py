@@ -1,0 +1,102 @@
+"""Timings of issue 22's commands: ``cuik singular``, ``cuik plan`` and ``--animate``.
+
+Run from the repository's root::
+
+    python benchmarks/bench_motion.py            # the table
+    python benchmarks/bench_motion.py --figures  # also the pictures of docs/mechanisms.md
+
+Each row is one call of the library function the command runs (wall seconds, the
+process's CPU seconds beside them: on a shared machine the two differ), with what it
+found. The pictures are written to ``docs/img/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from cuik import SolverOptions, solve  # noqa: E402
+from cuik.app.loading import load_model  # noqa: E402
+
+LINKAGES = ROOT / "models" / "linkages"
+
+
+def timed(fn, *args, **kwargs):
+    t, c = time.perf_counter(), time.process_time()
+    out = fn(*args, **kwargs)
+    return out, time.perf_counter() - t, time.process_time() - c
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--figures", action="store_true", help="also write the pictures of docs/mechanisms.md")
+    args = parser.parse_args(argv)
+    from mechanisms.animate import animate
+    from mechanisms.parallel import PlanarParallel
+    from mechanisms.plan import plan
+    from mechanisms.plan_cli import configuration, parse_values
+    from mechanisms.singular import singular
+    from mechanisms.singular_cli import analyse_parallel, plot_curve, plot_parallel
+    from mechanisms.trace import trace
+
+    rows = []
+    cp = load_model(LINKAGES / "four-bar-change-point.toml")
+    opts = SolverOptions(**cp.solve_options)
+    for kind, drive in (("loop", None), ("output", 0)):
+        s, wall, cpu = timed(singular, cp.store, kind, drive, opts)
+        rows.append((f"singular, change-point four-bar, {kind}" + (" (input O2)" if drive == 0 else ""),
+                     f"{len(s.points)} singular boxes ({sum(p.certified for p in s.points)} certified), "
+                     f"{len(s.regular)} boxes off the set, {len(s.undecided)} undecided", wall, cpu))
+        if args.figures and kind == "output":
+            plot_curve(cp, s, ROOT / "docs/img/four-bar-change-point-singular.png", (0, 3))
+    rpr = load_model(LINKAGES / "3rpr.toml")
+    for res in (32, 48, 64):
+        par = PlanarParallel.from_file(LINKAGES / "3rpr.toml")
+        info, wall, cpu = timed(analyse_parallel, rpr, par, (1.0, 40.0), res)
+        verdicts = [cn.verdict for _, _, cn in info["links"]]
+        rows.append((f"singular, 3-RPR, pose grid {res}^3 (legs 1-40)",
+                     f"{verdicts.count('path')} of {len(verdicts)} same-sign mode pairs joined, "
+                     f"{verdicts.count('separated')} separated", wall, cpu))
+        if args.figures and res == 48:
+            plot_parallel(rpr, par, info, ROOT / "docs/img/3rpr-singular.png")
+    for name in ("four-bar-curve", "four-bar-double-crank", "four-bar-double-rocker", "four-bar-triple-rocker",
+                 "four-bar-change-point"):
+        model = load_model(LINKAGES / f"{name}.toml")
+        store = model.store
+        o = SolverOptions(**model.solve_options)
+
+        def run(store, model, o):
+            a = configuration(store, parse_values("O2=0.5,B=1", store.names, "--from"), "--from", o)
+            b = configuration(store, parse_values("O2=0.5,B=-1", store.names, "--to"), "--to", o)
+            result = solve(store, **model.solve_options)
+            curve = trace(store, result)
+            return plan(store, result, curve, a, b)
+
+        p, wall, cpu = timed(run, store, model, o)
+        rows.append((f"plan, {name}, the two modes at O2 = 0.5", f"{p.verdict}" + (
+            f", {len(p.points)} configurations" if p.verdict == "path" else ""), wall, cpu))
+    model = load_model(LINKAGES / "four-bar-curve.toml")
+    store = model.store
+    result = solve(store, **model.solve_options)
+    curve = trace(store, result)
+    branch = curve.branches[0].points
+    out = ROOT / "docs/img/four-bar-curve-branch.gif" if args.figures else Path("/tmp") / "bench-motion.gif"
+    anim, wall, cpu = timed(animate, model.extra["mechanism"], branch, out, title="four-bar-curve: branch 1",
+                            trail=("coupler", np.array([1.75, 1.0, 0.0])))
+    rows.append(("animate, four-bar-curve branch 1 (.gif)", f"{len(anim.configurations)} frames", wall, cpu))
+    width = max(len(r[0]) for r in rows)
+    print(f"{'case':<{width}}  {'wall s':>7}  {'cpu s':>6}  found")
+    for case, found, wall, cpu in rows:
+        print(f"{case:<{width}}  {wall:7.2f}  {cpu:6.2f}  {found}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
