@@ -199,9 +199,10 @@ class PlanarParallel:
         ``p`` is within ``ρ_i^max + |b_i|`` of ``a_i`` for every leg."""
         lo, hi = np.full(2, -np.inf), np.full(2, np.inf)
         for leg in self.legs:
-            r = leg.hi + float(np.hypot(*leg.b))
+            r = (leg.hi + float(np.hypot(*leg.b))) * (1 + 1e-12) + 1e-12   # past the rounding of |b|
             lo, hi = np.maximum(lo, leg.a - r), np.minimum(hi, leg.a + r)
-        return np.array([[lo[0], hi[0]], [lo[1], hi[1]], [-math.pi, math.pi]])
+        # φ over [-π, π] with π rounded up: the cells reach past the seam, so no pose is left out
+        return np.array([[lo[0], hi[0]], [lo[1], hi[1]], [-iv.PI[1], iv.PI[1]]])
 
     # -- intervals -------------------------------------------------------------------
     def interval_terms(self, lo, hi):
@@ -258,10 +259,9 @@ class Grid:
         return (self.bounds[:, 1] - self.bounds[:, 0]) / np.array(self.shape)
 
     def cell_box(self, index):
-        """The closed cell ``index`` (a tuple of three ints) as ``(lo, hi)``."""
+        """The closed cell ``index`` (a tuple of three ints) as ``(lo, hi)``, as :func:`classify` made it."""
         i = np.asarray(index, dtype=float)
-        lo = self.bounds[:, 0] + i * self.step
-        return lo, lo + self.step
+        return self.bounds[:, 0] + i * self.step, self.bounds[:, 0] + (i + 1) * self.step
 
     def cells_of(self, q, tol: float = 1e-9) -> list[tuple[int, int, int]]:
         """The cells whose closed box holds ``q`` (within ``tol``), ``φ`` modulo 2π."""
@@ -299,38 +299,59 @@ def _refined(par: PlanarParallel, lo, hi, r: int):
     return sign, inside
 
 
-def classify(par: PlanarParallel, shape=DEFAULT_SHAPE, bounds=None, refine=(2, 4)) -> Grid:
+def classify(par: PlanarParallel, shape=DEFAULT_SHAPE, bounds=None, refine=(2, 4),
+             deadline: float | None = None) -> Grid:
     """The pose grid of ``par``: every cell's determinant sign and leg-range verdict
-    (:meth:`PlanarParallel.classify_boxes` on every closed cell, one ``φ`` slice at a time)."""
+    (:meth:`PlanarParallel.classify_boxes` on every closed cell, one ``φ`` slice at a time).
+
+    Past ``deadline`` (a ``time.perf_counter()`` value), or at Ctrl-C, the slices not done
+    are left undecided (sign 0, inside 0) and ``stats["finished"]`` is False: an undecided
+    cell may hold anything, so a separation found is still a proof, a path still certified.
+    """
     import time
 
     t0 = time.perf_counter()
     bounds = par.pose_bounds() if bounds is None else np.asarray(bounds, dtype=float)
     shape = tuple(int(s) for s in shape)
     step = (bounds[:, 1] - bounds[:, 0]) / np.array(shape)
-    sign = np.empty(shape, dtype=np.int8)
-    inside = np.empty(shape, dtype=np.int8)
+    sign = np.zeros(shape, dtype=np.int8)
+    inside = np.zeros(shape, dtype=np.int8)
     ij = np.stack(np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing="ij"), axis=-1).reshape(-1, 2)
-    for k in range(shape[2]):  # one φ slice at a time: memory stays small
-        lo = np.empty((len(ij), 3))
-        lo[:, :2] = bounds[:2, 0] + ij * step[:2]
-        lo[:, 2] = bounds[2, 0] + k * step[2]
-        hi = lo + step
-        hi[:, 2] = bounds[2, 0] + (k + 1) * step[2]
-        s, inn = par.classify_boxes(lo, hi)
-        for r in refine:  # undecided cells again, as r³ closed sub-cells that cover them
-            todo = np.nonzero((s == 0) | (inn == 0))[0]
-            if not len(todo):
+    finished = True
+    try:
+        for k in range(shape[2]):  # one φ slice at a time: memory stays small
+            if deadline is not None and time.perf_counter() > deadline:
+                finished = False
                 break
-            s[todo], inn[todo] = _refined(par, lo[todo], hi[todo], r)
-        sign[:, :, k] = s.reshape(shape[:2])
-        inside[:, :, k] = inn.reshape(shape[:2])
+            _slice(par, bounds, step, ij, k, refine, sign, inside)
+    except KeyboardInterrupt:      # what is done is kept; the rest stays undecided
+        finished = False
     periodic = abs((bounds[2, 1] - bounds[2, 0]) - 2 * math.pi) < 1e-12
     stats = {"cells": int(np.prod(shape)), "certified_positive": int(np.sum((sign > 0) & (inside > 0))),
              "certified_negative": int(np.sum((sign < 0) & (inside > 0))),
-             "outside": int(np.sum(inside < 0)), "seconds": round(time.perf_counter() - t0, 6)}
+             "outside": int(np.sum(inside < 0)), "seconds": round(time.perf_counter() - t0, 6),
+             "finished": finished}
     stats["undecided"] = stats["cells"] - stats["certified_positive"] - stats["certified_negative"] - stats["outside"]
     return Grid(bounds, shape, sign, inside, periodic, stats)
+
+
+def _slice(par, bounds, step, ij, k, refine, sign, inside) -> None:
+    """Classify the cells of the ``k``-th ``φ`` slice into ``sign`` and ``inside``."""
+    # a cell's upper end is computed as its neighbour's lower end: the closed cells leave no gap
+    lo = np.empty((len(ij), 3))
+    hi = np.empty((len(ij), 3))
+    lo[:, :2] = bounds[:2, 0] + ij * step[:2]
+    hi[:, :2] = bounds[:2, 0] + (ij + 1) * step[:2]
+    lo[:, 2] = bounds[2, 0] + k * step[2]
+    hi[:, 2] = bounds[2, 0] + (k + 1) * step[2]
+    s, inn = par.classify_boxes(lo, hi)
+    for r in refine:  # undecided cells again, as r³ closed sub-cells that cover them
+        todo = np.nonzero((s == 0) | (inn == 0))[0]
+        if not len(todo):
+            break
+        s[todo], inn[todo] = _refined(par, lo[todo], hi[todo], r)
+    inside[:, :, k] = inn.reshape(sign.shape[:2])
+    sign[:, :, k] = s.reshape(sign.shape[:2])
 
 
 def _label(mask: np.ndarray, periodic: bool):

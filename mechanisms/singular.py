@@ -436,9 +436,16 @@ def singular(store, kind: str = "loop", drive: int | None = None, options=None,
     options = options or SolverOptions()
     points, sres = singular_points(store, kind, drive, options)
     t1 = time.perf_counter()
-    cover = Solver(store, dataclasses.replace(options, manifold=True)).solve()
+    cover_opts = dataclasses.replace(options, manifold=True)
+    if options.timeout is not None:   # the timeout bounds both solves together
+        cover_opts = dataclasses.replace(cover_opts, timeout=max(options.timeout - (t1 - t0), 0.01))
+        end = t0 + options.timeout
+        deadline = end if deadline is None else min(deadline, end)
+    cover = Solver(store, cover_opts).solve()
     regular, undecided = regular_boxes(store, cover, kind, drive, options=options, deadline=deadline)
     undecided += [(lo, hi) for lo, hi, _ in list(cover.unknown) + list(cover.boundary)]
+    # complete: every singular configuration is in a box of ``points`` (the cover only adds
+    # the boxes off the set: a cut-short cover leaves more undecided, nothing wrong)
     complete = sres.status in (Status.SOLVED, Status.INFEASIBLE)
     stats = {"singular_boxes_processed": sres.stats.get("boxes_processed", 0),
              "cover_boxes_processed": cover.stats.get("boxes_processed", 0),

@@ -244,7 +244,7 @@ def assembly_modes(model, par, options=None):
     return out, result
 
 
-def analyse_parallel(model, par, legs=None, resolution=DEFAULT_RESOLUTION, options=None):
+def analyse_parallel(model, par, legs=None, resolution=DEFAULT_RESOLUTION, options=None, deadline=None):
     """Grid, modes and the connection of every two modes of one sign: a dict."""
     import numpy as np
 
@@ -263,7 +263,7 @@ def analyse_parallel(model, par, legs=None, resolution=DEFAULT_RESOLUTION, optio
             if not leg.lo <= rho <= leg.hi:
                 raise CuikInputError(f"the leg length {rho:g} of {leg.names[1]} is outside --legs "
                                      f"{leg.lo:g},{leg.hi:g}", field="--legs")
-    grid = classify(par, (resolution,) * 3, refine=(REFINE,))
+    grid = classify(par, (resolution,) * 3, refine=(REFINE,), deadline=deadline)
     links = []
     for a in range(len(modes)):
         for b in range(a + 1, len(modes)):
@@ -280,8 +280,13 @@ def _run_parallel(args, model, par, legs) -> int:
     if args.inputs or args.outputs:
         raise CuikInputError("a 3-RPR's inputs are its legs: --inputs/--outputs are for one-dof mechanisms",
                              field="--inputs" if args.inputs else "--outputs")
+    import time
+
+    from cuik.app.cli import remaining
+
     opts = solver_options(args, model)
-    info = analyse_parallel(model, par, legs, args.resolution, opts)
+    deadline = None if opts.timeout is None else time.perf_counter() + remaining(opts.timeout, args)
+    info = analyse_parallel(model, par, legs, args.resolution, opts, deadline)
     with sigint_held():
         if args.json:
             print(json.dumps(parallel_json(model, par, info)))
@@ -293,7 +298,7 @@ def _run_parallel(args, model, par, legs) -> int:
         if not args.json:
             print(f"plot written to {args.plot}")
     result = info["result"]
-    stopped = result is not None and result.status.stopped
+    stopped = (result is not None and result.status.stopped) or not info["grid"].stats["finished"]
     return exit_code(Status.TIME_LIMIT if stopped else Status.SOLVED)
 
 
@@ -321,6 +326,8 @@ def parallel_table(model, par, info) -> str:
         out.append(f"mode {k}: x = {q[0]:.6g}, y = {q[1]:.6g}, phi = {q[2]:.6g}, det A = {par.det(q):.4g}"
                    + (" (certified)" if c.certified else ""))
     joined = 0
+    if not st["finished"]:
+        out.append("the grid was cut short (timeout or Ctrl-C): the cells not reached are undecided")
     for a, b, cn in info["links"]:
         joined += cn.verdict == "path"
         out.append(f"modes {a + 1} and {b + 1}: {cn.verdict}: {cn.reason}")
