@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -87,7 +88,8 @@ def main(argv=None) -> int:
     result = solve(store, **model.solve_options)
     curve = trace(store, result)
     branch = curve.branches[0].points
-    out = ROOT / "docs/img/four-bar-curve-branch.gif" if args.figures else Path("/tmp") / "bench-motion.gif"
+    out = (ROOT / "docs/img/four-bar-curve-branch.gif" if args.figures
+           else Path(tempfile.gettempdir()) / "bench-motion.gif")
     anim, wall, cpu = timed(animate, model.extra["mechanism"], branch, out, title="four-bar-curve: branch 1",
                             trail=("coupler", np.array([1.75, 1.0, 0.0])))
     rows.append(("animate, four-bar-curve branch 1 (.gif)", f"{len(anim.configurations)} frames", wall, cpu))
