@@ -200,9 +200,11 @@ def check_constants() -> list[str]:
 
     The engine holds them as literals of its C++ source (:data:`cuik.core.kernel_ops.CONSTANTS`);
     an empty list means the compiled margins are still those documented there:
-    ``KERNEL_ULPS = 2·TRANS_ULPS + 1``, ``REL_ROOT = 2·_REL_ROOT``, the rest equal.
+    ``KERNEL_ULPS = 2·TRANS_ULPS + 1``, ``REL_ROOT = 2·_REL_ROOT``, the rest equal. (The
+    search's thresholds ``TIGHT``, ``INFLATIONS`` and ``NARROW``, which the numpy loop has
+    too, are compared by ``tests/core/test_kernel.py``: this module may not import
+    :mod:`cuik.core.newton`, which imports it.)
     """
-    from . import bisection, newton
     from . import kernel_ops as ko
 
     c = ko.CONSTANTS
@@ -223,10 +225,6 @@ def check_constants() -> list[str]:
         "INV_TWO_PI": (c.get("INV_TWO_PI"), iv._INV_TWO_PI),
         "Y_RANGE": (c.get("Y_RANGE"), (iv._Y_MIN, iv._Y_MAX)),
         "MAX": (c.get("MAX"), iv.MAX),
-        # the search's thresholds, which the numpy loop has too
-        "TIGHT": (c.get("TIGHT"), newton.TIGHT),
-        "INFLATIONS": (c.get("INFLATIONS"), len(newton.INFLATIONS)),
-        "NARROW": (c.get("NARROW"), bisection.NARROW),
     }
     return [name for name, (a, b) in pairs.items() if a != b]
 

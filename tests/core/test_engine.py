@@ -36,11 +36,13 @@ def planted(draw, n_range=(2, 3)):
     (``k = i + 1 mod n``) with the root ``p``, as ``(store, exprs, p)``, and a batch of
     boxes around ``p``, with one more anywhere (it may hold no root)."""
     n = draw(st.integers(*n_range))
-    vals = st.floats(-2, 2, allow_nan=False).map(lambda v: round(v, 3))
+    # multiples of 1/64: the root is exactly a float, so that a point box at it holds it
+    # (at a decimal such as 1.656 the float is not the root, and the box is rightly emptied)
+    vals = st.integers(-128, 128).map(lambda k: k / 64)
     p = [draw(vals) for _ in range(n)]
     store = ConstraintStore()
     xs = [store.add_variable(f"x{j}", -10, 10) for j in range(n)]
-    P = [sp.Rational(str(v)) for v in p]
+    P = [sp.Rational(v) for v in p]
     exprs = []
     for i in range(n):
         k = (i + 1) % n
