@@ -266,11 +266,14 @@ def test_axis_near_a_coordinate_axis(tmp_path):
     assert ok, what
 
 
-@pytest.mark.xfail(strict=True, reason="cuik.kinematics.links: a folded constant within SNAP = 1e-14 of 1 is "
-                   "snapped to 1, and _axis_of then takes a rotation with a diagonal 1 for one about that axis")
-@pytest.mark.parametrize("change", [{"w1": {"axis": "0 1e-7 1"}},  # Rz(pi/2) Ry(1e-7): cos 1e-7 snapped
-                                    {"w2": {"rpy": "0 1e-7 1.5"}}])  # the same in an origin
-def test_tilt_below_the_snap_of_the_chain(tmp_path, change):
+@pytest.mark.xfail(strict=True, reason="cuik.kinematics.links: a folded constant within SNAP = 1e-14 of 0 or "
+                   "±1 is snapped to it, its error not carried; and _axis_of then takes a rotation with a "
+                   "diagonal 1 for one about that axis, whatever its row and column")
+@pytest.mark.parametrize("change", [
+    {"w1": {"axis": "0 1e-7 1"}},  # Rz(pi/2) Ry(1e-7): cos 1e-7 = 1 - 5e-15 snapped, the tilt lost (1e-7)
+    {"w2": {"rpy": "0 1e-7 1.5"}},  # the same in an origin
+])  # (the pitch 1.57079632679496, cos -3.4e-15 snapped to 0, is read as pi/2, but the boxes hide that)
+def test_below_the_snap_of_the_chain(tmp_path, change):
     ok, what = solved_holds(ik_model(tmp_path, cartesian(**change), Q), Q)
     assert ok, what
 
@@ -416,7 +419,7 @@ def test_ur3_seed_11_pose(tmp_path):
     check_ur(tmp_path, ur(), q)
 
 
-_SETTINGS = dict(deadline=None, derandomize=False,
+_SETTINGS = dict(deadline=None,
                  suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
 
