@@ -112,27 +112,35 @@ def animate(mech, configurations, file: str | Path, *, title: str = "", max_fram
     -------
     Animation
     """
-    from matplotlib import animation as manim
-
-    from cuik.app.plotting import pyplot
-
     check_animation_path(file)
     if not mech.planar:
         raise CuikInputError("animations draw planar mechanisms only", field="--animate")
-    plt = pyplot()
     X = np.asarray(configurations, dtype=float)
     chosen = X[frames(X, max_frames)]
     drawn = [_drawn(mech, x) for x in chosen]
-    every = np.vstack([np.vstack([p for p in d.values() if len(p)]) for d in drawn])
-    lo, hi = every.min(axis=0), every.max(axis=0)
-    pad = 0.08 * float(max(hi - lo)) + 1e-9
-    fig, ax = plt.subplots(figsize=(5.6, 5.0))
-    ground = mech.graph.root
     trail_xy = None
     if trail is not None:
         link, point = trail
         p = np.append(point, 1.0)
         trail_xy = np.array([(mech.frames(x)[link] @ p)[:2] for x in X])
+    write_frames(drawn, file, title=title, ground=mech.graph.root, fps=fps, trail_xy=trail_xy)
+    return Animation(Path(file), chosen, drawn)
+
+
+def write_frames(drawn: list[dict], file: str | Path, *, title: str = "", ground: str = "ground",
+                 fps: int = FPS, trail_xy=None) -> None:
+    """Write one frame per entry of ``drawn`` (``{body: (k, 2) points}``, the key
+    ``"__segments__"`` holding pairs of slider or leg ends) to ``file``."""
+    from matplotlib import animation as manim
+
+    from cuik.app.plotting import pyplot
+
+    check_animation_path(file)
+    plt = pyplot()
+    every = np.vstack([np.vstack([p for p in d.values() if len(p)]) for d in drawn])
+    lo, hi = every.min(axis=0), every.max(axis=0)
+    pad = 0.08 * float(max(hi - lo)) + 1e-9
+    fig, ax = plt.subplots(figsize=(5.6, 5.0))
 
     # the artists are made once and moved every frame (redrawing the axes costs ten times more)
     ax.set_xlim(lo[0] - pad, hi[0] + pad)
@@ -186,4 +194,3 @@ def animate(mech, configurations, file: str | Path, *, title: str = "", max_fram
         raise CuikInputError(f"{file}: cannot be written ({exc.strerror or exc})", field="--animate") from None
     finally:
         plt.close(fig)
-    return Animation(Path(file), chosen, drawn)

@@ -184,6 +184,15 @@ class PlanarParallel:
             values[leg.names[2]] = math.remainder(float(q[2]) - ang, 2 * math.pi)
         return np.array([values[n] for n in names])
 
+    def drawn(self, q) -> dict:
+        """What an animation frame draws at pose ``q`` (:func:`mechanisms.animate.write_frames`):
+        the base points, the platform's triangle and the legs, in the ground frame."""
+        d = self.leg_vectors(q)
+        base = np.array([leg.a for leg in self.legs], dtype=float)
+        tips = base + d
+        legs = np.stack([base, tips], axis=1).reshape(-1, 2)
+        return {"ground": base, "platform": tips, "__segments__": legs}
+
     def pose(self, values: dict) -> np.ndarray:
         """The platform's pose from the joint values of leg 1 (``A_1``, ``P_1`` or its offset, ``B_1``)."""
         leg = self.legs[0]

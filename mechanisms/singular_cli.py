@@ -51,6 +51,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help=f"a 3-RPR's leg range (default the model's, or {DEFAULT_LEGS[0]:g},{DEFAULT_LEGS[1]:g})")
     parser.add_argument("--resolution", type=positive_int, default=DEFAULT_RESOLUTION,
                         help=f"a 3-RPR's pose cells per axis (default {DEFAULT_RESOLUTION})")
+    parser.add_argument("--animate", metavar="FILE",
+                        help="a 3-RPR moving along its first singularity-free assembly-mode change (.gif, .html, .mp4)")
+    parser.add_argument("--point", metavar="LINK:X,Y",
+                        help="a 3-RPR's platform point whose constant-orientation workspace the section shows "
+                             "(default the platform frame's origin)")
     parser.add_argument("--orientation", type=float, metavar="PHI",
                         help="the platform orientation of a 3-RPR's plotted section (default the first mode's)")
 
@@ -86,6 +91,10 @@ def run(args) -> int:
         except CuikInputError as exc:
             raise CuikInputError(exc.message, file=exc.file, field="--plot") from None
     legs = _legs(args.legs)
+    if args.animate:
+        from .animate import check_animation_path
+
+        check_animation_path(args.animate)
     model = load_model(args.model, solvable=True)
     store = model.store
     n, m = len(store.variables), len(store.primary_equations())
@@ -97,6 +106,9 @@ def run(args) -> int:
         par = None
     if par is not None:
         return _run_parallel(args, model, par, legs)
+    if args.animate:
+        raise CuikInputError("--animate draws a 3-RPR's assembly-mode change (for a one-dof mechanism: "
+                             "cuik trace --animate, cuik plan --animate)", field="--animate")
     if n - m != 1:
         raise CuikInputError(f"cuik singular handles one-dof mechanisms and 3-RPRs: {m} equations in {n} unknowns "
                              f"leave {n - m} degrees of freedom", file=args.model)
@@ -284,9 +296,23 @@ def _run_parallel(args, model, par, legs) -> int:
 
     from cuik.app.cli import remaining
 
+    point = (0.0, 0.0)
+    if args.point is not None:
+        link, sep, xy = args.point.partition(":")
+        try:
+            point = tuple(float(v) for v in xy.split(","))
+        except ValueError:
+            point = ()
+        if not sep or len(point) != 2 or not all(math.isfinite(v) for v in point):
+            raise CuikInputError(f"expected LINK:X,Y, got {args.point!r}", field="--point")
+        if link != par.platform:
+            raise CuikInputError(f"the workspace is of a point of the platform {par.platform!r}, not {link!r}",
+                                 field="--point")
     opts = solver_options(args, model)
     deadline = None if opts.timeout is None else time.perf_counter() + remaining(opts.timeout, args)
     info = analyse_parallel(model, par, legs, args.resolution, opts, deadline)
+    info["point"] = point
+    info["section"] = section(par, info, args.orientation, point)
     with sigint_held():
         if args.json:
             print(json.dumps(parallel_json(model, par, info)))
@@ -294,18 +320,48 @@ def _run_parallel(args, model, par, legs) -> int:
             print(parallel_table(model, par, info))
         sys.stdout.flush()
     if args.plot:
-        plot_parallel(model, par, info, args.plot, args.orientation)
+        plot_parallel(model, par, info, args.plot, args.orientation, info["point"])
         if not args.json:
             print(f"plot written to {args.plot}")
+    if args.animate:
+        paths = [(a, b, cn) for a, b, cn in info["links"] if cn.path is not None]
+        if paths:
+            animate_change(par, *paths[0], args.animate, model.name)
+            if not args.json:
+                print(f"animation written to {args.animate}")
+        elif not args.json:
+            print("no animation: no singularity-free path was found")
     result = info["result"]
     stopped = (result is not None and result.status.stopped) or not info["grid"].stats["finished"]
     return exit_code(Status.TIME_LIMIT if stopped else Status.SOLVED)
 
 
+def section(par, info, orientation, point, shape=(240, 240)) -> dict:
+    """The constant-orientation section at ``orientation`` (default the first mode's) of the
+    platform point ``point``: its cells' verdicts (:func:`mechanisms.parallel.slice_boxes`)."""
+    import numpy as np
+
+    from .parallel import slice_boxes
+
+    modes = info["modes"]
+    phi = orientation if orientation is not None else (float(modes[0][0][2]) if modes else 0.0)
+    bounds, sign, inside = slice_boxes(par, phi, shape, point=point)
+    return {"phi": phi, "point": list(point), "bounds": bounds, "sign": sign, "inside": inside,
+            "counts": {"inside": int(np.sum(inside > 0)), "boundary": int(np.sum(inside == 0)),
+                       "outside": int(np.sum(inside < 0)),
+                       "inside_positive": int(np.sum((inside > 0) & (sign > 0))),
+                       "inside_negative": int(np.sum((inside > 0) & (sign < 0))),
+                       "inside_singular": int(np.sum((inside > 0) & (sign == 0)))}}
+
+
 def parallel_json(model, par, info) -> dict:
     """The ``cuik singular --json`` document of a 3-RPR."""
     grid = info["grid"]
-    return {"model": model.name, "kind": "parallel", "legs": [[leg.lo, leg.hi] for leg in par.legs],
+    sec = info.get("section")
+    return {"section": None if sec is None else {"phi": sec["phi"], "point": sec["point"],
+                                                 "bounds": sec["bounds"].tolist(), "shape": list(sec["sign"].shape),
+                                                 "cells": sec["counts"]},
+            "model": model.name, "kind": "parallel", "legs": [[leg.lo, leg.hi] for leg in par.legs],
             "pose_bounds": grid.bounds.tolist(), "resolution": list(grid.shape), "cells": grid.stats,
             "modes": [{"pose": q.tolist(), "det": float(par.det(q)), "certified": bool(c.certified)}
                       for q, c in info["modes"]],
@@ -326,6 +382,13 @@ def parallel_table(model, par, info) -> str:
         out.append(f"mode {k}: x = {q[0]:.6g}, y = {q[1]:.6g}, phi = {q[2]:.6g}, det A = {par.det(q):.4g}"
                    + (" (certified)" if c.certified else ""))
     joined = 0
+    sec = info.get("section")
+    if sec is not None:
+        c = sec["counts"]
+        out.append(f"section at phi = {sec['phi']:.6g}, workspace of the platform point ({sec['point'][0]:g}, "
+                   f"{sec['point'][1]:g}): {c['inside']} cells inside ({c['inside_positive']} det > 0, "
+                   f"{c['inside_negative']} det < 0, {c['inside_singular']} on the singularity curve), "
+                   f"{c['boundary']} on the workspace boundary, {c['outside']} outside")
     if not st["finished"]:
         out.append("the grid was cut short (timeout or Ctrl-C): the cells not reached are undecided")
     for a, b, cn in info["links"]:
@@ -338,22 +401,22 @@ def parallel_table(model, par, info) -> str:
     return "\n".join(out)
 
 
-def plot_parallel(model, par, info, file, orientation=None) -> None:
+def plot_parallel(model, par, info, file, orientation=None, point=(0.0, 0.0)) -> None:
     """The section at ``orientation`` (certified cells by sign, undecided, modes), and the
     determinant and the leg lengths along the first certified path."""
     import numpy as np
 
     from cuik.app.plotting import pyplot, save_figure
 
-    from .parallel import densify, slice_boxes
+    from .parallel import densify
 
     plt = pyplot()
     paths = [(a, b, cn) for a, b, cn in info["links"] if cn.path is not None]
     fig, axes = plt.subplots(1, 2 if paths else 1, figsize=(12 if paths else 6.5, 5.6), squeeze=False)
     ax = axes[0, 0]
     modes = info["modes"]
-    phi = orientation if orientation is not None else (float(modes[0][0][2]) if modes else 0.0)
-    bounds, sign, inside = slice_boxes(par, phi, (240, 240))
+    sec = section(par, info, orientation, point)
+    phi, bounds, sign, inside = sec["phi"], sec["bounds"], sec["sign"], sec["inside"]
     img = np.full(sign.shape, 0.0)
     img[(sign > 0) & (inside > 0)] = 1.0
     img[(sign < 0) & (inside > 0)] = -1.0
@@ -365,12 +428,16 @@ def plot_parallel(model, par, info, file, orientation=None) -> None:
     step = (bounds[:, 1] - bounds[:, 0]) / np.array(sign.shape)
     ax.plot(bounds[0, 0] + (xs + 0.5) * step[0], bounds[1, 0] + (ys + 0.5) * step[1], ",", color="k")
     for k, (q, _) in enumerate(modes, 1):
-        ax.plot(q[0], q[1], "o", ms=7, mfc="white" if par.det(q) > 0 else "k", mec="k")
+        c, s = math.cos(q[2]), math.sin(q[2])
+        positive = par.det(q) > 0
+        q = (q[0] + c * point[0] - s * point[1], q[1] + s * point[0] + c * point[1], q[2])   # the point's position
+        ax.plot(q[0], q[1], "o", ms=7, mfc="white" if positive else "k", mec="k")
         ax.annotate(f"{k} (phi {q[2]:.2f})", (q[0], q[1]), fontsize=7, xytext=(4, 4), textcoords="offset points")
     ax.set_aspect("equal")
     ax.set_xlabel("x")
     ax.set_ylabel("y")
-    ax.set_title(f"{model.name}: section at phi = {phi:.4g}\nred det A > 0, blue det A < 0 (certified cells), "
+    ax.set_title(f"{model.name}: section at phi = {phi:.4g}, point ({point[0]:g}, {point[1]:g})"
+                 "\nred det A > 0, blue det A < 0 (certified cells), "
                  "black: undecided (singular curve, workspace boundary)", fontsize=8)
     if paths:
         a, b, cn = paths[0]
@@ -391,3 +458,18 @@ def plot_parallel(model, par, info, file, orientation=None) -> None:
         cx.legend(loc="upper right", fontsize=7)
     fig.tight_layout()
     save_figure(fig, file)
+
+
+def animate_change(par, a: int, b: int, connection, file, name: str = "3-RPR"):
+    """The 3-RPR moving from mode ``a`` to mode ``b`` along ``connection.path`` (densified at
+    0.02 in the pose: every pose drawn is in a certified cell). Returns the poses drawn."""
+    import numpy as np
+
+    from .animate import MAX_FRAMES, frames, write_frames
+    from .parallel import densify
+
+    poses = densify(connection.path, 0.02)
+    poses = poses[frames(poses, MAX_FRAMES)]
+    write_frames([par.drawn(q) for q in poses], file,
+                 title=f"{name}: mode {a + 1} to mode {b + 1}, det A {'>' if connection.sign > 0 else '<'} 0")
+    return np.asarray(poses)

@@ -198,7 +198,7 @@ def _meet(p, u, q, v):
 
 
 @pytest.mark.slow
-def test_3rpr_shipped_design_is_cuspidal():
+def test_3rpr_shipped_design_is_cuspidal(tmp_path):
     # Innocenti and Parenti-Castelli's design: modes 2 and 3 (det A > 0) are joined by a
     # certified path; along it det A keeps its sign and every leg stays in [1, 40]
     from mechanisms.parallel import PlanarParallel, densify
@@ -218,3 +218,59 @@ def test_3rpr_shipped_design_is_cuspidal():
         assert np.all((rho >= 1.0) & (rho <= 40.0))
         assert np.allclose(par.lengths(pts[0]), [14.98, 15.38, 12.0]) and np.allclose(par.lengths(pts[-1]),
                                                                                   [14.98, 15.38, 12.0])
+    # the assembly-mode change as an animation: every pose drawn in a certified cell of the
+    # path's sign, the legs drawn at their lengths, one GIF frame per pose
+    from PIL import Image
+
+    from mechanisms.singular_cli import animate_change
+
+    a, b, cn = paths[0]
+    poses = animate_change(par, a, b, cn, tmp_path / "change.gif")
+    assert Image.open(tmp_path / "change.gif").n_frames == len(poses) >= 10
+    grid = info["grid"]
+    for q in poses:
+        assert any(grid.sign[c] == cn.sign and grid.inside[c] > 0 for c in grid.cells_of(q))
+        drawn = par.drawn(q)
+        legs = drawn["__segments__"].reshape(3, 2, 2)
+        assert np.allclose(np.linalg.norm(legs[:, 1] - legs[:, 0], axis=1), par.lengths(q), atol=1e-12)
+
+
+def test_3rpr_workspace_of_a_platform_point():
+    # the constant-orientation workspace of the platform point (8, 5): inside cells have every
+    # leg in [1, 40] at sampled positions, outside cells none, and the closed-form boundary (a
+    # leg at 40 or 1, the others strictly inside) lies in boundary cells only
+    from mechanisms.parallel import PlanarParallel, slice_boxes
+
+    par = PlanarParallel.from_file(MODELS / "linkages/3rpr.toml")
+    for leg in par.legs:
+        leg.lo, leg.hi = 1.0, 40.0
+    phi, point = 0.4, np.array([8.0, 5.0])
+    bounds, sign, inside = slice_boxes(par, phi, (60, 60), point=point)
+    step = (bounds[:, 1] - bounds[:, 0]) / 60
+    R = np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]])
+
+    def lengths(c):
+        return par.lengths(np.array([*(c - R @ point), phi]))
+
+    rng = np.random.default_rng(9)
+    for verdict in (1, -1):
+        cells = np.argwhere(inside == verdict)
+        assert len(cells) > 50
+        for i, j in cells[rng.choice(len(cells), 50, replace=False)]:
+            for c in bounds[:, 0] + (np.array([i, j]) + rng.uniform(0, 1, (3, 2))) * step:
+                ok = np.all((lengths(c) >= 1.0) & (lengths(c) <= 40.0))
+                assert ok == (verdict == 1)
+    hits = 0
+    for leg in par.legs:
+        for rho in (1.0, 40.0):
+            for t in np.linspace(0, 2 * math.pi, 90, endpoint=False):
+                # the point's position c with |c - R·point + R·b - a| = rho for this leg
+                c = leg.a + rho * np.array([math.cos(t), math.sin(t)]) + R @ point - R @ leg.b
+                others = [r for other, r in zip(par.legs, lengths(c)) if other is not leg]
+                if not all(1.0 + 1e-6 < r < 40.0 - 1e-6 for r in others):
+                    continue
+                k = np.floor((c - bounds[:, 0]) / step).astype(int)
+                if np.all((k >= 0) & (k < 60)):
+                    assert inside[k[0], k[1]] == 0
+                    hits += 1
+    assert hits > 20
