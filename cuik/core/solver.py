@@ -387,7 +387,14 @@ class _Run:
             stopped, self.stats["interrupted"] = Status.INTERRUPTED, True
         except Deadline:  # the command's alarm (cuik.app.deadline): what was found is kept all the same
             stopped = Status.TIME_LIMIT
-        return self._finish(stopped)
+        try:
+            return self._finish(stopped)
+        except KeyboardInterrupt:
+            # one that came before _finish's own holds (found by the slow SIGINT tests:
+            # every box lost): the end again, held, as interrupted
+            self.stats["interrupted"] = True
+            with sigint_held():
+                return self._finish(Status.INTERRUPTED)
 
     def _limit_reached(self) -> Status | None:
         opts = self.options
@@ -686,7 +693,8 @@ class _Run:
         if held.interrupted:
             stopped, stats["interrupted"] = Status.INTERRUPTED, True
         try:
-            if sol_lo and self.options.bisect and not held.interrupted and stats.get("grouped", True) and \
+            if sol_lo and self.options.bisect and not held.interrupted and stopped is not Status.INTERRUPTED \
+                    and stats.get("grouped", True) and \
                     (deadline is None or time.perf_counter() < deadline):
                 sol_lo, sol_hi, sol_cert, groups = self._polished(groups, deadline)
             clusters = make_clusters(sol_lo, sol_hi, sol_cert, newton, periodic, groups=groups,

@@ -236,7 +236,8 @@ def test_an_endless_or_huge_model_file_is_refused_in_one_line(capsys, tmp_path):
         for command in ("solve", "equations", "slam"):
             assert main([command, "/dev/zero"]) == 2
             err = capsys.readouterr().err
-            assert "larger than" in err and err.count("\n") == 1
+            # cuik slam looks at the first bytes first (a pose graph is streamed): binary
+            assert ("larger than" in err or "a binary file" in err) and err.count("\n") == 1
     big = tmp_path / "big.bch"
     big.write_bytes(b"\0" * (64 * 2**20 + 1))
     assert main(["solve", str(big)]) == 2

@@ -115,3 +115,24 @@ def test_a_longer_timeout_never_returns_less_from_the_command(tmp_path):
         assert doc["stopped_by"] == "timeout"
         counts.append(sum(s["boxes"] for s in doc["solutions"]))
     assert 0 < counts[0] <= counts[1]
+
+
+def test_a_ctrl_c_as_the_end_begins_loses_no_box(monkeypatch):
+    # found by the slow SIGINT tests: a SIGINT between the loop's end and the end's own
+    # holds escaped the solve, every box lost. Here it lands on the first clock read
+    import cuik.core.solver as solver
+
+    calls = {"n": 0}
+    original = solver._Run._finish_deadline
+
+    def deadline(self):
+        calls["n"] += 1
+        if calls["n"] == 1:
+            raise KeyboardInterrupt
+        return original(self)
+
+    monkeypatch.setattr(solver._Run, "_finish_deadline", deadline)
+    result = solve(_sphere(), epsilon=0.05, manifold=False)
+    assert result.status is Status.INTERRUPTED and result.stats["interrupted"]
+    assert result.stats["solution_boxes"] > 100
+    assert _holds_all(result, _sphere_points(500))
