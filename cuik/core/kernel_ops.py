@@ -51,12 +51,42 @@ from __future__ import annotations
 
 import numpy as np
 
-try:  # built by `pip install .`; absent only in a source tree that was never built
+
+def _installed_engine():
+    """The engine that ``pip install .`` built into another copy of the package, when this
+    one is imported from a source checkout (``python -m pytest`` in a fresh clone after
+    ``pip install '.[test]'`` imports the checkout's ``cuik``, the build lives in
+    site-packages); None where there is none. It is loaded under this package's name.
+    """
+    import importlib.machinery
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    for entry in sys.path:
+        folder = Path(entry or ".").resolve() / "cuik" / "core"
+        if folder == here or not folder.is_dir():
+            continue
+        for suffix in importlib.machinery.EXTENSION_SUFFIXES:
+            path = folder / f"_engine{suffix}"
+            if path.is_file():
+                spec = importlib.util.spec_from_file_location(f"{__package__}._engine", path)
+                module = importlib.util.module_from_spec(spec)
+                spec.loader.exec_module(module)
+                sys.modules[spec.name] = module
+                return module
+    return None
+
+
+try:  # built by `pip install .`
     from . import _engine
-except ImportError as exc:  # pragma: no cover - exercised only without a build
-    _engine = None
+except ImportError as exc:
+    # a source checkout imported before the installed copy: that copy's build serves
+    # (its constants are checked against interval.py before use, cuik.core.kernel)
+    _engine = _installed_engine()
     #: why the engine could not be imported (for :func:`cuik.core.kernel.reason`)
-    IMPORT_ERROR = f"{exc}"
+    IMPORT_ERROR = "" if _engine is not None else f"{exc}"
 else:
     IMPORT_ERROR = ""
 
