@@ -15,7 +15,9 @@ kinematic chain as floats that carry it:
   ``2^-106`` of it), two elementary transforms ``Tx(hi) Tx(lo)``; the chain folds
   them in 40-digit arithmetic and the tape encloses every folded constant in its
   neighbouring floats, so the model's own number lies in the interval the
-  solver uses (a float alone was up to half an ulp off, with nothing to cover it);
+  solver uses (a float alone was up to half an ulp off, with nothing to cover it;
+  what this does not cover: the kinematic layer snaps a folded entry within
+  ``cuik.kinematics.links.SNAP`` = 1e-14 of 0 or ±1 to it);
 - a bound of a range is rounded outward (:func:`outward`);
 
 and:
@@ -39,7 +41,7 @@ from typing import Any
 
 import mpmath
 
-from cuik.app.models import interval, number
+from cuik.app.models import interval, number, read_model_text
 from cuik.core.errors import ModelError
 from cuik.kinematics import FULL_CIRCLE
 
@@ -135,8 +137,6 @@ def exact_data(path: Path, data: dict[str, Any]) -> dict[str, Any]:
     file changed since), ``data`` is returned: its floats are then the numbers
     meant, exactly.
     """
-    from cuik.app.models import read_model_text  # the application's reader: its size limit, its errors
-
     try:
         again = tomllib.loads(read_model_text(path), parse_float=ExactFloat)
     except (ModelError, tomllib.TOMLDecodeError, ValueError, OSError):
