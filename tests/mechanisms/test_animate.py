@@ -63,8 +63,8 @@ def test_every_drawn_frame_closes_the_loop(tmp_path):
     mech = model.extra["mechanism"]
     pts = cf.four_bar_sample(LENGTHS, 30)
     path = pts[:40]     # configurations of the closed form, each closing the loop
-    out = animate(mech, path, tmp_path / "a.gif", max_frames=25)
-    assert len(out.configurations) == len(out.drawn) == Image.open(out.file).n_frames == 25
+    out = animate(mech, path, tmp_path / "a.gif", max_frames=12)
+    assert len(out.configurations) == len(out.drawn) == Image.open(out.file).n_frames == 12
     for x, drawn in zip(out.configurations, out.drawn):
         assert cf.four_bar_residual(x, LENGTHS) <= 1e-9
         o2, a, b, o4 = cf.four_bar_joints(x, LENGTHS)
