@@ -582,3 +582,50 @@ def test_models_still_read():
     # every shipped URDF model still reads (its origins now parsed from the XML)
     for name in ("planar-3r-ik.toml", "puma560-ik.toml", "puma560-two-joints.toml", "four-bar-urdf.toml"):
         load_model(MODELS / "robots" / name)
+
+
+# -- against pinocchio (the issue's check): its forward kinematics, the real UR URDFs --------------
+
+def _ur_urdf(pin, robot: str):
+    """example-robot-data's ``ur_description/urdf/<robot>_robot.urdf``, or None when not installed
+    (its Python module's path, else the prefix pinocchio is installed in)."""
+    from pathlib import Path
+
+    sub = f"ur_description/urdf/{robot}_robot.urdf"
+    candidates = [parent / "share/example-robot-data/robots" / sub for parent in Path(pin.__file__).parents]
+    try:
+        import example_robot_data
+
+        base = Path(example_robot_data.getModelPath(sub))
+        candidates[:0] = [base / sub, base / "robots" / sub]
+    except Exception:  # not installed, or another layout
+        pass
+    return next((c for c in candidates if c.is_file()), None)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot, seed", [("ur3", 11), ("ur10", 22), ("ur5", 3)])
+def test_ur_against_pinocchio(tmp_path, robot, seed):
+    """A configuration drawn in the limits (numpy's default_rng(seed)), tool0's pose by pinocchio
+    (floats, written with repr): a solution box holds the configuration (was 4.9e-12 rad off)."""
+    import numpy as np
+
+    pin = pytest.importorskip("pinocchio")
+    urdf_file = _ur_urdf(pin, robot)
+    if urdf_file is None:
+        pytest.skip("example-robot-data's UR URDFs are not installed")
+    model = pin.buildModelFromUrdf(str(urdf_file))
+    data = model.createData()
+    q = np.random.default_rng(seed).uniform(model.lowerPositionLimit, model.upperPositionLimit)
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    pose = data.oMf[model.getFrameId("tool0")]
+    xyz = ", ".join(repr(float(v)) for v in pose.translation)
+    rpy = ", ".join(repr(float(v)) for v in pin.rpy.matrixToRpy(pose.rotation))
+    shutil.copy(urdf_file, tmp_path / "ur.urdf")
+    path = tmp_path / "ik.toml"
+    path.write_text(f'kind = "urdf"\nurdf = "ur.urdf"\n[[closures]]\ntype = "pose"\nlink = "tool0"\n'
+                    f"xyz = [{xyz}]\nrpy = [{rpy}]\n")
+    config = {model.names[k]: float(q[model.joints[k].idx_q]) for k in range(1, model.njoints)}
+    ok, what = solved_holds(path, config)
+    assert ok, what
