@@ -114,7 +114,12 @@ def test_edges_in_any_order_give_the_same_steps(tmp_path):
     shuffled = lines[:1] + random.Random(4).sample(lines[1:], len(lines) - 1)
     a = read_pose_graph(write(tmp_path, G2O, "a.g2o"))
     b = read_pose_graph(write(tmp_path, "\n".join(shuffled) + "\n", "b.g2o"))
-    assert a.steps == b.steps
+
+    def without_lines(steps):     # the same measurements, from other lines of the file
+        from dataclasses import replace
+        return [replace(st, odometry_line=None, closures=[replace(c, line=None) for c in st.closures],
+                        observations=[replace(o, line=None) for o in st.observations]) for st in steps]
+    assert without_lines(a.steps) == without_lines(b.steps)
 
 
 def test_max_poses_keeps_the_first_poses_and_their_edges(tmp_path):
