@@ -67,6 +67,36 @@ class Plan:
     stats: dict = field(default_factory=dict)
 
 
+def limited_store(store, limits: dict):
+    """A copy of ``store`` with the ranges of some unknowns narrowed: ``{column: (lo, hi)}``.
+
+    A narrowed angle is no longer a whole turn (not periodic): the curve ends at its
+    limits, where the solve puts boundary boxes and the trace ends its branches.
+
+    Examples
+    --------
+    >>> from cuik import ConstraintStore
+    >>> s = ConstraintStore()
+    >>> _ = s.add_variable("x", -2, 2), s.add_variable("y", -2, 2)
+    >>> s.add_equation("x^2 + y^2 = 1")
+    >>> [(v.lo, v.hi) for v in limited_store(s, {0: (0.0, 1.5)}).variables]
+    [(0.0, 1.5), (-2.0, 2.0)]
+    """
+    from cuik.core.store import ConstraintStore
+
+    out = ConstraintStore(name=getattr(store, "name", ""))
+    for j, v in enumerate(store.variables):
+        if j in limits:
+            lo, hi = limits[j]
+            out.add_variable(v.name, max(lo, v.lo), min(hi, v.hi),
+                             periodic=v.periodic and max(lo, v.lo) == v.lo and min(hi, v.hi) == v.hi)
+        else:
+            out.add_variable(v.name, v.lo, v.hi, periodic=v.periodic)
+    for e in store.equations:
+        out.add_equation(e.expr, name=e.name, primary=e.primary, source=e.source, relation=e.relation)
+    return out
+
+
 def _periodic(store) -> tuple[int, ...]:
     return tuple(j for j, v in enumerate(store.variables)
                  if v.periodic and abs((v.hi - v.lo) - 2 * math.pi) <= 1e-12 * (1 + abs(v.hi)))

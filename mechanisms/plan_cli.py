@@ -39,6 +39,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="no singular point on the path (nor a turning point of --inputs)")
     parser.add_argument("--inputs", metavar="J,...", help="input joints: their turning points are singular too")
     parser.add_argument("--animate", metavar="FILE", help="the mechanism moving along the path (.gif, .html, .mp4)")
+    parser.add_argument("--limits", metavar="J=LO:HI,...",
+                        help="joint limits narrower than the model's ranges (the path stays inside them)")
     parser.add_argument("--step", type=float, default=0.05, help="the trace's largest step (default 0.05)")
 
 
@@ -70,6 +72,39 @@ def parse_values(text: str, names: list[str], flag: str) -> list[tuple[int, floa
     return out
 
 
+def parse_limits(text: str, store) -> dict:
+    """``J=LO:HI,...`` as ``{column: (lo, hi)}``, each inside the joint's range.
+
+    Examples
+    --------
+    >>> from cuik import ConstraintStore
+    >>> s = ConstraintStore()
+    >>> _ = s.add_variable("a", -3, 3), s.add_variable("b", -3, 3)
+    >>> parse_limits("b=-1:0.5", s)
+    {1: (-1.0, 0.5)}
+    """
+    names = store.names
+    out = {}
+    for part in [p.strip() for p in text.split(",") if p.strip()]:
+        name, sep, rng = part.partition("=")
+        lo_s, sep2, hi_s = rng.partition(":")
+        try:
+            lo, hi = float(lo_s), float(hi_s)
+        except ValueError:
+            lo = hi = math.nan
+        if not (sep and sep2 and math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise CuikInputError(f"expected J=LO:HI with LO < HI, got {part!r}", field="--limits")
+        name = name.strip()
+        if name not in names:
+            raise CuikInputError(f"no joint {name!r} (the unknowns are {', '.join(names)})", field="--limits")
+        v = store.variables[names.index(name)]
+        if hi <= v.lo or lo >= v.hi:
+            raise CuikInputError(f"{name}: [{lo:g}, {hi:g}] misses its range [{v.lo:g}, {v.hi:g}]",
+                                 field="--limits")
+        out[names.index(name)] = (lo, hi)
+    return out
+
+
 def configuration(store, values, flag: str, options=None):
     """The configuration with ``values[0]``'s joint held, nearest to the other values."""
     import numpy as np
@@ -92,7 +127,7 @@ def configuration(store, values, flag: str, options=None):
     points = [_polish(store, 0.5 * (np.asarray(c.lo) + np.asarray(c.hi)), k) for c in result.solutions]
     points = [p for p in points if p is not None]
     if not points:
-        raise CuikInputError(f"no configuration has {names[k]} = {v:g} (the loop cannot close there)", field=flag)
+        raise CuikInputError(f"no configuration has {names[k]} = {v:g} (the loop cannot close there, inside the ranges and limits)", field=flag)
     if len(values) == 1 and len(points) > 1:
         listed = "; ".join(", ".join(f"{n} = {x:.4g}" for n, x in zip(names, _wrap(store, p))) for p in points)
         raise CuikInputError(f"{len(points)} configurations have {names[k]} = {v:g} ({listed}): "
@@ -102,7 +137,12 @@ def configuration(store, values, flag: str, options=None):
         return max((abs(math.remainder(p[c] - w, 2 * math.pi)) if store.variables[c].periodic else abs(p[c] - w))
                    for c, w in values[1:]) if len(values) > 1 else 0.0
 
-    return min(points, key=miss)
+    best = min(points, key=miss)
+    for j, var in enumerate(store.variables):   # inside every limit, not only the held joint's
+        if not var.periodic and not var.lo <= best[j] <= var.hi:
+            raise CuikInputError(f"the configuration has {names[j]} = {best[j]:.6g}, outside its limits "
+                                 f"[{var.lo:g}, {var.hi:g}]", field=flag)
+    return best
 
 
 def _wrap(store, x):
@@ -156,6 +196,10 @@ def run(args) -> int:
         raise CuikInputError(f"cuik plan moves one-dof mechanisms: {m} equations in {n} unknowns leave "
                              f"{n - m} degrees of freedom", file=args.model)
     names = store.names
+    if args.limits:
+        from .plan import limited_store
+
+        store = limited_store(store, parse_limits(args.limits, store))
     start_values = parse_values(args.start, names, "--from")
     goal_values = parse_values(args.goal, names, "--to")
     inputs = [] if not args.inputs else [c for c, _ in parse_values(

@@ -140,3 +140,39 @@ def test_cli_plan(capsys, tmp_path):
         assert err.count("\n") == 1 and flag in err and "Traceback" not in err
     assert main(["plan", str(MODELS / "linkages/four-bar.toml"), "--from", "A=1", "--to", "A=2"]) == 2
     assert "four-bar.toml" in capsys.readouterr().err
+
+
+def test_joint_limits_cut_a_circuit_as_the_closed_form_says():
+    # the crank-rocker with O2 in [-3, 3] and O4 in [-1.4, 1.4]: each circuit, a graph over the
+    # crank O2, loses the ends of O2 and the middle where the rocker passes 1.4 in magnitude, so
+    # it falls into two arcs (counted on the closed form, O2 every 0.005). Two configurations on
+    # one arc: a path inside the limits; on two arcs: no path, proved
+    from mechanisms.plan import limited_store
+
+    lengths = cf.four_bar_lengths(4.0, 1.5, 3.5, 3.0)
+    model = load_model(MODELS / "linkages/four-bar-curve.toml")
+    limits = {0: (-3.0, 3.0), 3: (-1.4, 1.4)}
+    store = limited_store(model.store, limits)
+    result = solve(store, **model.solve_options)
+    curve = trace(store, result)
+    rng = np.random.default_rng(4)
+    for sign in (1, -1):
+        circuit = []
+        for o2 in np.arange(-3.0, 3.0, 0.005):
+            circuit += [q for q in cf.four_bar_given(0, float(o2), lengths) if np.sign(math.sin(q[2])) == sign]
+        circuit = np.array(circuit)
+        ok = np.abs(circuit[:, 3]) <= 1.4
+        runs = np.cumsum(np.concatenate([[ok[0]], ok[1:] & ~ok[:-1]])) * ok     # 1, 2, ... per arc; 0 outside
+        assert runs.max() == 2
+        arcs = [circuit[runs == r] for r in (1, 2)]
+        for same in (True, False):
+            other = arcs[0] if same else arcs[1]
+            a = arcs[0][rng.integers(5, len(arcs[0]) - 5)]
+            b = other[rng.integers(5, len(other) - 5)]
+            p = plan(store, result, curve, a, b)
+            if not same:
+                assert p.verdict == "no-path"
+                continue
+            _check_path(p, a, b, lengths)
+            for j, (lo, hi) in limits.items():
+                assert np.all((p.points[:, j] >= lo - 1e-9) & (p.points[:, j] <= hi + 1e-9))
