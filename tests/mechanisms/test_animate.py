@@ -17,6 +17,7 @@ import re
 import shlex
 
 import numpy as np
+import pytest
 from PIL import Image, ImageChops
 
 from mechanisms.animate import animate, frames
@@ -79,8 +80,6 @@ def test_every_drawn_frame_closes_the_loop(tmp_path):
 
 
 def test_html_and_bad_files(tmp_path):
-    import pytest
-
     from cuik.app.loading import load_model
     from cuik.core.errors import CuikInputError
 
@@ -92,3 +91,30 @@ def test_html_and_bad_files(tmp_path):
     for bad in ("a.avi", "missing/a.gif"):
         with pytest.raises(CuikInputError):
             animate(mech, path, tmp_path / bad)
+
+
+def test_trace_animate_refuses_bad_files_at_once(tmp_path, capsys):
+    from cuik.__main__ import main
+
+    path = str(MODELS / "linkages/four-bar-curve.toml")
+    for argv, flag in (([path, "--animate", str(tmp_path / "a.avi")], "--animate"),
+                       ([path, "--animate", str(tmp_path / "no/a.gif")], "--animate"),
+                       ([path, "--animate", str(tmp_path / "a.gif"), "--branch", "0"], "--branch"),
+                       ([str(MODELS / "robots/puma560-ik.toml"), "--animate", str(tmp_path / "a.gif")], "")):
+        assert main(["trace", *argv]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and flag in err
+
+
+@pytest.mark.slow
+def test_trace_animate_draws_the_branch(tmp_path, capsys):
+    from cuik.__main__ import main
+
+    gif = tmp_path / "branch.gif"
+    path = str(MODELS / "linkages/four-bar-curve.toml")
+    assert main(["trace", path, "--json", "--animate", str(gif), "--branch", "2"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    points = np.array(doc["branches"][1]["points"])
+    chosen = points[frames(points)]
+    assert Image.open(gif).n_frames == len(chosen)
+    assert all(cf.four_bar_residual(x, LENGTHS) <= 1e-9 for x in chosen)
