@@ -127,7 +127,8 @@ def configuration(store, values, flag: str, options=None):
     points = [_polish(store, 0.5 * (np.asarray(c.lo) + np.asarray(c.hi)), k) for c in result.solutions]
     points = [p for p in points if p is not None]
     if not points:
-        raise CuikInputError(f"no configuration has {names[k]} = {v:g} (the loop cannot close there, inside the ranges and limits)", field=flag)
+        raise CuikInputError(f"no configuration has {names[k]} = {v:g} (the loop cannot close there, "
+                             "inside the ranges and limits)", field=flag)
     if len(values) == 1 and len(points) > 1:
         listed = "; ".join(", ".join(f"{n} = {x:.4g}" for n, x in zip(names, _wrap(store, p))) for p in points)
         raise CuikInputError(f"{len(points)} configurations have {names[k]} = {v:g} ({listed}): "
