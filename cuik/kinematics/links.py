@@ -85,9 +85,12 @@ def is_planar(chain: Iterable[Elementary]) -> bool:
     return all(e.kind in PLANAR_KINDS for e in chain)
 
 
-#: constants of a folded rotation closer than this to 0 or ±1 are snapped to it
-#: (``cos(pi/2)`` computed in floats is 6e-17: the model means 0)
-SNAP = 1e-14
+#: constants of a folded rotation closer than this to 0 or ±1 are snapped to it. None
+#: are: a snapped constant's error is not enclosed (``rpy="0 1e-7 1.5"`` lost its tilt),
+#: and the folded products are exact where the structure makes them 0 or ±1 (products of
+#: the exact 0s and 1s of the elementary matrices, in 40-digit mpmath). A decimal near
+#: π/2 is not π/2: its cosine is what the model says.
+SNAP = 0.0
 
 
 def elementary_matrix(e: Elementary, symbols: dict[str, sp.Symbol]) -> sp.Matrix:
@@ -226,10 +229,13 @@ def _rotate_constant(axis: str, phi, v):
 
 
 def _axis_of(c: np.ndarray) -> tuple[str, float] | None:
-    """``(axis, angle)`` when the rotation of ``c`` is about one coordinate axis, else None."""
+    """``(axis, angle)`` when the rotation of ``c`` is about one coordinate axis, else None:
+    its row and column ``k`` are those of the identity (a unit diagonal alone is not
+    enough: ``cos(1e-7)`` may round to 1 while ``sin(1e-7)`` stays)."""
     r = c[:3, :3]
     for k, name in enumerate("xyz"):
-        if r[k, k] == 1.0:
+        others = [m for m in range(3) if m != k]
+        if r[k, k] == 1.0 and all(r[k, m] == 0 and r[m, k] == 0 for m in others):
             i, j = _PLANE[name]
             with mpmath.workdps(FOLD_DPS):
                 return name, mpmath.atan2(r[j, i], r[i, i])

@@ -266,9 +266,9 @@ def test_axis_near_a_coordinate_axis(tmp_path):
     assert ok, what
 
 
-@pytest.mark.xfail(strict=True, reason="cuik.kinematics.links: a folded constant within SNAP = 1e-14 of 0 or "
-                   "±1 is snapped to it, its error not carried; and _axis_of then takes a rotation with a "
-                   "diagonal 1 for one about that axis, whatever its row and column")
+# were strict xfails: cuik.kinematics.links snapped folded constants within 1e-14 of 0 or ±1,
+# their error not carried, and _axis_of took a rotation with a diagonal 1 for one about that
+# axis whatever its row and column (the 1e-7 tilt lost); no constant is snapped now
 @pytest.mark.parametrize("change", [
     {"w1": {"axis": "0 1e-7 1"}},  # Rz(pi/2) Ry(1e-7): cos 1e-7 = 1 - 5e-15 snapped, the tilt lost (1e-7)
     {"w2": {"rpy": "0 1e-7 1.5"}},  # the same in an origin
