@@ -16,6 +16,7 @@ one solution and is certified (:mod:`cuik.core.clusters`).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import time
 from dataclasses import dataclass
@@ -398,6 +399,8 @@ class _Run:
 
     def _limit_reached(self) -> Status | None:
         opts = self.options
+        if getattr(self, "alarm_rang", False):   # the command's alarm, held while committing
+            return Status.TIME_LIMIT
         if opts.max_boxes is not None and self.stats["boxes_processed"] >= opts.max_boxes:
             return Status.BOX_LIMIT
         # every box found or left is reported, which takes time too (JSON: about a
@@ -499,10 +502,11 @@ class _Run:
                 lo, hi, count, slo, shi, scert, nsol, s = kernel.search(
                     fp, newton_programs, rows, cols, self.constrained, self.free, self.w0,
                     iopts, fopts, lo, hi, count, acid)
-                self.sol_lo.extend(slo[:nsol])
-                self.sol_hi.extend(shi[:nsol])
-                self.sol_cert.extend(scert[:nsol].tolist())
-                self.stack = _BoxStack(lo[:count], hi[:count])
+                with self._committing():   # the three lists and the stack change together
+                    self.sol_lo.extend(slo[:nsol])
+                    self.sol_hi.extend(shi[:nsol])
+                    self.sol_cert.extend(scert[:nsol].tolist())
+                    self.stack = _BoxStack(lo[:count], hi[:count])
             except (KeyboardInterrupt, Deadline, SystemError) as exc:
                 # a SIGINT that arrives while compiled code runs can surface as a
                 # SystemError ("returned a result with an exception set") around it
@@ -559,16 +563,30 @@ class _Run:
         if rest.any():
             children = bisect(lo[rest], hi[rest], None if jac is None else (jac[0][rest], jac[1][rest]),
                               _resolution(lo[rest], hi[rest], opts.epsilon), self.free, self.w0, self.wide)
-        # commit only once nothing can raise any more (an interrupt re-pushes the batch)
-        if found:
-            self.cover.add(found)
-        if done.any():
-            self.sol_lo.extend(lo[done])
-            self.sol_hi.extend(hi[done])
-            self.sol_cert.extend(certified[done])
-        if children is not None:
-            self.stack.push(*children)
-            stats["bisections"] += int(rest.sum())
+        # commit only once nothing can raise any more (an interrupt re-pushes the batch),
+        # and the commit whole: a Ctrl-C between two of these lines would leave the
+        # solution lists of different lengths (found by the SIGINT tests: exit 4)
+        with self._committing():
+            if found:
+                self.cover.add(found)
+            if done.any():
+                self.sol_lo.extend(lo[done])
+                self.sol_hi.extend(hi[done])
+                self.sol_cert.extend(certified[done])
+            if children is not None:
+                self.stack.push(*children)
+                stats["bisections"] += int(rest.sum())
+
+    @contextlib.contextmanager
+    def _committing(self):
+        """Hold Ctrl-C and the command's alarm while the run's state changes, so that it
+        changes whole; what came meanwhile ends the loop at its next check."""
+        with sigint_held() as interrupt, alarm_held() as alarm:
+            yield
+        if interrupt.interrupted:
+            raise KeyboardInterrupt
+        if alarm.expired:
+            self.alarm_rang = True
 
     def _contract(self, lo, hi):
         """Propagate to a fixpoint (and shave), then interval Newton while it helps."""
