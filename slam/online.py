@@ -46,6 +46,7 @@ from cuik.core import interval as iv
 from cuik.core.propagate import Propagator
 from cuik.core.store import ConstraintStore
 from cuik.kinematics import FULL_CIRCLE, KinematicGraph, link
+from cuik.kinematics.graph import fewest_links_path
 from cuik.kinematics.planar_loop import PlanarLoop
 from cuik.kinematics.se2 import KIND_CODE, pose_prefixes
 
@@ -388,44 +389,8 @@ class SlamSession:
         >>> [s.graph.edges[e].name for e, _ in s.shortest_path("1", "3")]
         ['odo2', 'odo3']
         """
-        if start == goal:
-            return []
-        adj = self._adjacency
-        if start not in adj or goal not in adj:
-            return None
-        # came[side][frame] = (previous frame, edge) on the way from that side's end
-        came = ({start: None}, {goal: None})
-        frontier = ([start], [goal])
-        meet = None
-        while frontier[0] and frontier[1] and meet is None:
-            side = 0 if len(frontier[0]) <= len(frontier[1]) else 1
-            nxt = []
-            for f in frontier[side]:
-                for other, eid in adj[f]:
-                    if other in came[side]:
-                        continue
-                    came[side][other] = (f, eid)
-                    if other in came[1 - side]:
-                        meet = other
-                        break
-                    nxt.append(other)
-                if meet is not None:
-                    break
-            frontier = (nxt, frontier[1]) if side == 0 else (frontier[0], nxt)
-        if meet is None:
-            return None
         edges = self.graph.edges
-        head, f = [], meet
-        while came[0][f] is not None:          # start ... meet, collected backwards
-            prev, eid = came[0][f]
-            head.append((eid, edges[eid].source == prev))
-            f = prev
-        tail, f = [], meet
-        while came[1][f] is not None:          # meet ... goal
-            nxt_f, eid = came[1][f]
-            tail.append((eid, edges[eid].source == f))
-            f = nxt_f
-        return head[::-1] + tail
+        return fewest_links_path(self._adjacency, start, goal, lambda eid: edges[eid].source)
 
     def _withdraw(self, rec: LinkRecord) -> None:
         self.graph.remove_last_link()   # the edge and the cycle it closed

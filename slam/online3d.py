@@ -40,6 +40,7 @@ import numpy as np
 
 from cuik.core import interval as iv
 from cuik.kinematics import se3
+from cuik.kinematics.graph import fewest_links_path
 
 from .datasets3d import DEFAULT_SIGMA, PoseGraph3, link_bounds, rotation_cap
 
@@ -216,42 +217,8 @@ class Session3D:
         """The accepted links of a path with the fewest links from ``start`` to ``goal``,
         as ``(link, forward)`` pairs (a breadth-first search from both ends); None
         when no path joins them."""
-        if start == goal:
-            return []
-        adj = self.adj
-        if start not in adj or goal not in adj:
-            return None
-        came = ({start: None}, {goal: None})
-        frontier = ([start], [goal])
-        meet = None
-        while frontier[0] and frontier[1] and meet is None:
-            side = 0 if len(frontier[0]) <= len(frontier[1]) else 1
-            nxt = []
-            for f in frontier[side]:
-                for o, li in adj[f]:
-                    if o in came[side]:
-                        continue
-                    came[side][o] = (f, li)
-                    if o in came[1 - side]:
-                        meet = o
-                        break
-                    nxt.append(o)
-                if meet is not None:
-                    break
-            frontier = (nxt, frontier[1]) if side == 0 else (frontier[0], nxt)
-        if meet is None:
-            return None
-        head, f = [], meet
-        while came[0][f] is not None:
-            prev, li = came[0][f]
-            head.append((li, self.links[li].source == prev))
-            f = prev
-        tail, f = [], meet
-        while came[1][f] is not None:
-            nf, li = came[1][f]
-            tail.append((li, self.links[li].source == f))
-            f = nf
-        return head[::-1] + tail
+        links = self.links
+        return fewest_links_path(self.adj, start, goal, lambda li: links[li].source)
 
     # -- contraction -----------------------------------------------------------------------
     def contract_cycle(self, idx: np.ndarray, fw: np.ndarray):

@@ -250,6 +250,60 @@ class KinematicGraph:
                 todo.extend(children.get(f, ()))
 
 
+def fewest_links_path(adjacency, start: str, goal: str, source_of) -> list | None:
+    """The links of a path with the fewest links from ``start`` to ``goal``, as
+    ``(link, forward)`` pairs; None when no path joins them.
+
+    ``adjacency[frame]`` lists ``(other frame, link)``; ``source_of(link)`` is the
+    frame the link goes from, so ``forward`` is ``source_of(link) == frame before``.
+    A breadth-first search from both ends, the smaller frontier expanded first: it
+    meets after about ``2·b^(d/2)`` frames, not ``b^d`` (``b`` links a frame, ``d``
+    the path's length).
+
+    Examples
+    --------
+    >>> adj = {"1": [("2", "a")], "2": [("1", "a"), ("3", "b")], "3": [("2", "b")]}
+    >>> fewest_links_path(adj, "3", "1", {"a": "1", "b": "2"}.get)
+    [('b', False), ('a', False)]
+    """
+    if start == goal:
+        return []
+    if start not in adjacency or goal not in adjacency:
+        return None
+    # came[side][frame] = (previous frame, link) on the way from that side's end
+    came = ({start: None}, {goal: None})
+    frontier = ([start], [goal])
+    meet = None
+    while frontier[0] and frontier[1] and meet is None:
+        side = 0 if len(frontier[0]) <= len(frontier[1]) else 1
+        nxt = []
+        for f in frontier[side]:
+            for other, key in adjacency[f]:
+                if other in came[side]:
+                    continue
+                came[side][other] = (f, key)
+                if other in came[1 - side]:
+                    meet = other
+                    break
+                nxt.append(other)
+            if meet is not None:
+                break
+        frontier = (nxt, frontier[1]) if side == 0 else (frontier[0], nxt)
+    if meet is None:
+        return None
+    head, f = [], meet
+    while came[0][f] is not None:          # start ... meet, collected backwards
+        prev, key = came[0][f]
+        head.append((key, source_of(key) == prev))
+        f = prev
+    tail, f = [], meet
+    while came[1][f] is not None:          # meet ... goal
+        nxt_f, key = came[1][f]
+        tail.append((key, source_of(key) == f))
+        f = nxt_f
+    return head[::-1] + tail
+
+
 def add_loops(store: ConstraintStore, graph: KinematicGraph,
               cycles: Sequence[Cycle] | None = None) -> list[int]:
     """Add the loop equations of ``cycles`` (default: all of the graph's) to the store.
