@@ -283,13 +283,12 @@ def bound_above(variance: Fraction, k: float) -> float:
     return math.inf     # not reached: u started a few ulps from the root
 
 
-class _Reader:
+class LineReader:
+    """The checks of one line of a text pose graph (2-D and 3-D): every failure is a
+    one-line :class:`ModelError` naming the file and the line."""
+
     def __init__(self, path: Path):
         self.path = path
-        self.layout2: str | None = None   # "toro" or "city" for EDGE2 lines, from the first one
-        #: noise numbers -> their variances: a file's edges mostly share one matrix, and
-        #: the exact arithmetic costs some 50 µs a matrix
-        self.cache: dict[tuple, tuple] = {}
 
     def fail(self, line: int, message: str):
         raise ModelError(message, file=str(self.path), field=f"line {line}")
@@ -311,6 +310,15 @@ class _Reader:
         if v < 0:
             self.fail(line, f"{what}: expected a non-negative integer, got {tok!r}")
         return v
+
+
+class _Reader(LineReader):
+    def __init__(self, path: Path):
+        super().__init__(path)
+        self.layout2: str | None = None   # "toro" or "city" for EDGE2 lines, from the first one
+        #: noise numbers -> their variances: a file's edges mostly share one matrix, and
+        #: the exact arithmetic costs some 50 µs a matrix
+        self.cache: dict[tuple, tuple] = {}
 
     def count(self, tag: str, args: list[str], n: int, line: int, form: str) -> None:
         if len(args) != n:

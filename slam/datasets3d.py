@@ -69,6 +69,8 @@ from cuik.core import interval as iv
 from cuik.core.errors import ModelError
 from cuik.kinematics import se3
 
+from .datasets import LineReader
+
 DEFAULT_SIGMA = 3.0
 #: sub-boxes per angle in :func:`omega_bounds` (TORO's Euler angles)
 PIECES = 8
@@ -144,31 +146,7 @@ def is_3d_pose_graph(path) -> bool:
     return False
 
 
-class _Reader:
-    def __init__(self, path: Path):
-        self.path = path
-
-    def fail(self, line: int, message: str):
-        raise ModelError(message, file=str(self.path), field=f"line {line}")
-
-    def number(self, tok: str, line: int, what: str) -> float:
-        try:
-            v = float(tok)
-        except ValueError:
-            self.fail(line, f"{what}: expected a number, got {tok!r}")
-        if not math.isfinite(v):
-            self.fail(line, f"{what}: expected a finite number, got {tok!r}")
-        return v
-
-    def ident(self, tok: str, line: int, what: str = "id") -> int:
-        try:
-            v = int(tok)
-        except ValueError:
-            self.fail(line, f"{what}: expected a non-negative integer, got {tok!r}")
-        if v < 0:
-            self.fail(line, f"{what}: expected a non-negative integer, got {tok!r}")
-        return v
-
+class _Reader(LineReader):
     def count(self, tag, args, ns, line, form):
         if len(args) not in ns:
             want = " or ".join(str(n) for n in ns)
