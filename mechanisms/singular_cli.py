@@ -29,6 +29,8 @@ import sys
 from cuik.core.errors import CuikInputError
 from cuik.core.sigint import sigint_held
 
+from .trace_cli import joint_columns
+
 #: legs' range of a 3-RPR whose model holds its legs fixed
 DEFAULT_LEGS = (1.0, 40.0)
 #: pose cells per axis for a 3-RPR, and the sub-cells per axis of an undecided cell
@@ -146,20 +148,10 @@ def _run_curve(args, model) -> int:
             print(curve_table(model, s))
         sys.stdout.flush()
     if args.plot:
-        plot_curve(model, s, args.plot, _pair(args.joints, names))
+        plot_curve(model, s, args.plot, joint_columns(args.joints, names))
         if not args.json:
             print(f"plot written to {args.plot}")
     return exit_code(Status.SOLVED if s.complete else Status.TIME_LIMIT)
-
-
-def _pair(text, names):
-    if text is None:
-        return 0, 1
-    parts = [p.strip() for p in text.split(",")]
-    if len(parts) != 2 or any(p not in names for p in parts) or parts[0] == parts[1]:
-        raise CuikInputError(f"expected two different unknowns A,B among {', '.join(names)}, got {text!r}",
-                             field="--joints")
-    return names.index(parts[0]), names.index(parts[1])
 
 
 def _wrapped(x, periodic):

@@ -82,7 +82,7 @@ def parse_point(text: str, mech):
     return link, np.array(values + [0.0] * (3 - len(values)))
 
 
-def _joints(text: str | None, names: list[str]) -> tuple[int, int]:
+def joint_columns(text: str | None, names: list[str]) -> tuple[int, int]:
     """The columns of the two unknowns ``--joints A,B`` names (default the first two)."""
     if text is None:
         return 0, 1
@@ -286,7 +286,7 @@ def run(args) -> int:
             check_image_path(args.plot)
         except CuikInputError as exc:
             raise CuikInputError(exc.message, file=exc.file, field="--plot") from None
-    joints = _joints(args.joints, store.names)
+    joints = joint_columns(args.joints, store.names)
     mech = model.extra.get("mechanism")
     if args.animate:
         from .animate import check_animation_path
