@@ -8,7 +8,10 @@ frame to its child's, ``Origin · Motion(q)``:
   one elementary rotation ``Rk(±q)``, otherwise ``Rz(α) Ry(β) Rz(q) Ry(-β) Rz(-α)``
   with ``axis = (sin β cos α, sin β sin α, cos β)``;
 - prismatic: ``Motion = Trans(q · axis)``, written the same way with ``Tk``;
-- fixed (or a joint in ``[fixed]``): the motion at its constant value.
+- fixed (or a joint in ``[fixed]``): the motion at its constant value;
+- a closure joint may also be spherical (``Rz Ry Rx``) or universal (``Rot(axis) Rot(axis2)``).
+
+The motions are :mod:`mechanisms.joints`' (shared with spatial linkage files).
 
 Every number is the decimal the model writes (:mod:`mechanisms.values`): the
 URDF's ``xyz``, ``rpy``, ``axis`` and limits are read from its XML as rationals
@@ -38,20 +41,27 @@ from typing import Any
 
 import numpy as np
 
-from cuik.app.models import Model, check_fields, number, short, vector
+from cuik.app.models import Model, check_fields, number, short
 from cuik.app.models import name as name_field
 from cuik.core.errors import ModelError, caused_by_interrupt
 from cuik.core.store import ConstraintStore
 from cuik.kinematics import FULL_CIRCLE, PLANAR_KINDS, Elementary, KinematicGraph, add_loops, link
 
+from .joints import (
+    UNIVERSAL_SUFFIXES,
+    check_two_axes,
+    motion_chain,
+    read_axis,
+    spherical_chain,
+    spherical_ranges,
+    universal_chain,
+)
 from .mechanism import Joint, Mechanism
 from .model import to_model
 from .values import (
     angle,
     angle_range,
-    axis_angles,
     decimal,
-    exact,
     exact_data,
     exact_interval,
     length,
@@ -112,42 +122,6 @@ def origin_chain(xyz, rpy) -> list[Elementary]:
                                        ("Rz", rpy[2]), ("Ry", rpy[1]), ("Rx", rpy[0]))
              for v in (a if isinstance(a, tuple) else (a,))]
     return list(link(*terms))
-
-
-def motion_chain(kind: str, axis, value) -> list[Elementary]:
-    """``Rot(axis, value)`` (kind ``"R"``) or ``Trans(value · axis)`` (kind ``"T"``).
-
-    ``value`` is the name of an unknown, a number, or a tuple of floats
-    standing for their sum (a fixed value's parts). ``axis`` is read exactly
-    (rationals, or floats as their binary values). About a coordinate axis
-    (two components exactly zero) this is one elementary transform; otherwise
-    the axis is turned onto ``z`` and back, ``Rz(α) Ry(β) · Rz(value) · Ry(-β) Rz(-α)``
-    with the angles of :func:`~mechanisms.values.axis_angles`. (An axis near a coordinate axis is
-    not that axis: ``(0, 1e-6, 1)`` once counted as ``z``.)
-
-    Examples
-    --------
-    >>> motion_chain("R", [0.0, 0.0, -2.0], "q")
-    [Elementary(kind='Rz', value='q', sign=-1)]
-    >>> [e.kind for e in motion_chain("T", [1.0, 1.0, 0.0], "d")]
-    ['Rz', 'Rz', 'Ry', 'Ry', 'Tz', 'Ry', 'Ry', 'Rz', 'Rz']
-    """
-    a = [Fraction(c) for c in axis]
-    values = value if isinstance(value, tuple) else (value,)
-    along = [k for k in range(3) if a[k] != 0]
-    if len(along) == 1:
-        k = along[0]
-        sign = 1 if a[k] > 0 else -1
-        if isinstance(value, str):
-            return [Elementary(kind + "xyz"[k], value, sign)]
-        return list(link(*((kind + "xyz"[k], sign * v) for v in values)))
-    core = [Elementary(kind + "z", value)] if isinstance(value, str) else list(link(*((kind + "z", v) for v in values)))
-    if not core:
-        return []
-    alpha, beta = axis_angles(a)
-    turn = list(link(*(("Rz", v) for v in alpha), *(("Ry", v) for v in beta)))
-    back = list(link(*(("Ry", -v) for v in reversed(beta)), *(("Rz", -v) for v in reversed(alpha))))
-    return turn + core + back
 
 
 # -- reading -------------------------------------------------------------------------
@@ -673,11 +647,7 @@ def _closure_motion(mech: Mechanism, c: dict, where: str, jname: str, jkind: str
         return _universal_motion(mech, c, where, jname, fixed, file=file)
     if "axis2" in c:
         raise ModelError(f"a {jkind} closure takes no 'axis2'", file=f, field=f"{where}.axis2")
-    given = c.get("axis", [1.0, 0.0, 0.0])
-    vector(given, 3, file=file, field=f"{where}.axis")
-    axis = [exact(v) for v in given]
-    if not any(axis):
-        raise ModelError("the axis is the zero vector", file=f, field=f"{where}.axis")
+    axis = read_axis(c.get("axis", [1.0, 0.0, 0.0]), 3, file=file, field=f"{where}.axis")
     if jkind == "revolute":
         lo, hi = exact_interval(c.get("range", list(FULL_CIRCLE)), file=file, field=f"{where}.range")
         q = _unknown(mech, fixed, jname, "angle", lo, hi, file=file, field=f"{where}.range")
@@ -689,57 +659,40 @@ def _closure_motion(mech: Mechanism, c: dict, where: str, jname: str, jkind: str
     return motion_chain("T", axis, q)
 
 
-def _closure_axis(c: dict, key: str, default, where: str, *, file: Path) -> list:
-    """A closure's axis ``key`` read exactly; not the zero vector."""
-    given = c.get(key, default)
-    vector(given, 3, file=file, field=f"{where}.{key}")
-    axis = [exact(v) for v in given]
-    if not any(axis):
-        raise ModelError("the axis is the zero vector", file=str(file), field=f"{where}.{key}")
-    return axis
-
-
 def _spherical_motion(mech: Mechanism, c: dict, where: str, jname: str, fixed: dict, *,
                       file: Path) -> list[Elementary]:
     """A spherical closure joint (a ball joint): ``Rz(a) Ry(b) Rx(c)``, its Z-Y-X angles the three
-    unknowns ``NAME.z``, ``NAME.y``, ``NAME.x``.
+    unknowns ``NAME.z``, ``NAME.y``, ``NAME.x`` (:func:`~mechanisms.joints.spherical_chain`).
 
     Every rotation is ``Rz(a) Ry(b) Rx(c)`` with ``a, c`` in a whole turn and
     ``b ∈ [-π/2, π/2]`` (the closed range: at ``b = ±π/2``, the gimbal lock, ``a`` and
     ``c`` are one angle's two parts, a curve of solutions, enclosed all the same), so
     ``NAME.y`` ranges there by default: each relative rotation once, not twice.
-    ``range`` narrows the three together.
+    ``range`` narrows the three together (:func:`~mechanisms.joints.spherical_ranges`).
     """
     if "axis" in c or "axis2" in c:
         key = "axis" if "axis" in c else "axis2"
         raise ModelError(f"a spherical closure takes no '{key}' (it turns about every axis)",
                          file=str(file), field=f"{where}.{key}")
-    chain = []
-    for suffix, axis in (("z", [0, 0, 1]), ("y", [0, 1, 0]), ("x", [1, 0, 0])):
-        if "range" in c:
-            lo, hi = exact_interval(c["range"], file=file, field=f"{where}.range")
-        elif suffix == "y":   # ±π/2, one float outward of math.pi / 2 (below π/2): every rotation kept
-            lo, hi = math.nextafter(-math.pi / 2, -math.inf), math.nextafter(math.pi / 2, math.inf)
-        else:
-            lo, hi = FULL_CIRCLE
-        q = _unknown(mech, fixed, f"{jname}.{suffix}", "angle", lo, hi, file=file, field=f"{where}.range")
-        chain += motion_chain("R", axis, q)
-    return chain
+    given = exact_interval(c["range"], file=file, field=f"{where}.range") if "range" in c else None
+    values = [_unknown(mech, fixed, f"{jname}.{suffix}", "angle", lo, hi, file=file, field=f"{where}.range")
+              for suffix, lo, hi in spherical_ranges(given)]
+    return spherical_chain(values)
 
 
 def _universal_motion(mech: Mechanism, c: dict, where: str, jname: str, fixed: dict, *,
                       file: Path) -> list[Elementary]:
     """A universal closure joint (a Hooke joint): ``Rot(axis, q1) · Rot(axis2, q2)``, the second
-    axis in the frame the first rotation turned (default ``axis`` x, ``axis2`` y), the
-    unknowns ``NAME.1`` and ``NAME.2`` over ``range`` (default a whole turn)."""
-    first = _closure_axis(c, "axis", [1.0, 0.0, 0.0], where, file=file)
-    second = _closure_axis(c, "axis2", [0.0, 1.0, 0.0], where, file=file)
-    chain = []
-    for k, axis in ((1, first), (2, second)):
-        lo, hi = exact_interval(c["range"], file=file, field=f"{where}.range") if "range" in c else FULL_CIRCLE
-        q = _unknown(mech, fixed, f"{jname}.{k}", "angle", lo, hi, file=file, field=f"{where}.range")
-        chain += motion_chain("R", axis, q)
-    return chain
+    axis in the frame the first rotation turned (default ``axis`` x, ``axis2`` y; not parallel),
+    the unknowns ``NAME.1`` and ``NAME.2`` over ``range`` (default a whole turn):
+    :func:`~mechanisms.joints.universal_chain`."""
+    first = read_axis(c.get("axis", [1.0, 0.0, 0.0]), 3, file=file, field=f"{where}.axis")
+    second = read_axis(c.get("axis2", [0.0, 1.0, 0.0]), 3, file=file, field=f"{where}.axis2")
+    check_two_axes(first, second, file=file, field=f"{where}.axis2")
+    lo, hi = exact_interval(c["range"], file=file, field=f"{where}.range") if "range" in c else FULL_CIRCLE
+    values = [_unknown(mech, fixed, f"{jname}.{k}", "angle", lo, hi, file=file, field=f"{where}.range")
+              for k in UNIVERSAL_SUFFIXES]
+    return universal_chain(first, second, values)
 
 
 # -- the loops -----------------------------------------------------------------------
