@@ -1,10 +1,24 @@
-"""The ``linkage`` reader: a planar mechanism of rigid bodies and joints.
+"""The ``linkage`` reader: a mechanism of rigid bodies and joints, planar or spatial.
 
-Each joint is a kinematic link from its first body's frame to its second's:
+Each joint is a kinematic link from its first body's frame to its second's. In a
+planar linkage (the default, ``space = "planar"``), points ``[x, y]``:
 
 - revolute: ``Trans(pA) · Rot(θ) · Trans(-pB)``, θ the joint's angle;
 - prismatic: ``Trans(pA) · Trans(d · u) · Rot(angle) · Trans(-pB)``, ``u`` the unit
   axis, written ``Tx Ty · Rz(α) Tx(d) Rz(angle - α) · Tx Ty`` with ``α = atan2(u)``.
+
+In a spatial linkage (``space = "spatial"``), points ``[x, y, z]``, every joint
+``Trans(pA) · Motion · Trans(-pB)`` with the motions of :mod:`mechanisms.joints`
+(those of the URDF closure joints), so that at zero joint values the two bodies'
+frames are parallel and their points ``pA``, ``pB`` coincide:
+
+- revolute: ``Motion = Rot(u, θ)``, ``u`` the ``axis`` (in the first body's frame,
+  which is also the second's: the rotation keeps it);
+- prismatic: ``Motion = Trans(d · u / |u|)``;
+- spherical: ``Motion = Rz(a) Ry(b) Rx(c)``, the unknowns ``NAME.z, NAME.y, NAME.x``
+  with ``b ∈ [-π/2, π/2]`` (rounded outward): each relative rotation once;
+- universal: ``Motion = Rot(u, q1) Rot(v, q2)``, ``u`` the ``axis`` in the first
+  body's frame, ``v`` the ``axis2`` in the second's; the unknowns ``NAME.1, NAME.2``.
 
 Numbers are the decimals the file writes (:mod:`mechanisms.values`): a point's
 coordinate, a fixed offset or angle reaches the chain as the floats ``hi + lo``
@@ -12,7 +26,9 @@ of its decimal, a range is rounded outward, and an axis's angle ``α`` is comput
 in 50-digit arithmetic (:func:`~mechanisms.values.axis_angles`).
 
 Every independent cycle of the body–joint graph (a breadth-first expansion tree
-from the ground; see :mod:`cuik.kinematics`) is a planar loop equation. The
+from the ground; see :mod:`cuik.kinematics`) is a loop equation: planar (``x, y``
+and the angle) when every link of it is planar, else spatial (``SE(3)``: the
+translation and the rotation, :func:`cuik.kinematics.loop_equations`). The
 unknowns are the joint values that are not fixed, named by their joints.
 """
 
@@ -28,6 +44,15 @@ from cuik.core.errors import ModelError
 from cuik.core.store import ConstraintStore
 from cuik.kinematics import FULL_CIRCLE, KinematicGraph, Link, add_loops, link
 
+from .joints import (
+    UNIVERSAL_SUFFIXES,
+    check_two_axes,
+    motion_chain,
+    read_axis,
+    spherical_chain,
+    spherical_ranges,
+    universal_chain,
+)
 from .mechanism import Joint, Mechanism
 from .model import to_model
 from .values import (
@@ -41,10 +66,20 @@ from .values import (
     length_range,
 )
 
-TOP_FIELDS = {"kind", "name", "ground", "bodies", "joints", "solve", "description"}
+TOP_FIELDS = {"kind", "name", "space", "ground", "bodies", "joints", "solve", "description"}
+#: the values of ``space``: the default, and the linkage in 3-D
+SPACES = ("planar", "spatial")
+#: the fields of each joint type, in a planar linkage
 JOINT_FIELDS = {
     "revolute": {"name", "type", "bodies", "points", "angle", "range"},
     "prismatic": {"name", "type", "bodies", "points", "axis", "angle", "range", "offset"},
+}
+#: the fields of each joint type, in a spatial linkage
+SPATIAL_JOINT_FIELDS = {
+    "revolute": {"name", "type", "bodies", "points", "axis", "angle", "range"},
+    "prismatic": {"name", "type", "bodies", "points", "axis", "range", "offset"},
+    "spherical": {"name", "type", "bodies", "points", "range"},
+    "universal": {"name", "type", "bodies", "points", "axis", "axis2", "range"},
 }
 
 
@@ -55,7 +90,9 @@ def load(path: Path, data: dict[str, Any]) -> Model:
     ------
     ModelError
         On an unknown field or body, a malformed joint, an empty range, a body
-        no loop constrains or a body not connected to the ground.
+        no loop constrains or a body not connected to the ground; in a spatial
+        linkage also a missing axis, an axis of zero length, a universal joint
+        with parallel axes.
     """
     return to_model(build(path, data), "linkage", path, data)
 
@@ -81,7 +118,8 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
     -------
     Mechanism
         One store variable per joint that is not fixed, in the order of the
-        joints; one loop equation per independent cycle.
+        joints (three for a spherical joint, two for a universal one); one loop
+        equation per independent cycle.
 
     Raises
     ------
@@ -101,11 +139,25 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
     >>> mech = build(Path("four-bar.toml"), {"kind": "linkage", "joints": joints})
     >>> mech.name, [j.name for j in mech.joints], mech.dof
     ('four-bar', ['A', 'B', 'O4'], 0)
+
+    A spatial linkage: a crank about z whose tip a ball joint ties to a rod
+    hanging from a Hooke joint on the ground (an R-S-U chain closed by the ground):
+
+    >>> joints = [
+    ...     {"name": "O", "type": "revolute", "bodies": ["ground", "crank"], "axis": [0, 0, 1]},
+    ...     {"name": "A", "type": "spherical", "bodies": ["crank", "rod"], "points": [[1, 0, 0], [0, 0, 0]]},
+    ...     {"name": "U", "type": "universal", "bodies": ["rod", "ground"], "axis": [1, 0, 0], "axis2": [0, 1, 0],
+    ...      "points": [[0, 0, 2], [1, 0, 2]]},
+    ... ]
+    >>> mech = build(Path("rsu.toml"), {"kind": "linkage", "space": "spatial", "joints": joints})
+    >>> [j.name for j in mech.joints], mech.planar, mech.dof
+    (['O', 'A.z', 'A.y', 'A.x', 'U.1', 'U.2'], False, 0)
     """
     path = Path(path)
     check_fields(data, TOP_FIELDS, file=path)
     data = exact_data(path, data)  # the decimals as the file writes them, not their floats
     name = _text(data.get("name", path.stem), file=path, field="name")
+    space = _space(data, file=path)
     ground = _text(data.get("ground", "ground"), file=path, field="ground")
     declared = _declared_bodies(data, ground, file=path)
     joints = _joint_tables(data, file=path)
@@ -113,11 +165,19 @@ def build(path: Path, data: dict[str, Any]) -> Mechanism:
     nxg = _BodyGraph()
     seen: set[str] = set()
     for k, joint in enumerate(joints):
-        _add_joint(mech, nxg, joint, k, seen, declared, file=path)
+        _add_joint(mech, nxg, joint, k, seen, declared, spatial=space == "spatial", file=path)
     _check_connected(mech.graph, nxg, file=path)
     mech.anchors = {body: _dedupe(pts) for body, pts in mech.anchors.items()}
     add_loops(mech.store, mech.graph)
     return mech
+
+
+def _space(data: dict[str, Any], *, file: Path) -> str:
+    """The ``space`` field: ``"planar"`` (the default) or ``"spatial"``."""
+    space = data.get("space", "planar")
+    if not isinstance(space, str) or space not in SPACES:
+        raise ModelError(f"space must be 'planar' or 'spatial', got {short(space)}", file=str(file), field="space")
+    return space
 
 
 def _declared_bodies(data: dict[str, Any], ground: str, *, file: Path) -> list[str] | None:
@@ -141,35 +201,48 @@ def _joint_tables(data: dict[str, Any], *, file: Path) -> list:
 
 
 def _add_joint(mech: Mechanism, nxg: _BodyGraph, joint: Any, k: int, seen: set[str],
-               declared: list[str] | None, *, file: Path) -> None:
-    """Add joint number ``k`` to ``mech`` (its link, unknown, anchors) and to the body graph ``nxg``."""
-    jtype, jname, where = _joint_head(joint, k, seen, file=file)
+               declared: list[str] | None, *, spatial: bool, file: Path) -> None:
+    """Add joint number ``k`` to ``mech`` (its link, unknowns, anchors) and to the body graph ``nxg``."""
+    jtype, jname, where = _joint_head(joint, k, seen, spatial, file=file)
     a, b = _joint_bodies(joint, where, declared, file=file)
-    pa, pb = _joint_points(joint, where, file=file)
-    if jtype == "revolute":
+    pa, pb = _joint_points(joint, where, 3 if spatial else 2, file=file)
+    if spatial:
+        chain = _spatial_link(mech, joint, jtype, jname, where, pa, pb, file=file)
+    elif jtype == "revolute":
         chain = _revolute_link(mech, joint, jname, where, pa, pb, file=file)
     else:
         chain = _prismatic_link(mech, joint, jname, where, pa, pb, file=file)
     mech.graph.add_link(a, b, chain, name=jname)
     nxg.add_joint(a, b, jname)
-    at_a, at_b = (np.array([sum(p[0]), sum(p[1]), 0.0]) for p in (pa, pb))  # drawn: floats will do
+    at_a, at_b = (np.array([sum(c) for c in p] + [0.0] * (3 - len(p))) for p in (pa, pb))  # drawn: floats will do
     mech.anchors.setdefault(a, []).append(at_a)
     mech.anchors.setdefault(b, []).append(at_b)
     if jtype == "prismatic":
         mech.segments.append((a, at_a, b, at_b))
 
 
-def _joint_head(joint: Any, k: int, seen: set[str], *, file: Path) -> tuple[str, str, str]:
+def _joint_head(joint: Any, k: int, seen: set[str], spatial: bool, *, file: Path) -> tuple[str, str, str]:
     """Joint number ``k``'s type and (new) name, and ``where`` it is for messages."""
     f = str(file)
     where = f"joints[{k}]"
     if not isinstance(joint, dict):
         raise ModelError("expected a table", file=f, field=where)
     jtype = joint.get("type")
-    if not isinstance(jtype, str) or jtype not in JOINT_FIELDS:
-        raise ModelError(f"type must be 'revolute' or 'prismatic', got {short(jtype)}",
+    fields = SPATIAL_JOINT_FIELDS if spatial else JOINT_FIELDS
+    if not isinstance(jtype, str) or jtype not in fields:
+        if spatial:
+            raise ModelError(f"type must be 'revolute', 'prismatic', 'spherical' or 'universal', got {short(jtype)}",
+                             file=f, field=f"{where}.type")
+        hint = (f" (a {jtype} joint is spatial: write space = \"spatial\" and give points [x, y, z])"
+                if isinstance(jtype, str) and jtype in SPATIAL_JOINT_FIELDS else "")
+        raise ModelError(f"type must be 'revolute' or 'prismatic', got {short(jtype)}{hint}",
                          file=f, field=f"{where}.type")
-    check_fields(joint, JOINT_FIELDS[jtype], file=file, where=where)
+    if jtype == "spherical":
+        for key in ("axis", "axis2"):
+            if key in joint:
+                raise ModelError(f"a spherical joint takes no '{key}' (it turns about every axis)",
+                                 file=f, field=f"{where}.{key}")
+    check_fields(joint, fields[jtype], file=file, where=where)
     if "name" not in joint:
         raise ModelError("missing field 'name'", file=f, field=f"{where}.name")
     jname = _text(joint["name"], file=file, field=f"{where}.name")
@@ -196,25 +269,29 @@ def _joint_bodies(joint: dict, where: str, declared: list[str] | None, *, file: 
     return a, b
 
 
-def _joint_points(joint: dict, where: str, *, file: Path) -> tuple[list[tuple], list[tuple]]:
+def _joint_points(joint: dict, where: str, dim: int, *, file: Path) -> tuple[list[tuple], list[tuple]]:
     """The joint's point ``pA`` on its first body and ``pB`` on its second (default: both origins),
-    each coordinate as the :func:`~mechanisms.values.parts` of its decimal."""
-    points = joint.get("points", [[0.0, 0.0], [0.0, 0.0]])
+    ``dim`` coordinates each, every coordinate as the :func:`~mechanisms.values.parts` of its decimal."""
+    points = joint.get("points", [[0.0] * dim, [0.0] * dim])
     if not isinstance(points, list) or len(points) != 2:
-        raise ModelError("expected two points [[xA, yA], [xB, yB]]", file=str(file), field=f"{where}.points")
-    return tuple(_point(p, file=file, field=f"{where}.points[{i}]") for i, p in enumerate(points))
+        shape = "[[xA, yA], [xB, yB]]" if dim == 2 else "[[xA, yA, zA], [xB, yB, zB]]"
+        raise ModelError(f"expected two points {shape}", file=str(file), field=f"{where}.points")
+    return tuple(_point(p, dim, file=file, field=f"{where}.points[{i}]") for i, p in enumerate(points))
 
 
-def _point(value: Any, *, file: Path, field: str) -> list[tuple[float, ...]]:
-    """A point ``[x, y]`` of two :func:`~mechanisms.values.length` s, as their parts."""
-    if not isinstance(value, list) or len(value) != 2:
-        raise ModelError(f"expected 2 numbers, got {short(value)}", file=str(file), field=field)
+def _point(value: Any, dim: int, *, file: Path, field: str) -> list[tuple[float, ...]]:
+    """A point ``[x, y]`` (``[x, y, z]`` when ``dim`` is 3) of :func:`~mechanisms.values.length` s,
+    as their parts."""
+    if not isinstance(value, list) or len(value) != dim:
+        where = "" if dim == 2 else " (a spatial linkage's points are [x, y, z])"
+        raise ModelError(f"expected {dim} numbers, got {short(value)}{where}", file=str(file), field=field)
     return [length_parts(v, file=file, field=f"{field}[{i}]") for i, v in enumerate(value)]
 
 
 def _trans(p, sign: int) -> list[tuple[str, float]]:
-    """``Trans(±p)`` of a point given as parts: ``Tx(±x_hi) Tx(±x_lo) Ty(±y_hi) Ty(±y_lo)``."""
-    return [(kind, sign * v) for kind, c in (("Tx", p[0]), ("Ty", p[1])) for v in c]
+    """``Trans(±p)`` of a point given as parts: ``Tx(±x_hi) Tx(±x_lo) Ty(±y_hi) Ty(±y_lo)``
+    (and ``Tz(±z_hi) Tz(±z_lo)`` for a point in 3-D)."""
+    return [(kind, sign * v) for kind, c in zip(("Tx", "Ty", "Tz"), p) for v in c]
 
 
 def _revolute_link(mech: Mechanism, joint: dict, jname: str, where: str, pa, pb, *, file: Path) -> Link:
@@ -267,6 +344,73 @@ def _prismatic_link(mech: Mechanism, joint: dict, jname: str, where: str, pa, pb
         slide = [("Tx", jname)]
     return link(*_trans(pa, 1), *(("Rz", v) for v in alpha), *slide, *turn,
                 *(("Rz", -v) for v in reversed(alpha)), *_trans(pb, -1))
+
+
+def _spatial_link(mech: Mechanism, joint: dict, jtype: str, jname: str, where: str, pa, pb, *,
+                  file: Path) -> Link:
+    """A spatial linkage's joint: ``Trans(pA) · Motion · Trans(-pB)``.
+
+    ``Motion`` is :mod:`mechanisms.joints`' (the URDF closure joints'):
+    ``Rot(u, θ)`` (revolute), ``Trans(d · u / |u|)`` (prismatic), ``Rz(a) Ry(b) Rx(c)``
+    (spherical), ``Rot(u, q1) Rot(v, q2)`` (universal), with ``u`` the ``axis`` and
+    ``v`` the ``axis2``, read as written (:func:`~mechanisms.joints.read_axis`).
+    """
+    f = str(file)
+    if jtype == "revolute":
+        axis = _required_axis(joint, "axis", where, file=file)
+        if "angle" in joint and "range" in joint:
+            raise ModelError("give either a fixed 'angle' or a 'range', not both", file=f, field=f"{where}.range")
+        if "angle" in joint:
+            q = angle(joint["angle"], file=file, field=f"{where}.angle")
+        else:
+            lo, hi = exact_interval(joint.get("range", list(FULL_CIRCLE)), file=file, field=f"{where}.range")
+            q = _unknown(mech, jname, "angle", lo, hi, file=file, field=f"{where}.name")
+        motion = motion_chain("R", axis, q)
+    elif jtype == "prismatic":
+        axis = _required_axis(joint, "axis", where, file=file)
+        if ("range" in joint) == ("offset" in joint):
+            raise ModelError("give exactly one of 'range' (unknown displacement) or 'offset' (fixed)",
+                             file=f, field=f"{where}.range")
+        if "offset" in joint:
+            q = length_parts(joint["offset"], file=file, field=f"{where}.offset")
+        else:
+            lo, hi = length_range(joint["range"], file=file, field=f"{where}.range")
+            q = _unknown(mech, jname, "length", lo, hi, file=file, field=f"{where}.name")
+        motion = motion_chain("T", axis, q)
+    elif jtype == "spherical":
+        given = exact_interval(joint["range"], file=file, field=f"{where}.range") if "range" in joint else None
+        motion = spherical_chain([_unknown(mech, f"{jname}.{suffix}", "angle", lo, hi, file=file,
+                                           field=f"{where}.name") for suffix, lo, hi in spherical_ranges(given)])
+    else:
+        first = _required_axis(joint, "axis", where, file=file)
+        second = _required_axis(joint, "axis2", where, file=file)
+        check_two_axes(first, second, file=file, field=f"{where}.axis2")
+        lo, hi = exact_interval(joint.get("range", list(FULL_CIRCLE)), file=file, field=f"{where}.range")
+        motion = universal_chain(first, second, [_unknown(mech, f"{jname}.{k}", "angle", lo, hi, file=file,
+                                                          field=f"{where}.name") for k in UNIVERSAL_SUFFIXES])
+    return link(*_trans(pa, 1)) + tuple(motion) + link(*_trans(pb, -1))
+
+
+def _required_axis(joint: dict, key: str, where: str, *, file: Path) -> list:
+    """The joint's axis ``key`` (three numbers, not all zero), as written; it has no default."""
+    if key not in joint:
+        what = "the second axis, in the second body's frame" if key == "axis2" else "in the first body's frame"
+        raise ModelError(f"missing field '{key}' (a spatial {joint['type']} joint needs it: [ux, uy, uz], {what})",
+                         file=str(file), field=f"{where}.{key}")
+    return read_axis(joint[key], 3, file=file, field=f"{where}.{key}")
+
+
+def _unknown(mech: Mechanism, name: str, kind: str, lo: float, hi: float, *, file: Path, field: str) -> str:
+    """A new unknown ``name`` over ``[lo, hi]`` (rounded outward already; an angle's range is
+    :func:`~mechanisms.values.angle_range` of it), added to the store and to the joints."""
+    if name in mech.store.names:
+        raise ModelError(f"unknown name {name!r} used twice (a joint's, or a spherical or universal "
+                         "joint's NAME.z ... NAME.2)", file=str(file), field=field)
+    if kind == "angle":
+        lo, hi = angle_range(lo, hi)
+    mech.store.add_variable(name, lo, hi, periodic=kind == "angle")
+    mech.joints.append(Joint(name, kind, lo, hi))
+    return name
 
 
 def _check_connected(graph: KinematicGraph, nxg: _BodyGraph, *, file: Path) -> None:
