@@ -20,6 +20,7 @@ from tests.helpers.paths import MODELS, ROOT
 
 STEWART = MODELS / "spatial" / "stewart-dietmaier.toml"
 RPS = MODELS / "spatial" / "3rps.toml"
+RPS16 = MODELS / "spatial" / "3rps-16.toml"
 DELTA = MODELS / "spatial" / "delta.toml"
 
 
@@ -181,12 +182,19 @@ def _rps_pair(robot, i, j):
     return sp.expand(e)
 
 
-def _rps_reference(robot):
-    """Every real assembly mode of the 3-RPS, by elimination (resultants: a polynomial of degree 16
-    in ``t1``, Kim & Park's bound) and back-substitution, as the three platform points."""
+def _rps_polynomial(robot):
+    """The elimination of ``t2`` and ``t3`` (resultants): a polynomial of degree 16 in ``t1``
+    (Kim & Park's bound) with rational coefficients, and the three pair equations."""
     f12, f23, f31 = _rps_pair(robot, 0, 1), _rps_pair(robot, 1, 2), _rps_pair(robot, 2, 0)
     h = sp.Poly(sp.resultant(f12, sp.resultant(f23, f31, T[2]), T[1]), T[0])
-    assert h.degree() == 16
+    assert h.degree() == 16 and h.domain == sp.QQ
+    return h, (f12, f23, f31)
+
+
+def _rps_reference(robot):
+    """Every real assembly mode of the 3-RPS, by elimination (:func:`_rps_polynomial`) and
+    back-substitution, as the three platform points."""
+    h, (f12, f23, f31) = _rps_polynomial(robot)
     modes = []
     for t1 in h.real_roots():
         x1 = float(t1.evalf(30))
@@ -213,13 +221,17 @@ def _rps_reference(robot):
     return out
 
 
-def test_rps_modes_match_the_elimination():
-    """Every real assembly mode of the shipped 3-RPS, one certified cluster each, at the
+@pytest.mark.parametrize("path, count", [(RPS, 12), (RPS16, 16)], ids=["3rps", "3rps-16"])
+def test_rps_modes_match_the_elimination(path, count):
+    """Every real assembly mode of the shipped 3-RPS designs, one certified cluster each, at the
     modes the degree-16 elimination gives; each box's midpoint keeps its legs' lengths and
-    planes and the platform's shape."""
-    model, robot, result = _solved(RPS)
+    planes and the platform's shape. ``3rps-16`` has 16, the degree: every solution real."""
+    model, robot, result = _solved(path)
+    assert result.status.value == "solved"
+    h, _ = _rps_polynomial(robot)
+    assert h.is_sqf and h.count_roots() == count  # exact (Sturm): `count` real roots, all simple
     reference = _rps_reference(robot)
-    assert len(reference) == len(result.solutions)
+    assert len(reference) == count == len(result.solutions)
     assert all(c.certified for c in result.solutions)
     for ref in reference:
         hits = [c for c in result.solutions if np.max(np.abs(_mid(c) - ref)) < 1e-7]
@@ -231,6 +243,27 @@ def test_rps_modes_match_the_elimination():
         assert np.allclose(np.sum((q - a) * np.array(robot.axes, dtype=float), axis=1), 0, atol=1e-9)
         for i, j in itertools.combinations(range(3), 2):
             assert abs(np.linalg.norm(q[i] - q[j]) - np.linalg.norm(b[i] - b[j])) < 1e-9
+
+
+def test_rps16_modes_are_mirror_pairs_through_the_base():
+    """The base of ``3rps-16`` lies in z = 0 with its axes in that plane, so the mirror image of a
+    mode through it is a mode (the polynomial in ``t1`` is even): 8 with the whole platform above
+    the base and 8 below; ``ranges.z1 = [0, 3]`` keeps the 8 above, certified. The polynomial
+    is irreducible over the rationals: no factor of lower degree to count instead."""
+    h, _ = _rps_polynomial(load_model(RPS16).extra["robot"])
+    t1 = T[0]
+    assert sp.expand(h.as_expr().subs(t1, -t1) - h.as_expr()) == 0
+    assert [(g.degree(), m) for g, m in h.factor_list()[1]] == [(16, 1)]
+    model, robot, result = _solved(RPS16)
+    z = np.array([robot.platform_points(_mid(c))[:, 2] for c in result.solutions])
+    assert sorted(np.sign(z).sum(axis=1)) == [-3] * 8 + [3] * 8
+    for c in result.solutions:
+        q = robot.platform_points(_mid(c)) * [1, 1, -1]
+        assert sum(np.max(np.abs(robot.platform_points(_mid(d)) - q)) < 1e-9 for d in result.solutions) == 1
+    data = __import__("tomllib").loads(RPS16.read_text() + "\n[ranges]\nz1 = [0, 3]\n")
+    upper = solve(build(Path("3rps-16.toml"), data).store, relax=True)
+    assert len(upper.solutions) == 8 and all(c.certified for c in upper.solutions)
+    assert all(_mid(c)[2] > 0 for c in upper.solutions)
 
 
 # -- the Delta robot --------------------------------------------------------------------
