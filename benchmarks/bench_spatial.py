@@ -33,6 +33,7 @@ ROOT = Path(__file__).resolve().parents[1]
 MODELS = [
     ("models/spatial/delta.toml", 2, "three spheres meet in two points"),
     ("models/spatial/3rps.toml", 12, "12 real of at most 16 (Kim & Park 2001), by resultants"),
+    ("models/spatial/3rps-16.toml", 16, "16 real of at most 16 (the degree), by resultants"),
     ("models/spatial/stewart-dietmaier.toml", 40, "Dietmaier 1998"),
 ]
 PEER = ("benchmarks/ibex/Dietmaier.bch", 54, "40 modes + 14 mirrored (IBEX's equations)")
