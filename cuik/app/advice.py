@@ -57,10 +57,9 @@ def identities(store, points: int = IDENTITY_POINTS, seed: int = 0) -> list:
     lo0, hi0 = store.initial_box()
     if not len(lo0):
         return []
-    rng = np.random.default_rng(seed)
     lo = np.clip(lo0, -1e6, 1e6)
     hi = np.maximum(np.clip(hi0, -1e6, 1e6), lo)
-    x = lo + (hi - lo) * rng.random((points, len(lo)))
+    x = lo + (hi - lo) * _scattered(points, len(lo), seed)
     found = []
     for e in store.primary_equations():
         if not e.expr.free_symbols or tree_size([e.expr], IDENTITY_MAX_NODES) > IDENTITY_MAX_NODES:
@@ -73,6 +72,25 @@ def identities(store, points: int = IDENTITY_POINTS, seed: int = 0) -> list:
         if np.all(vl <= 0) and np.all(vh >= 0):
             found.append(e)
     return found
+
+
+def _scattered(points: int, dims: int, seed: int = 0) -> np.ndarray:
+    """``points`` points of the unit cube ``[0, 1)^dims``, spread and not on any lattice a
+    model would have (a Kronecker sequence: ``frac((k + 1 + seed) · √p_j)`` for the j-th
+    prime ``p_j``); numpy's random module costs 0.05 s to import, more than the test.
+
+    Examples
+    --------
+    >>> x = _scattered(4, 3); x.shape, bool(((x > 0) & (x < 1)).all()), len(set(x[:, 0]))
+    ((4, 3), True, 4)
+    """
+    primes, k = [], 2
+    while len(primes) < dims:
+        if all(k % p for p in primes):
+            primes.append(k)
+        k += 1
+    steps = np.sqrt(np.array(primes, dtype=float))
+    return np.modf(np.outer(np.arange(1, points + 1) + seed, steps))[0]
 
 
 def size_warning(store, options) -> str | None:

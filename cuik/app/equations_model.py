@@ -7,10 +7,10 @@ the others come from front ends.
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 from pathlib import Path
 
-import sympy as sp
-
+from cuik.core import expr as ex
 from cuik.core.errors import ExpressionError, ModelError
 from cuik.core.parse import parse_constraint
 from cuik.core.store import ConstraintStore
@@ -84,7 +84,7 @@ def _unknowns(path: Path, data: dict):
     variables = data.get("variables")
     if not isinstance(variables, dict) or not variables:
         raise ModelError("missing or empty [variables] table", file=file, field="variables")
-    store = ConstraintStore(name=name)
+    store = ConstraintStore(name=name, native=True)
     ranges = {}
     for var, rng in variables.items():
         if var in ("pi",) or not var.isidentifier():
@@ -101,45 +101,47 @@ def _unknowns(path: Path, data: dict):
     return name, store, symbols, fixed
 
 
-def fixed_value(value: float) -> sp.Expr:
+def fixed_value(value: float) -> ex.Expr:
     """The constant a fixed variable stands for: an integer exactly, another number as
     the decimal it prints as (``0.1`` is 1/10, as a decimal in an equation is).
 
     Examples
     --------
-    >>> fixed_value(2.0), fixed_value(0.1), fixed_value(-1.5e-300) == sp.Rational(-15, 10**301)
+    >>> fixed_value(2.0), fixed_value(0.1), fixed_value(-1.5e-300) == Fraction(-15, 10**301)
     (2, 1/10, True)
     """
     if value.is_integer():
-        return sp.Integer(int(value))
-    return sp.Rational(repr(value))
+        return ex.num(int(value))
+    return ex.num(Fraction(repr(value)))
 
 
 def check_finite(expr, text, *, file: str, field: str) -> None:
-    """Reject an equation whose constants are not finite doubles (``1/0``, ``x^1e400``).
+    """Reject an equation whose constants are not finite real doubles (``x^1e400``,
+    ``sqrt(-1)``, ``log(0)``): every number must be a finite double and every constant
+    subexpression must have a real value.
 
     Examples
     --------
-    >>> check_finite(sp.Integer(1) / 0, "1/0", file="m.toml", field="equations[0]")
+    >>> check_finite(ex.sqrt(ex.num(-1)) + ex.symbol("x"), "sqrt(-1) + x", file="m.toml", field="c")
     Traceback (most recent call last):
     ...
-    cuik.core.errors.ModelError: m.toml: equations[0]: the equation '1/0' has an infinite or undefined constant
+    cuik.core.errors.ModelError: m.toml: c: the equation 'sqrt(-1) + x' has an undefined or complex constant ...
     """
-    atoms, bounds = set(), False
-    for node in sp.preorder_traversal(expr):  # one walk: an equation may have 50,000 terms
-        if node.is_Atom:
-            atoms.add(node)
-        elif isinstance(node, sp.AccumBounds):
-            bounds = True
-    if bounds or atoms & {sp.zoo, sp.oo, -sp.oo, sp.nan}:
-        raise ModelError(f"the equation {text!r} has an infinite or undefined constant", file=file, field=field)
-    if sp.I in atoms:
-        raise ModelError(f"the equation {text!r} has a complex constant (such as sqrt(-1))", file=file, field=field)
-    for n in (a for a in atoms if a.is_Number):
-        try:
-            ok = math.isfinite(float(n))
-        except (OverflowError, TypeError):
-            ok = False
-        if not ok:
-            raise ModelError(f"a number in {text!r} is too large", file=file, field=field)
+    from cuik.core.tape import enclose_number
 
+    for node in ex._postorder(expr):  # one walk of the DAG: an equation may have 50,000 terms
+        if node.op == "num":
+            try:
+                ok = math.isfinite(float(node.value))
+            except OverflowError:
+                ok = False
+            if not ok:
+                raise ModelError(f"a number in {text!r} is too large", file=file, field=field)
+        elif node.args and node.is_number:
+            try:
+                lo, hi = enclose_number(node)
+            except (ValueError, ArithmeticError):
+                lo = hi = math.nan
+            if not lo <= hi:
+                raise ModelError(f"the equation {text!r} has an undefined or complex constant (such as sqrt(-1))",
+                                 file=file, field=field)

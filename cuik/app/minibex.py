@@ -35,14 +35,11 @@ import math
 import re
 from pathlib import Path
 
-import numpy as np
-import sympy as sp
-from sympy.core.evalf import PrecisionExhausted
-
+from cuik.core import expr as ex
 from cuik.core.errors import ExpressionError, ModelError
 from cuik.core.parse import FUNCTIONS, Parser
 from cuik.core.store import ConstraintStore
-from cuik.core.tape import Tape, enclose_number
+from cuik.core.tape import enclose_number
 
 from .equations_model import check_finite
 from .models import Model, read_model_text, short
@@ -53,11 +50,11 @@ SECTIONS = ("constants", "variables", "parameters", "function", "minimize", "con
 #: the functions of the subset, by their Minibex names
 MINIBEX_FUNCTIONS = {
     **FUNCTIONS,
-    "ln": sp.log,
-    "sqr": lambda u: u ** 2,
-    "sinh": sp.sinh,  # compiled as (exp(u) -/+ exp(-u))/2 by the tape, u computed once
-    "cosh": sp.cosh,
-    "tanh": lambda u: 1 - 2 / (sp.exp(2 * u) + 1),
+    "ln": FUNCTIONS["log"],
+    "sqr": lambda u: ex.power(u, ex.num(2)),
+    "sinh": lambda u: ex.call("sinh", u),  # compiled as (exp(u) -/+ exp(-u))/2 by the tape, u computed once
+    "cosh": lambda u: ex.call("cosh", u),
+    "tanh": lambda u: 1 - 2 / (ex.call("exp", 2 * u) + 1),
 }
 
 #: functions IBEX has that cuik's interval tape does not
@@ -127,9 +124,9 @@ class _Reader:
         if "/*" in self.text:
             self.fail("an unterminated /* comment", self.text.index("/*"))
         self.toks = self._tokens()
-        self.store = ConstraintStore(name=name)
-        self.constants: dict[str, sp.Expr] = {}
-        self.vectors: dict[str, list[sp.Symbol]] = {}
+        self.store = ConstraintStore(name=name, native=True)
+        self.constants: dict[str, ex.Expr] = {}
+        self.vectors: dict[str, list[ex.Expr]] = {}
         self.scalars: set[str] = set()
         self.parser = _MinibexParser(self.text, self.constants, functions=MINIBEX_FUNCTIONS,
                                      vectors=self.vectors, toks=self.toks, right_power=False)
@@ -171,14 +168,14 @@ class _Reader:
             self.fail(f"expected {what}, found {found}", tok[2])
         self.parser.i += 1
 
-    def expression(self) -> sp.Expr:
+    def expression(self) -> ex.Expr:
         """An expression at the current token, parse errors as file errors."""
         try:
             return self.parser.expr()
         except ExpressionError as exc:
             self.fail(getattr(exc, "detail", exc.message), getattr(exc, "position", self.tok[2]))
 
-    def constant(self, what: str) -> sp.Expr:
+    def constant(self, what: str) -> ex.Expr:
         """A constant expression (no unknowns in it)."""
         pos = self.tok[2]
         value = self.expression()
@@ -269,7 +266,7 @@ class _Reader:
             self.fail(f"expected ';' after the {what}, found {self.tok[1]!r}", self.tok[2])
 
     def interval(self, what: str, allow_infinity: bool = True):
-        """``[lo, hi]``: two constant expressions (or ``±oo``) as sympy values or infinities."""
+        """``[lo, hi]``: two constant expressions, or ``±oo`` as the floats ``±inf``."""
         self.expect("[", "'['")
         lo = self.bound(what, allow_infinity)
         self.expect(",", "',' between the two bounds")
@@ -287,7 +284,7 @@ class _Reader:
             if not allow_infinity:
                 self.unsupported(f"an infinite bound in {what}", toks[i][2])
             self.parser.i = i + 1
-            return sp.oo if sign > 0 else -sp.oo
+            return math.inf if sign > 0 else -math.inf
         return self.constant(f"a bound of {what}")
 
     def variables_block(self):
@@ -312,45 +309,30 @@ class _Reader:
             lo, hi = self.interval(f"the domain of {name!r}")
         else:
             lo = hi = self.constant(f"the domain of {name!r}")
-        flo = -math.inf if lo == -sp.oo else (math.inf if lo == sp.oo else self.enclose(lo, pos)[0])
-        fhi = math.inf if hi == sp.oo else (-math.inf if hi == -sp.oo else self.enclose(hi, pos)[1])
+        flo = lo if isinstance(lo, float) else self.enclose(lo, pos)[0]
+        fhi = hi if isinstance(hi, float) else self.enclose(hi, pos)[1]
         if not flo <= fhi:
             self.fail(f"empty domain [{lo}, {hi}] for {name!r}", pos)
         if flo == math.inf or fhi == -math.inf:
             self.fail(f"the domain of {name!r} holds no real number", pos)
         return float(flo), float(fhi)
 
-    def enclose(self, value: sp.Expr, pos: int) -> tuple[float, float]:
+    def enclose(self, value: ex.Expr, pos: int) -> tuple[float, float]:
         """Floats ``[a, b]`` holding the constant ``value`` (a bound of a domain).
 
-        A number (``0.1`` is the rational 1/10) is enclosed exactly
-        (:func:`~cuik.core.tape.enclose_number`). Another constant is its 30-digit
-        value from sympy's ``evalf(strict=True)``, which raises rather than return
-        digits it cannot vouch for, widened to the floats on either side; where
-        that fails (an unsimplified zero, ``sin(pi/7)^2 + cos(pi/7)^2 - 1``, whose
-        non-strict value is ``-1.4e-166`` and made ``[-1, that]`` exclude 0), the
-        interval evaluation of its tape.
+        A number (``0.1`` is the rational 1/10) is enclosed exactly; another constant
+        (``2*pi``, ``sqrt(2)``, ``sin(pi/7)^2 + cos(pi/7)^2 - 1``) is the interval value
+        of its tape, rounded outward (:func:`~cuik.core.tape.enclose_number`).
         """
-        if value.is_Number:
-            return enclose_number(value)
         try:
-            v = float(sp.N(value, 30, strict=True))
-        except (PrecisionExhausted, ValueError, TypeError):
-            v = math.nan
-        if math.isfinite(v):
-            return math.nextafter(v, -math.inf), math.nextafter(v, math.inf)
-        try:
-            tape = Tape([value], [])
-            L, H = tape.forward(np.zeros((1, 0)), np.zeros((1, 0)))
-            out = tape.outputs[0]
-            a, b = (float(np.asarray(x[out], dtype=float).ravel()[0]) for x in (L, H))
-        except Exception:  # a constant the tape cannot compile: refused below
+            a, b = enclose_number(value)
+        except (ValueError, ArithmeticError):  # a constant the tape cannot compile: refused below
             a = b = math.nan
         if not a <= b:
             self.fail(f"cannot enclose the bound {short(str(value), 60)}", pos)
         return a, b
 
-    def add_variable(self, name: str, lo: float, hi: float, pos: int) -> sp.Symbol:
+    def add_variable(self, name: str, lo: float, hi: float, pos: int) -> ex.Expr:
         try:
             return self.store.add_variable(name, lo, hi)
         except ValueError as exc:
@@ -416,7 +398,7 @@ def read_minibex(text: str, *, file: str = "<text>", name: str = "minibex") -> C
     >>> store.names
     ['x(1)', 'x(2)', 'y']
     >>> [(str(e.expr), e.relation) for e in store.equations]
-    [('x(1)**2 + x(2)**2 - 1', '='), ('-x(1)/4 + y', '='), ('-x(1)', '<=')]
+    [('x(1)**2 + x(2)**2 - 1', '='), ('y - x(1)/4', '='), ('-x(1)', '<=')]
     >>> store.variables[2].lo, store.variables[2].hi
     (-inf, inf)
     >>> read_minibex("Variables x; Constraints for i=1:3; x <= i; end end", file="loop.bch")  # doctest: +ELLIPSIS

@@ -218,9 +218,12 @@ def expr_text(expr) -> str:
     >>> expr_text(x**2 - 2)
     'x**2 - 2'
     """
-    import sympy as sp
-
+    from cuik.core.expr import Expr
     from cuik.core.tape import tree_size
+
+    if isinstance(expr, Expr):  # the engine's own: printed in its stored order, whatever its size
+        return str(expr)
+    import sympy as sp
 
     if tree_size([expr], SORTED_PRINT_MAX_NODES) <= SORTED_PRINT_MAX_NODES:
         return str(expr)
@@ -230,6 +233,10 @@ def expr_text(expr) -> str:
 def _short_numbers(expr):
     """``expr`` with its floats shown to double precision (the store keeps 40 digits,
     the exact binary value of each constant: 0.7 is 0.69999999999999995559…)."""
+    from cuik.core.expr import Expr
+
+    if isinstance(expr, Expr):  # exact rationals, no floats
+        return expr
     import sympy as sp
 
     floats = expr.atoms(sp.Float)

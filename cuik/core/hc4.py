@@ -9,7 +9,6 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
-import sympy as sp
 
 from . import interval as iv
 from . import kernel
@@ -25,9 +24,9 @@ class HC4Contractor:
 
     Parameters
     ----------
-    expr : sympy expression
+    expr : expression, or a list of them (sympy's or :mod:`cuik.core.expr`'s)
         ``f``; the equation is ``f = 0``.
-    symbols : sequence of sympy symbols
+    symbols : sequence of symbols (of the same kind)
         All store variables, in box order.
     name : str
         For messages.
@@ -37,7 +36,7 @@ class HC4Contractor:
         inequality ``f <= 0``.
     """
 
-    def __init__(self, expr: sp.Expr | Sequence[sp.Expr], symbols: Sequence[sp.Symbol], name: str = "",
+    def __init__(self, expr, symbols: Sequence, name: str = "",
                  targets: Sequence[tuple[float, float]] | None = None):
         self.name = name
         self.exprs = list(expr) if isinstance(expr, (list, tuple)) else [expr]

@@ -15,7 +15,6 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
-import sympy as sp
 
 from .tape import Tape
 
@@ -25,13 +24,14 @@ class InequalityCheck:
 
     Parameters
     ----------
-    exprs : sequence of sympy expressions
+    exprs : sequence of expressions (sympy's or :mod:`cuik.core.expr`'s)
         The ``g_k`` (each inequality is ``g_k <= 0``).
-    symbols : sequence of sympy symbols
+    symbols : sequence of symbols (of the same kind)
         All store variables, in box order.
 
     Examples
     --------
+    >>> import sympy as sp
     >>> x, y = sp.symbols("x y")
     >>> check = InequalityCheck([x**2 + y**2 - 4, sp.sqrt(x) - 2], [x, y])
     >>> lo, hi = np.array([[0.0, 0.0], [-1.0, 0.0]]), np.array([[1.0, 1.0], [1.0, 1.0]])
@@ -42,12 +42,12 @@ class InequalityCheck:
     array([ True, False])
     """
 
-    def __init__(self, exprs: Sequence[sp.Expr], symbols: Sequence[sp.Symbol]):
+    def __init__(self, exprs: Sequence, symbols: Sequence):
         self.exprs = list(exprs)
         self.tape = Tape(self.exprs, symbols)
-        index = {s: j for j, s in enumerate(symbols)}
+        index = {s.name: j for j, s in enumerate(symbols)}
         #: the store columns each inequality reads
-        self.columns = [np.array(sorted(index[s] for s in e.free_symbols if s in index), dtype=int)
+        self.columns = [np.array(sorted(index[s.name] for s in e.free_symbols if s.name in index), dtype=int)
                         for e in self.exprs]
         # the partial operations, (argument slot, kind), whose domain must hold their
         # argument's interval, and for each inequality the ones its expression uses

@@ -58,10 +58,10 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-import sympy as sp
 
 from . import interval as iv
 from .clusters import group_boxes, make_clusters, ungrouped
+from .expr import derivative
 from .tape import Tape
 
 #: parameter choices tried per box, the largest block first
@@ -142,9 +142,9 @@ class ParametricKrawczyk:
 
     Parameters
     ----------
-    exprs : sequence of sympy expressions
+    exprs : sequence of expressions (sympy's or :mod:`cuik.core.expr`'s)
         ``f``: ``m`` equations.
-    symbols : sequence of sympy symbols
+    symbols : sequence of symbols (of the same kind)
         The ``n > m`` unknowns, in box order.
 
     Examples
@@ -152,6 +152,7 @@ class ParametricKrawczyk:
     The unit circle: a box around the arc near ``(0.6, 0.8)`` is crossed by it, with
     ``x`` the parameter (``y`` is the unknown the circle solves for):
 
+    >>> import sympy as sp
     >>> x, y = sp.symbols("x y")
     >>> test = ParametricKrawczyk([x**2 + y**2 - 1], [x, y])
     >>> ok, lo, hi, params = test.certify(np.array([[0.55, 0.78]]), np.array([[0.65, 0.85]]))
@@ -161,12 +162,12 @@ class ParametricKrawczyk:
     True
     """
 
-    def __init__(self, exprs: Sequence[sp.Expr], symbols: Sequence[sp.Symbol]):
+    def __init__(self, exprs: Sequence, symbols: Sequence):
         self.m, self.n = len(exprs), len(symbols)
         if not 0 < self.m < self.n:
             raise ValueError(f"a manifold needs fewer equations than unknowns, got {self.m} in {self.n}")
         self.f_tape = Tape(list(exprs), list(symbols))
-        self.j_tape = Tape([sp.diff(e, s) for e in exprs for s in symbols], list(symbols))
+        self.j_tape = Tape([derivative(e, s) for e in exprs for s in symbols], list(symbols))
         self.combinations = math.comb(self.n, self.m)
         self._mains = (np.array(list(itertools.combinations(range(self.n), self.m)), dtype=int)
                        if self.combinations <= MAX_COMBINATIONS else None)

@@ -9,10 +9,10 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
-import sympy as sp
 
 from . import interval as iv
 from . import kernel
+from .expr import derivative, num
 from .tape import Tape
 
 #: boxes whose midpoint Jacobian is worse conditioned than this get no Newton step
@@ -67,16 +67,16 @@ class Krawczyk:
 
     Parameters
     ----------
-    exprs : sequence of sympy expressions
+    exprs : sequence of expressions (sympy's or :mod:`cuik.core.expr`'s)
         ``F``, as many as there are variables.
-    symbols : sequence of sympy symbols
+    symbols : sequence of symbols (of the same kind)
         The variables, in box order.
     """
 
     #: the compiled step's operator (:func:`cuik.core.kernel.newton`)
     GAUSS_SEIDEL = False
 
-    def __init__(self, exprs: Sequence[sp.Expr], symbols: Sequence[sp.Symbol]):
+    def __init__(self, exprs: Sequence, symbols: Sequence):
         n = len(symbols)
         if len(exprs) != n:
             raise ValueError(f"Krawczyk needs a square system, got {len(exprs)} equations in {n} unknowns")
@@ -84,16 +84,16 @@ class Krawczyk:
         self.f_tape = Tape(list(exprs), symbols)
         # only the structurally non-zero entries: an equation is differentiated by the
         # unknowns it reads (n·k derivatives for k unknowns an equation, not n²)
-        index = {s: j for j, s in enumerate(symbols)}
+        index = {s.name: j for j, s in enumerate(symbols)}
         entries = []
         for i, e in enumerate(exprs):
-            for s in sorted(e.free_symbols & index.keys(), key=index.get):
-                d = sp.diff(e, s)
+            for s in sorted((s for s in e.free_symbols if s.name in index), key=lambda s: index[s.name]):
+                d = derivative(e, s)
                 if d != 0:
-                    entries.append((i, index[s], d))
+                    entries.append((i, index[s.name], d))
         self.rows = np.array([i for i, _, _ in entries], dtype=np.int64)
         self.cols = np.array([j for _, j, _ in entries], dtype=np.int64)
-        self.j_tape = Tape([d for _, _, d in entries] or [sp.Integer(0)], symbols)
+        self.j_tape = Tape([d for _, _, d in entries] or [num(0)], symbols)
 
     def jacobian(self, lo, hi):
         """The interval Jacobian ``J(X)`` as two arrays ``(B, n, n)`` (exact zeros
@@ -261,6 +261,7 @@ def certify_tight(newton: Krawczyk, lo, hi, certified):
     --------
     √2 in a box two ulps wide: too thin for Newton's test, but its inflation passes.
 
+    >>> import sympy as sp
     >>> x = sp.Symbol("x")
     >>> newton = HansenSengupta([x ** 2 - 2], [x])
     >>> r = 2 ** 0.5

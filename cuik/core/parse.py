@@ -1,4 +1,4 @@
-"""Safe parsing of equation strings into sympy, without ``eval``.
+"""Safe parsing of equation strings, without ``eval``.
 
 A small recursive-descent parser over a fixed grammar::
 
@@ -15,21 +15,15 @@ Names are the declared variables, the constant ``pi`` and the functions
 ``__import__``) is an :class:`~cuik.core.errors.ExpressionError`. sympy's own
 ``sympify``/``parse_expr`` are never used on user text: they call ``eval``.
 
+The parser builds the engine's own expressions (:mod:`cuik.core.expr`): numbers are
+exact (``0.1`` is the rational 1/10), like terms and like powers are collected as the
+nodes are built, a sum of a thousand terms costs a thousand terms, and no sympy is
+imported. :func:`parse_constraint` gives a sympy expression instead when the names
+it is given are sympy symbols (a store of the kinematic front ends).
+
 The :class:`Parser` also serves the Minibex reader (:mod:`cuik.app.minibex`),
 which gives it more functions, vectors of variables (``x(1)`` counts from 1,
-``x[0]`` from 0, as in IBEX) and IBEX's left-associative ``^``. Sums and
-products are built n-ary (one ``sympy.Add`` of all the terms, not one per
-``+``), so that a sum of a thousand terms costs a thousand terms, not a
-million. sympy's evaluation of a new node asks assumption queries, a tenth of a
-millisecond each: an expression of more than :data:`LARGE_TOKENS` tokens (a
-sum of thousands of terms) is built *as written* instead (:func:`fast_add`,
-:func:`fast_mul`: numbers folded exactly, like terms and like powers collected,
-no product distributed over a sum), ten times faster and the same function. A
-function of an argument with variables (``sin(3*x + y)``) is built
-as written, without sympy's rewriting (``sin(-x)`` stays so, not ``-sin(x)``):
-that rewriting asks dozens of assumption queries per call, about a millisecond,
-a minute for an equation of 50,000 terms. A function of a number is evaluated
-(``sin(0)`` is 0, ``sqrt(4)`` is 2).
+``x[0]`` from 0, as in IBEX) and IBEX's left-associative ``^``.
 
 Nesting is bounded: more than :data:`MAX_DEPTH` levels of parentheses, calls,
 powers and signs (``((((x))))``, ``sin(sin(x))``, ``x^x^x``, ``--x``) is an
@@ -41,19 +35,22 @@ expression it cannot walk within Python's recursion limit.
 from __future__ import annotations
 
 import re
+from fractions import Fraction
 from typing import Callable, Mapping, Sequence
 
-import sympy as sp
-from sympy.core.add import _addsort
-from sympy.core.mul import _mulsort
-
+from . import expr as ex
 from .errors import ExpressionError
 
+
+def _function(name: str) -> Callable:
+    return lambda u: ex.call(name, u)
+
+
 FUNCTIONS: dict[str, Callable] = {
-    "sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "sqrt": sp.sqrt,
-    "exp": sp.exp, "log": sp.log, "abs": sp.Abs,
+    "sin": _function("sin"), "cos": _function("cos"), "tan": _function("tan"), "sqrt": ex.sqrt,
+    "exp": _function("exp"), "log": _function("log"), "abs": _function("abs"),
 }
-CONSTANTS = {"pi": sp.pi}
+CONSTANTS = {"pi": ex.PI}
 
 #: the relations a constraint can have once normalised: ``g = 0`` or ``g <= 0``
 RELATIONS = ("=", "<=")
@@ -73,15 +70,11 @@ _TOKEN = re.compile(r"""
 #: differentiation can walk within Python's default recursion limit
 MAX_DEPTH = 100
 
-#: an expression of more tokens than this is built as written, not by sympy's evaluation
-#: (see the module's notes): 50,000 terms in seconds, not minutes
-LARGE_TOKENS = 20_000
-
 #: the largest decimal exponent a number may have, and its most digits (``1e400`` is fine:
 #: above the doubles, it is enclosed by [max double, inf])
 MAX_EXPONENT = 1000
 
-_MINUS_ONE = sp.Integer(-1)
+_MINUS_ONE = ex.num(-1)
 
 
 def tokens(text: str) -> list[tuple[str, str, int]]:
@@ -134,10 +127,6 @@ class Parser:
         from ``start``.
     right_power : bool
         ``a^b^c`` is ``a^(b^c)`` (default) or, as in IBEX, ``(a^b)^c``.
-    canonical : bool, optional
-        Build sums and products by sympy's evaluation (True) or as written
-        (False: :func:`fast_add`, :func:`fast_mul`); default: by the size of each
-        top-level expression, as written beyond :data:`LARGE_TOKENS` tokens.
 
     Every error is an :class:`~cuik.core.errors.ExpressionError` whose ``position``
     attribute is the offset in ``text`` of the token at fault and ``detail`` the
@@ -145,17 +134,15 @@ class Parser:
 
     Examples
     --------
-    >>> x = sp.Symbol("x")
-    >>> p = Parser("x(2) - 2^3^2", {}, vectors={"x": [sp.Symbol("a"), sp.Symbol("b")]})
-    >>> p.expr()
+    >>> p = Parser("x(2) - 2^3^2", {}, vectors={"x": [ex.symbol("a"), ex.symbol("b")]})
+    >>> print(p.expr())
     b - 512
     """
 
-    def __init__(self, text: str, symbols: Mapping[str, sp.Expr], *,
+    def __init__(self, text: str, symbols: Mapping[str, ex.Expr], *,
                  functions: Mapping[str, Callable] | None = None,
-                 vectors: Mapping[str, Sequence[sp.Expr]] | None = None,
-                 toks: list | None = None, start: int = 0, right_power: bool = True,
-                 canonical: bool | None = None):
+                 vectors: Mapping[str, Sequence[ex.Expr]] | None = None,
+                 toks: list | None = None, start: int = 0, right_power: bool = True):
         self.text = text
         self.symbols = symbols
         self.functions = FUNCTIONS if functions is None else functions
@@ -163,10 +150,8 @@ class Parser:
         self.toks = tokens(text) if toks is None else toks
         self.i = start
         self.right_power = right_power
-        self._numbers: dict[str, sp.Expr] = {}
+        self._numbers: dict[str, ex.Expr] = {}
         self.depth = 0  # how deeply nested the parse is at the current token (see MAX_DEPTH)
-        self.auto = canonical is None
-        self.canonical = True if canonical is None else canonical
 
     # helpers
     def peek(self):
@@ -201,17 +186,16 @@ class Parser:
         raise exc
 
     # grammar
-    def constraint(self) -> tuple[sp.Expr, str]:
+    def constraint(self) -> tuple[ex.Expr, str]:
         """``lhs [rel rhs]`` up to the end of the tokens: ``(g, "=")`` or ``(g, "<=")``."""
         value, relation = self.relation()
         if self.peek()[0] != "end":
             self.fail("expected an operator", self.peek())
         return value, relation
 
-    def relation(self) -> tuple[sp.Expr, str]:
+    def relation(self) -> tuple[ex.Expr, str]:
         """``lhs [rel rhs]``, stopping at the first token that cannot continue it."""
         lhs = self.expr()
-        canonical = self.canonical  # chosen for the whole statement (rhs included)
         tok = self.peek()
         op = tok[1] if tok[0] == "op" else ""
         if op in ("<", ">"):
@@ -223,24 +207,11 @@ class Parser:
         nxt = self.peek()
         if nxt[0] == "op" and nxt[1] in ("=", "<=", ">=", "<", ">"):
             self.fail("one relation per constraint", nxt)
-        self.canonical = canonical
         if op == ">=":
             return self.add([rhs, self.negate(lhs)]), "<="
         return self.add([lhs, self.negate(rhs)]), ("=" if op == "=" else "<=")
 
-    def _tokens_ahead(self) -> int:
-        """The tokens from the current one to the end of the statement (the next ``;``),
-        counted up to :data:`LARGE_TOKENS` + 1."""
-        toks, i = self.toks, self.i
-        end = min(len(toks), i + LARGE_TOKENS + 1)
-        for j in range(i, end):
-            if toks[j][1] == ";":
-                return j - i
-        return end - i
-
     def expr(self):
-        if self.auto and self.depth == 0:  # a top-level expression: how to build it (see LARGE_TOKENS)
-            self.canonical = self._tokens_ahead() <= LARGE_TOKENS
         terms = [self.term()]
         toks = self.toks
         while True:
@@ -264,22 +235,27 @@ class Parser:
                 self.i += 1
                 factors.append(self.unary())
             elif op == "/":
-                self.i += 1
-                factors.append(sp.Pow(self.unary(), _MINUS_ONE))
+                tok = self.take()
+                factors.append(self.reciprocal(self.unary(), tok))
             else:
                 break
         return factors[0] if len(factors) == 1 else self.mul(factors)
 
-    # how the nodes are built (sympy, evaluated: numbers folded exactly, terms collected;
-    # or as written, beyond LARGE_TOKENS)
-    def add(self, terms: list) -> sp.Expr:
-        return sp.Add(*terms) if self.canonical else fast_add(terms)
+    # how the nodes are built (numbers folded exactly, like terms and powers collected)
+    def add(self, terms: list) -> ex.Expr:
+        return ex.add(terms)
 
-    def mul(self, factors: list) -> sp.Expr:
-        return sp.Mul(*factors) if self.canonical else fast_mul(factors)
+    def mul(self, factors: list) -> ex.Expr:
+        return ex.mul(factors)
 
-    def negate(self, e: sp.Expr) -> sp.Expr:
-        return _negate(e) if self.canonical else fast_mul([_MINUS_ONE, e])
+    def negate(self, e: ex.Expr) -> ex.Expr:
+        return ex.neg(e)
+
+    def reciprocal(self, e: ex.Expr, tok) -> ex.Expr:
+        """``1/e``; the number 0 is refused at the ``/``."""
+        if e == 0:
+            self.fail("division by zero", tok)
+        return ex.power(e, _MINUS_ONE)
 
     def unary(self):
         # every level of nesting (a parenthesis, a call, an exponent, a sign) comes through here
@@ -322,18 +298,22 @@ class Parser:
         return self.atom()
 
     def _pow(self, base, exponent, tok):
-        if base.is_Rational and exponent.is_Rational and base not in (0, 1, -1):
-            # sympy computes a power of two numbers exactly: 2^(10^9) would never end
-            bits = max(int(base.p).bit_length(), int(base.q).bit_length())
-            if abs(exponent) * bits > 4096:
+        if base.op == "num" and exponent.op == "num" and base.value not in (0, 1, -1):
+            # a power of two numbers is computed exactly: 2^(10^9) would never end
+            b, n = base.value, exponent.value
+            bits = max(b.numerator.bit_length(), b.denominator.bit_length())
+            if abs(n) * bits > 4096:
                 self.fail("a power too large to compute", tok)
-        return base ** exponent
+        try:
+            return ex.power(base, exponent)
+        except ZeroDivisionError:
+            self.fail("division by zero", tok)
 
-    def number(self, tok) -> sp.Expr:
+    def number(self, tok) -> ex.Expr:
         """The exact value of a number token: ``"0.1"`` is the rational 1/10.
 
         A decimal exponent beyond ``±MAX_EXPONENT`` is refused (far outside the doubles,
-        and ``1e4000000000`` would take sympy forever to write out exactly).
+        and ``1e4000000000`` would take forever to write out exactly).
         """
         text = tok[1]
         value = self._numbers.get(text)
@@ -342,7 +322,7 @@ class Parser:
             if len(text) > MAX_EXPONENT or ("e" in low and abs(int(low.split("e")[1])) > MAX_EXPONENT):
                 self.fail(f"the number {text[:20]}{'...' if len(text) > 20 else ''} is out of range", tok,
                           found=False)
-            value = sp.Rational(text) if ("." in text or "e" in low) else sp.Integer(text)
+            value = ex.num(Fraction(text) if ("." in text or "e" in low) else int(text))
             self._numbers[text] = value
         return value
 
@@ -378,13 +358,9 @@ class Parser:
             self.fail(f"unknown name {text!r}", tok, found=False)
         self.fail("expected a number, a name or '('", tok)
 
-    def call(self, name: str, arg: sp.Expr) -> sp.Expr:
-        """The function ``name`` of ``arg``: as written when ``arg`` has variables (no
-        rewriting, see the module's notes), evaluated when it is a number."""
-        function = self.functions[name]
-        if isinstance(function, sp.FunctionClass) and not arg.is_number:
-            return function(arg, evaluate=False)
-        return function(arg)
+    def call(self, name: str, arg: ex.Expr) -> ex.Expr:
+        """The function ``name`` of ``arg`` (as written: :func:`cuik.core.expr.call`)."""
+        return self.functions[name](arg)
 
     def unknown_function(self, name: str) -> str:
         """The message for a call of a function the grammar does not know."""
@@ -426,145 +402,59 @@ def excerpt(text: str, pos: int, width: int = 60) -> str:
     return ("..." if lo > 0 else "") + text[lo:hi] + ("..." if hi < len(text) else "")
 
 
-#: a node built as written of at most this many arguments has them in sympy's order (the
-#: one sympy's evaluation gives them): ``sin(2*x + y)`` is then the same expression
-#: whichever way it was built; the long sums keep the order written (sorting them costs)
-SORTED_ARGS = 16
-
-
-def _coeff_rest(t: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
-    """``t`` as ``(c, r)`` with ``t = c·r``, ``c`` a number (1 when ``t`` has none in front)."""
-    if t.is_Mul and t.args[0].is_Number:
-        rest = t.args[1:]
-        return t.args[0], (rest[0] if len(rest) == 1 else _node(sp.Mul, rest))
-    return sp.S.One, t
-
-
-def _times(c: sp.Expr, r: sp.Expr) -> sp.Expr:
-    """``c·r`` as written, ``c`` a number."""
-    if c == 1:
-        return r
-    return _node(sp.Mul, (c, *r.args) if r.is_Mul else (c, r))
-
-
-def _node(cls, args) -> sp.Expr:
-    """The ``Add`` or ``Mul`` of ``args`` as they are. Every leaf the parser makes (numbers,
-    real symbols, functions of them) commutes: sympy need not ask each argument."""
-    return cls._from_args(tuple(args), True)
-
-
-def fast_add(terms: Sequence[sp.Expr]) -> sp.Expr:
-    """The sum of ``terms`` built as written: numbers added exactly, like terms
-    collected, sums inside flattened; no sympy evaluation of the result.
-
-    The same function as ``sympy.Add(*terms)``, in a form that can differ (a product
-    is not distributed over a sum), at a tenth of its cost on large sums.
-
-    Examples
-    --------
-    >>> x, y = sp.symbols("x y")
-    >>> e = fast_add([x, 2 * y, sp.Integer(3), -x, y, sp.Rational(1, 2)])
-    >>> e, e == sp.Add(x, 2 * y, 3, -x, y, sp.Rational(1, 2))
-    (3*y + 7/2, True)
-    >>> fast_add([x, -x])
-    0
-    """
-    const = sp.S.Zero
-    coeffs: dict[sp.Expr, sp.Expr] = {}
-    stack = list(reversed(terms))
-    while stack:
-        t = stack.pop()
-        if t.is_Number:
-            const += t
-        elif t.is_Add:
-            stack.extend(reversed(t.args))
+def _native_names(symbols: Mapping) -> tuple[dict, dict | None]:
+    """The names as the engine's nodes, and (when they were sympy's) the sympy symbol of
+    each variable's name, to cross the parsed expression back."""
+    if not any(type(v).__module__.startswith("sympy") for v in symbols.values()):
+        return dict(symbols), None
+    native, back = {}, {}
+    for name, value in symbols.items():
+        if type(value).__module__.startswith("sympy"):
+            if value.is_Symbol:
+                back[value.name] = value
+            native[name] = ex.from_sympy(value)
         else:
-            c, r = _coeff_rest(t)
-            coeffs[r] = coeffs[r] + c if r in coeffs else c
-    args = [_times(c, r) for r, c in coeffs.items() if c != 0]
-    if len(args) <= SORTED_ARGS:
-        _addsort(args)
-    if const != 0 or not args:
-        args.insert(0, const)
-    return args[0] if len(args) == 1 else _node(sp.Add, args)
+            native[name] = value
+    return native, back
 
 
-def fast_mul(factors: Sequence[sp.Expr]) -> sp.Expr:
-    """The product of ``factors`` built as written: numbers multiplied exactly, like
-    powers collected (``x·x`` is ``x**2``, ``x/x`` is 1, as sympy has it), products inside
-    flattened, the number first; a number times a sum is not distributed.
-
-    Examples
-    --------
-    >>> x, y = sp.symbols("x y")
-    >>> fast_mul([sp.Integer(2), x, y, x, sp.Rational(1, 4)])
-    x**2*y/2
-    >>> fast_mul([sp.Integer(-1), x - y]).args
-    (-1, x - y)
-    >>> fast_mul([x, 1 / x])
-    1
-    """
-    coeff = sp.S.One
-    powers: dict[sp.Expr, sp.Expr] = {}
-    stack = list(reversed(factors))
-    while stack:
-        f = stack.pop()
-        if f.is_Number:
-            coeff *= f
-        elif f.is_Mul:
-            stack.extend(reversed(f.args))
-        else:
-            base, exp = f.as_base_exp() if f.is_Pow and f.exp.is_Number else (f, sp.S.One)
-            powers[base] = powers[base] + exp if base in powers else exp
-    if coeff == 0:  # 0 times anything (sympy's rule too; 0 times 1/0 is nan, not 0)
-        return sp.S.Zero
-    args = [b if e == 1 else sp.Pow(b, e) for b, e in powers.items() if e != 0]
-    if len(args) <= SORTED_ARGS:
-        _mulsort(args)
-    if coeff != 1 or not args:
-        args.insert(0, coeff)
-    return args[0] if len(args) == 1 else _node(sp.Mul, args)
-
-
-def _negate(e: sp.Expr) -> sp.Expr:
-    """``-e``: one ``Mul`` (sympy's own ``-e`` does the same, through more dispatch)."""
-    if e.is_Number:
-        return -e
-    return sp.Mul(_MINUS_ONE, e)
-
-
-def parse_constraint(text: str, symbols: Mapping[str, sp.Symbol]) -> tuple[sp.Expr, str]:
+def parse_constraint(text: str, symbols: Mapping) -> tuple:
     """Parse ``"lhs = rhs"``, ``"lhs <= rhs"`` or ``"lhs >= rhs"`` (or a bare expression, ``= 0``).
 
     Returns ``(g, relation)``: ``g = lhs - rhs`` with relation ``"="`` or ``"<="``
     (the constraint is ``g = 0`` or ``g <= 0``); ``lhs >= rhs`` gives
-    ``g = rhs - lhs`` and ``"<="``.
+    ``g = rhs - lhs`` and ``"<="``. ``g`` is of the kind of ``symbols``' values: the
+    engine's nodes (:mod:`cuik.core.expr`), or sympy's when they are sympy symbols.
 
     Raises
     ------
     ExpressionError
         On any syntax error, unknown name or function, a strict inequality
-        (``<``, ``>``), or a chain of relations.
+        (``<``, ``>``), a chain of relations, or a division by the number 0.
 
     Examples
     --------
-    >>> x, y = sp.symbols("x y")
-    >>> parse_constraint("x^2 + y^2 <= 4", {"x": x, "y": y})
-    (x**2 + y**2 - 4, '<=')
-    >>> parse_constraint("y >= x", {"x": x, "y": y})
-    (x - y, '<=')
-    >>> parse_constraint("x = 1", {"x": x})
+    >>> x, y = ex.symbol("x"), ex.symbol("y")
+    >>> g, rel = parse_constraint("x^2 + y^2 <= 4", {"x": x, "y": y}); print(g, rel)
+    x**2 + y**2 - 4 <=
+    >>> g, rel = parse_constraint("y >= x", {"x": x, "y": y}); print(g, rel)
+    x - y <=
+    >>> import sympy as sp
+    >>> parse_constraint("x = 1", {"x": sp.Symbol("x")})
     (x - 1, '=')
     """
     if not isinstance(text, str):
         raise ExpressionError(f"a constraint must be a string, got {text!r}")
     if not text.strip():
         raise ExpressionError("empty equation")
-    return Parser(text, symbols).constraint()
+    native, back = _native_names(symbols)
+    g, relation = Parser(text, native).constraint()
+    return (g if back is None else ex.to_sympy(g, back)), relation
 
 
-def parse_equation(text: str, symbols: Mapping[str, sp.Symbol]) -> sp.Expr:
-    """Parse ``"lhs = rhs"`` (or a bare expression, meaning ``= 0``) into ``lhs - rhs``.
+def parse_equation(text: str, symbols: Mapping):
+    """Parse ``"lhs = rhs"`` (or a bare expression, meaning ``= 0``) into ``lhs - rhs``,
+    of the kind of ``symbols``' values (see :func:`parse_constraint`).
 
     Parameters
     ----------
@@ -581,25 +471,23 @@ def parse_equation(text: str, symbols: Mapping[str, sp.Symbol]) -> sp.Expr:
 
     Examples
     --------
-    >>> x, y = sp.symbols("x y")
-    >>> parse_equation("x^2 + y^2 = 4", {"x": x, "y": y})
+    >>> print(parse_equation("x^2 + y^2 = 4", {"x": ex.symbol("x"), "y": ex.symbol("y")}))
     x**2 + y**2 - 4
     """
     if not isinstance(text, str):
         raise ExpressionError(f"an equation must be a string, got {text!r}")
     if not text.strip():
         raise ExpressionError("empty equation")
-    parser = Parser(text, symbols)
+    native, back = _native_names(symbols)
+    parser = Parser(text, native)
     lhs = parser.expr()
-    canonical = parser.canonical
     tok = parser.peek()
     if tok[1] == "=":
         parser.take()
         rhs = parser.expr()
-        parser.canonical = canonical
         lhs = parser.add([lhs, parser.negate(rhs)])
     elif tok[1] in ("<=", ">=", "<", ">"):
         parser.fail("an inequality where an equation is expected", tok)
     if parser.peek()[0] != "end":
         parser.fail("expected an operator", parser.peek())
-    return lhs
+    return lhs if back is None else ex.to_sympy(lhs, back)

@@ -14,7 +14,6 @@ from collections import deque
 from typing import Iterable
 
 import numpy as np
-import sympy as sp
 
 from . import kernel
 from .hc4 import Contradiction, HC4Contractor
@@ -30,7 +29,6 @@ class Propagator:
 
     Examples
     --------
-    >>> import sympy as sp
     >>> store = ConstraintStore()
     >>> x = store.add_variable("x", 0, 10); y = store.add_variable("y", 0, 10)
     >>> store.add_equation(x - 2 * y); store.add_equation(y - 3)
@@ -76,7 +74,7 @@ class Propagator:
             contractors = [HC4Contractor(e.expr, symbols, e.name, targets=[e.target]) for e in constraints]
         for e in store.equations:  # no unknowns: true (dropped) or a contradiction
             if not e.expr.free_symbols and store.variables:
-                lo, hi = enclose_number(sp.N(e.expr, 30)) if e.expr.is_number else (-1.0, 1.0)
+                lo, hi = enclose_number(e.expr) if e.expr.is_number else (-1.0, 1.0)
                 if not (lo <= 0.0 if e.is_inequality else lo <= 0.0 <= hi):
                     contractors.append(Contradiction(e.name))
         contractors += list(store.contractors)

@@ -75,6 +75,7 @@ import numpy as np
 import sympy as sp
 
 from . import interval as iv
+from .expr import to_sympy
 from .safe_lp import dual_residual, lower_bound, sum_down, sum_up
 from .tape import enclose_number
 
@@ -395,12 +396,16 @@ class QuadraticRelaxation:
     def from_store(cls, store, **options) -> "QuadraticRelaxation | None":
         """The relaxation of the store's constraints, or None when one of them is not a
         polynomial of degree at most 2 (or the store has no equation)."""
-        eqs = [e.expr for e in store.equations if e.relation == "="]
-        les = [e.expr for e in store.equations if e.relation == "<="]
+        symbols, crossed = store.symbols, (lambda e: e)
+        if getattr(store, "native", False):  # the engine's own expressions: the relaxation reads sympy's
+            names = {v.name: sp.Symbol(v.name, real=True) for v in store.variables}
+            symbols, crossed = list(names.values()), (lambda e: to_sympy(e, names))
+        eqs = [crossed(e.expr) for e in store.equations if e.relation == "="]
+        les = [crossed(e.expr) for e in store.equations if e.relation == "<="]
         if not eqs:
             return None
         try:
-            return cls(eqs, store.symbols, les, **options)
+            return cls(eqs, symbols, les, **options)
         except NotQuadratic:
             return None
 

@@ -34,7 +34,6 @@ from .manifold import ManifoldCover, ParametricKrawczyk
 from .newton import MAX_CONDITION, NEWTON, Krawczyk
 from .polish import polish
 from .propagate import Propagator
-from .quadratic_relaxation import QuadraticRelaxation
 from .result import SolveResult, Status
 from .sigint import alarm_held, sigint_held
 from .store import ConstraintStore
@@ -242,8 +241,10 @@ class Solver:
         """The parametric Krawczyk test of the primary equations (fewer than the unknowns only)."""
         return self._compile(("manifold",), lambda: ParametricKrawczyk.from_store(self.store))
 
-    def relaxation(self) -> QuadraticRelaxation | None:
+    def relaxation(self):
         """The linear relaxation of the constraints (None unless all are quadratic)."""
+        from .quadratic_relaxation import QuadraticRelaxation  # sympy: only where it is asked for
+
         return self._compile(("relaxation",), lambda: QuadraticRelaxation.from_store(self.store))
 
     def inequalities(self) -> InequalityCheck | None:

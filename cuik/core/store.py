@@ -13,9 +13,13 @@ from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-import sympy as sp
 
+from . import expr as ex
 from .parse import RELATIONS, parse_constraint
+
+
+def _is_sympy(value) -> bool:
+    return type(value).__module__.startswith("sympy")
 
 
 @runtime_checkable
@@ -43,7 +47,7 @@ class Variable:
     name: str
     lo: float
     hi: float
-    symbol: sp.Symbol
+    symbol: object
     periodic: bool = False
 
 
@@ -59,7 +63,7 @@ class Equation:
     from, for messages and ``cuik equations``.
     """
 
-    expr: sp.Expr
+    expr: object
     name: str
     primary: bool = True
     source: str = ""
@@ -81,6 +85,11 @@ class ConstraintStore:
     """Variables with domains, equations ``f(x) = 0``, inequalities ``g(x) <= 0``
     and extra contractors.
 
+    The expressions are sympy's (the default: what the kinematic front ends build), or
+    with ``native=True`` the engine's own (:mod:`cuik.core.expr`: what the Minibex
+    and ``equations`` readers build, with no sympy imported). An expression of the
+    other kind is crossed over when added.
+
     Examples
     --------
     >>> store = ConstraintStore()
@@ -98,10 +107,13 @@ class ConstraintStore:
     equations: list[Equation] = field(default_factory=list)
     contractors: list[Contractor] = field(default_factory=list)
     name: str = ""
+    #: the engine's own expressions (True) or sympy's (False)
+    native: bool = False
 
     # -- variables -------------------------------------------------------------
-    def add_variable(self, name: str, lo: float, hi: float, *, periodic: bool = False) -> sp.Symbol:
-        """Add the unknown ``name`` with domain ``[lo, hi]``; return its sympy symbol.
+    def add_variable(self, name: str, lo: float, hi: float, *, periodic: bool = False):
+        """Add the unknown ``name`` with domain ``[lo, hi]``; return its symbol (sympy's, or
+        the engine's for a ``native`` store).
 
         ``periodic`` marks an angle whose domain is a whole turn (``hi - lo = 2π``):
         its two ends are the same configuration, so solution boxes touching
@@ -113,7 +125,12 @@ class ConstraintStore:
         lo, hi = float(lo), float(hi)
         if math.isnan(lo) or math.isnan(hi) or lo > hi:
             raise ValueError(f"variable {name!r}: empty range [{lo}, {hi}]")
-        symbol = sp.Symbol(name, real=True)
+        if self.native:
+            symbol = ex.symbol(name)
+        else:
+            import sympy as sp
+
+            symbol = sp.Symbol(name, real=True)
         index[name] = len(self.variables)
         self.variables.append(Variable(name, lo, hi, symbol, periodic))
         return symbol
@@ -136,8 +153,8 @@ class ConstraintStore:
         """Position of variable ``name`` in every box."""
         return self._index()[name]
 
-    def symbol(self, name: str) -> sp.Symbol:
-        """The sympy symbol of variable ``name``."""
+    def symbol(self, name: str):
+        """The symbol of variable ``name``."""
         return self.variables[self.index(name)].symbol
 
     @property
@@ -146,7 +163,7 @@ class ConstraintStore:
         return [v.name for v in self.variables]
 
     @property
-    def symbols(self) -> list[sp.Symbol]:
+    def symbols(self) -> list:
         return [v.symbol for v in self.variables]
 
     def initial_box(self) -> tuple[np.ndarray, np.ndarray]:
@@ -156,7 +173,7 @@ class ConstraintStore:
         return lo, hi
 
     # -- constraints -----------------------------------------------------------
-    def add_equation(self, expr: sp.Expr | str, *, name: str | None = None,
+    def add_equation(self, expr, *, name: str | None = None,
                      primary: bool = True, source: str = "", relation: str = "=") -> None:
         """Add the constraint ``expr = 0`` (or ``expr <= 0``, ``expr >= 0`` by ``relation``),
         or the constraint written in ``expr`` when it is a string.
@@ -177,11 +194,11 @@ class ConstraintStore:
         if isinstance(expr, str):
             source = source or expr
             expr, relation = parse_constraint(expr, {v.name: v.symbol for v in self.variables})
+        expr = self._of_kind(expr)
         if relation == ">=":
-            expr, relation = -sp.sympify(expr), "<="
+            expr, relation = -expr, "<="
         if relation not in RELATIONS:
             raise ValueError(f"relation must be '=', '<=' or '>=', got {relation!r}")
-        expr = sp.sympify(expr)
         index = self._index()
         unknown = [s for s in expr.free_symbols
                    if s.name not in index or self.variables[index[s.name]].symbol != s]
@@ -189,6 +206,20 @@ class ConstraintStore:
             raise ValueError(f"equation uses unknown symbols {sorted(map(str, unknown))}")
         self.equations.append(Equation(expr, name or f"e{len(self.equations) + 1}",
                                        primary and relation == "=", source, relation))
+
+    def _of_kind(self, expr):
+        """``expr`` as an expression of the store's kind."""
+        if self.native:
+            if isinstance(expr, ex.Expr):
+                return expr
+            if _is_sympy(expr):
+                return ex.from_sympy(expr)
+            return ex.num(expr)
+        import sympy as sp
+
+        if isinstance(expr, ex.Expr):
+            return ex.to_sympy(expr, {v.name: v.symbol for v in self.variables})
+        return sp.sympify(expr)
 
     def add_contractor(self, contractor: Contractor) -> None:
         """Add a dedicated contractor (for instance a planar loop contractor)."""

@@ -75,11 +75,12 @@ def test_a_command_imports_only_its_own_arguments():
 
 
 @pytest.mark.parametrize("model", ["equations/circle-parabola.toml", "minibex/circle-parabola.bch"])
-def test_a_small_solve_imports_no_scipy_matplotlib_or_networkx(model):
+def test_a_small_solve_imports_no_sympy_scipy_matplotlib_or_networkx(model):
     status, modules = imported("solve", str(MODELS / model))
     assert status == 0
-    assert {"numpy", "sympy"} <= modules   # the model is compiled symbolically (a redesign of its own)
-    assert not modules & {"scipy", "matplotlib", "networkx", "yourdfpy", "dask"}, modules & HEAVY
+    assert "numpy" in modules
+    # read into the engine's own expressions, compiled and differentiated without sympy
+    assert not modules & {"sympy", "scipy", "matplotlib", "networkx", "yourdfpy", "dask"}, modules & HEAVY
 
 
 def test_a_linkage_solve_imports_no_scipy_matplotlib_or_networkx():

@@ -15,6 +15,7 @@ from cuik import Solver
 from cuik.app.loading import load_model
 from cuik.app.minibex import read_minibex
 from cuik.core.errors import ModelError
+from cuik.core.expr import to_sympy
 from tests.helpers import MODELS
 from tests.helpers.paths import ROOT
 
@@ -27,9 +28,14 @@ def read(text, file="t.bch"):
 
 
 def value(store, k, **point):
-    """Constraint ``k`` evaluated exactly at a point given by variable name."""
-    e = store.equations[k].expr
-    return e.subs({store.symbol(n): v for n, v in point.items()})
+    """Constraint ``k`` evaluated exactly (by sympy) at a point given by variable name."""
+    e = expr_of(store, k)
+    return e.subs({sp.Symbol(n, real=True): v for n, v in point.items()})
+
+
+def expr_of(store, k):
+    """Constraint ``k`` as a sympy expression (the reader builds the engine's own)."""
+    return to_sympy(store.equations[k].expr)
 
 
 # -- what is read ------------------------------------------------------------------------
@@ -47,8 +53,8 @@ Variables
 Constraints
   h*x + b + f + g = t;
 end""")
-    e = store.equations[0].expr
-    x = store.symbol("x")
+    e = expr_of(store, 0)
+    x = sp.Symbol("x", real=True)
     assert sp.simplify(e - (x / 961 + 8 - 2 * sp.pi)) == 0
     assert sp.Rational(1, 961) in e.atoms(sp.Rational)      # not a float
 
@@ -92,9 +98,9 @@ def test_relations_and_inequalities_normalised():
     store = read("Variables x in [0, 4]; y in [0, 4];\nConstraints\n x + y <= 3;\n x*y >= 1;\n x = y;\nend")
     rel = [e.relation for e in store.equations]
     assert rel == ["<=", "<=", "="]
-    x, y = store.symbols
-    assert sp.expand(store.equations[0].expr - (x + y - 3)) == 0
-    assert sp.expand(store.equations[1].expr - (1 - x * y)) == 0      # x*y >= 1 is 1 - x*y <= 0
+    x, y = sp.symbols("x y", real=True)
+    assert sp.expand(expr_of(store, 0) - (x + y - 3)) == 0
+    assert sp.expand(expr_of(store, 1) - (1 - x * y)) == 0      # x*y >= 1 is 1 - x*y <= 0
     assert len(store.primary_equations()) == 1
 
 
@@ -191,7 +197,7 @@ BAD = {
     "character": ("Variables x in [0, 1];\nConstraints\n x = 1 $ 2;\nend", 3, "unexpected character"),
     "two-relations": ("Variables x in [0, 1];\nConstraints\n 0 <= x <= 1;\nend", 3, "one relation"),
     "comment": ("Variables x in [0, 1];\n/* open\nConstraints x = 1; end", 2, "unterminated"),
-    "division-by-zero": ("Variables x in [0, 1];\nConstraints\n x = 1/0;\nend", 3, "infinite"),
+    "division-by-zero": ("Variables x in [0, 1];\nConstraints\n x = 1/0;\nend", 3, "division by zero"),
     "no-variables": ("Constraints x = 1; end", 1, "Variables"),
     "huge-number": ("Variables x in [0, 1];\nConstraints\n x = 1e4007677115;\nend", 3, "out of range"),
     "huge-index": ("Variables x[2] in [0, 1];\nConstraints\n x(3^2000) = 1;\nend", 3, "out of range"),

@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from cuik.app import cli
 from cuik.app.cli import main
 from cuik.app.report import interval_text, plural
+from cuik.core import expr as ex
 from cuik.core.errors import ExpressionError
 from cuik.core.parse import MAX_DEPTH, Parser, parse_constraint
 from tests.helpers import MODELS, ROOT
@@ -53,23 +54,27 @@ def cuik(*args, timeout=120, env=None):
 
 def test_a_sum_of_20000_terms_parses_in_seconds():
     """Was 1 ms a term (sympy's evaluation of every sin and product: a minute for 50,000
-    terms); built as written beyond LARGE_TOKENS, about a tenth of it."""
+    terms); the engine's own nodes cost a term a term, and so does crossing them to sympy."""
     x, y = sp.symbols("x y", real=True)
     text = big_sum(20_000)
     t = time.perf_counter()
-    expr, relation = parse_constraint(text, {"x": x, "y": y})
+    expr, relation = parse_constraint(text, {"x": ex.symbol("x"), "y": ex.symbol("y")})
     assert time.perf_counter() - t < 15
+    assert relation == "=" and len(expr.args) == 20_001
+    expr, relation = parse_constraint(text, {"x": x, "y": y})
+    assert time.perf_counter() - t < 30
     assert relation == "=" and len(expr.args) == 20_001
 
 
-def test_large_and_small_expressions_build_the_same_terms():
+def test_a_large_expression_is_sympys_sum():
+    """The parsed nodes, crossed to sympy, have the terms sympy's own evaluation gives."""
     x, y = sp.symbols("x y", real=True)
     text = " + ".join(f"{i % 7 + 1}*sin({i}*x + y)*x^2/y - cos(x*y*{i}) + (x - {i})^2 + {i}" for i in range(300))
-    canonical = Parser(text, {"x": x, "y": y}, canonical=True).expr()
-    as_written = Parser(text, {"x": x, "y": y}, canonical=False).expr()
-    assert set(canonical.args) == set(as_written.args)
-    assert Parser("x - x + 2*3", {"x": x}, canonical=False).expr() == 6
-    assert Parser("x*x/y", {"x": x, "y": y}, canonical=False).expr() == x ** 2 / y
+    by_sympy = sp.Add(*[(i % 7 + 1) * sp.sin(i * x + y) * x ** 2 / y - sp.cos(x * y * i) + (x - i) ** 2 + i
+                        for i in range(300)])
+    parsed = Parser(text, {"x": ex.symbol("x"), "y": ex.symbol("y")}).expr()
+    assert set(ex.to_sympy(parsed, {"x": x, "y": y}).args) == set(by_sympy.args)
+    assert Parser("x - x + 2*3", {"x": ex.symbol("x")}).expr() == 6
 
 
 def test_a_large_equation_prints_without_sorting_its_terms():

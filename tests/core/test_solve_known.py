@@ -5,11 +5,11 @@ import math
 
 import numpy as np
 import pytest
-import sympy as sp
 
 from cuik import Status, solve
 from cuik.app.exit_codes import exit_code
 from cuik.app.loading import load_model
+from cuik.core import expr as ex
 from tests.helpers import MODELS
 
 
@@ -122,7 +122,7 @@ def test_kin1_sixteen_published():
     model, result = _solve("kin1.toml")
     assert len(result.solutions) == 16
     assert all(c.certified for c in result.solutions)
-    f = sp.lambdify(model.store.symbols, [e.expr for e in model.store.equations], "math")
+    f = ex.lambdify(model.store.symbols, [e.expr for e in model.store.equations])
     for c in result.solutions:
         assert max(abs(v) for v in f(*(0.5 * (c.lo + c.hi)))) < 1e-9
 
