@@ -155,6 +155,7 @@ def _polish(store, x, held):
     import numpy as np
     import sympy as sp
 
+    store = store.as_sympy()  # an equations or Minibex model holds the engine's own expressions
     eqs = [e.expr for e in store.primary_equations()]
     f = sp.lambdify(store.symbols, eqs, "math")
     J = sp.lambdify(store.symbols, sp.Matrix(eqs).jacobian(store.symbols).tolist(), "math")

@@ -249,6 +249,7 @@ def _periodic(store) -> tuple[int, ...]:
 
 def jacobian(store) -> sp.Matrix:
     """``∂f/∂x`` of the store's primary equations, ``m × n``."""
+    store = store.as_sympy()  # an equations or Minibex model holds the engine's own expressions
     eqs = [e.expr for e in store.primary_equations()]
     return sp.Matrix([[sp.diff(e, s) for s in store.symbols] for e in eqs])
 
@@ -321,7 +322,7 @@ def singular_points(store, kind: str = "loop", drive: int | None = None, options
     prim = [e.expr for e in system.primary_equations()]
     f = sp.lambdify(system.symbols, prim, "math")
     jf = sp.lambdify(system.symbols, sp.Matrix(prim).jacobian(system.symbols).tolist(), "math")
-    loop_j = sp.lambdify(store.symbols, jacobian(store).tolist(), "math")
+    loop_j = sp.lambdify(store.as_sympy().symbols, jacobian(store).tolist(), "math")
     points = []
     for c in result.solutions:
         lo, hi = np.asarray(c.lo, dtype=float), np.asarray(c.hi, dtype=float)
@@ -381,7 +382,7 @@ def regular_boxes(store, result, kind: str = "loop", drive: int | None = None, *
     solver = Solver(store, dataclasses.replace(options or SolverOptions(), manifold=True))
     regular, undecided = [], []
     for box in result.manifold:
-        r, u = _split_and_prove(solver, box, entries, store.symbols, min_width, 0, deadline)
+        r, u = _split_and_prove(solver, box, entries, store.as_sympy().symbols, min_width, 0, deadline)
         regular += r
         undecided += u
     return regular, undecided

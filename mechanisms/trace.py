@@ -198,6 +198,7 @@ class _Curve:
     """``f`` and ``J`` of a store's primary equations, in floats, and the certified step test."""
 
     def __init__(self, store, lo0, hi0):
+        store = store.as_sympy()  # an equations or Minibex model holds the engine's own expressions
         eqs = [e.expr for e in store.primary_equations()]
         syms = store.symbols
         self.m, self.n = len(eqs), len(syms)

@@ -221,6 +221,29 @@ class ConstraintStore:
             return ex.to_sympy(expr, {v.name: v.symbol for v in self.variables})
         return sp.sympify(expr)
 
+    def as_sympy(self) -> "ConstraintStore":
+        """The store with sympy's expressions: itself, or for a ``native`` store a copy with
+        the same variables, constraints (crossed by :func:`cuik.core.expr.to_sympy`) and
+        contractors. For the symbolic work of the front ends (``lambdify``, ``diff``).
+
+        Examples
+        --------
+        >>> store = ConstraintStore(native=True)
+        >>> x = store.add_variable("x", -2, 2); store.add_equation("x^2 = 2")
+        >>> copy = store.as_sympy()
+        >>> type(copy.equations[0].expr).__module__.split(".")[0], copy is not store
+        ('sympy', True)
+        """
+        if not self.native:
+            return self
+        out = ConstraintStore(name=self.name)
+        for v in self.variables:
+            out.add_variable(v.name, v.lo, v.hi, periodic=v.periodic)
+        for e in self.equations:
+            out.equations.append(Equation(out._of_kind(e.expr), e.name, e.primary, e.source, e.relation))
+        out.contractors = list(self.contractors)
+        return out
+
     def add_contractor(self, contractor: Contractor) -> None:
         """Add a dedicated contractor (for instance a planar loop contractor)."""
         self.contractors.append(contractor)
