@@ -68,8 +68,10 @@ True
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import sympy as sp
@@ -149,13 +151,52 @@ def _squared_forms(expr, symbols, least=2):
 
 # -- the LP solver ---------------------------------------------------------------------
 def _highs_core():
-    """scipy's own HiGHS bindings (the solver behind ``linprog(method="highs")``), or None."""
+    """scipy's own HiGHS bindings (the solver behind ``linprog(method="highs")``), or None.
+
+    The extension is loaded on its own when it can be (and registered under its name,
+    so that a later ``import scipy.optimize`` takes the same module): importing it
+    through ``scipy.optimize`` costs 0.4 s of CPU, most of a short solve, for the rest
+    of that package."""
+    name = "scipy.optimize._highspy._core"
+    core = sys.modules.get(name)
+    if core is None:
+        core = _load_alone(name)
+    if core is None:
+        try:
+            from scipy.optimize._highspy import _core as core
+        except ImportError:
+            return None
     try:
-        from scipy.optimize._highspy import _core
-        _core._Highs, _core.HighsLp, _core.HighsModelStatus  # noqa: B018 (the names used)
-    except (ImportError, AttributeError):
+        core._Highs, core.HighsLp, core.HighsModelStatus, core.HighsStatus  # noqa: B018 (the names used)
+    except AttributeError:
         return None
-    return _core
+    return core
+
+
+def _load_alone(name):
+    """The extension module ``name`` of scipy loaded from its file without its parent
+    packages' ``__init__`` (registered in ``sys.modules``), or None."""
+    import importlib.machinery
+    import importlib.util
+
+    try:
+        import scipy
+    except ImportError:
+        return None
+    folder = Path(scipy.__file__).parent.joinpath(*name.split(".")[1:-1])
+    for suffix in importlib.machinery.EXTENSION_SUFFIXES:
+        path = folder / (name.rsplit(".", 1)[1] + suffix)
+        if path.is_file():
+            try:
+                spec = importlib.util.spec_from_file_location(name, path)
+                module = importlib.util.module_from_spec(spec)
+                sys.modules[name] = module
+                spec.loader.exec_module(module)
+                return module
+            except Exception:   # any failure: the ordinary import instead
+                sys.modules.pop(name, None)
+                return None
+    return None
 
 
 class _HighsLP:
@@ -188,7 +229,9 @@ class _HighsLP:
         # primal simplex: a new objective leaves the last basis primal feasible
         # (measured on Dietmaier: 0.9 ms an LP instead of 1.6 ms with the dual)
         h.setOptionValue("simplex_strategy", 4)
-        self.ok = h.passModel(lp) == core.HighsStatus.kOk
+        # a warning is a model taken all the same (tiny entries, such as the 5e-324 of an
+        # outward-rounded zero, dropped: the LP is only a source of multipliers)
+        self.ok = h.passModel(lp) in (core.HighsStatus.kOk, core.HighsStatus.kWarning)
         self.cost = np.zeros(m)
 
     def set_bounds(self, k, lo, hi):
@@ -197,7 +240,7 @@ class _HighsLP:
     def solve(self, c):
         """``("optimal", λ)``, ``("infeasible", None)`` or ``("failed", None)``; ``λ`` the
         multipliers of the rows (``≥ 0`` on the inequalities) for ``c + Aᵀλ ≥``-bounds;
-        the LP's (float) optimum in ``self.value``."""
+        the LP's (float) optimum in ``self.value``, its primal point in ``self.x``."""
         h, core = self.h, self.core
         changed = np.nonzero(c != self.cost)[0]
         for k in changed:
@@ -210,9 +253,11 @@ class _HighsLP:
             return "infeasible", None
         if status != core.HighsModelStatus.kOptimal:
             return "failed", None
-        y = -np.asarray(h.getSolution().row_dual, dtype=float)
+        solution = h.getSolution()
+        y = -np.asarray(solution.row_dual, dtype=float)
         y[:self.R_ub] = np.maximum(y[:self.R_ub], 0.0)
         self.value = h.getInfo().objective_function_value
+        self.x = np.asarray(solution.col_value, dtype=float)
         return "optimal", y
 
 
@@ -237,7 +282,7 @@ class _LinprogLP:
         if res.status != 0 or res.ineqlin is None:
             return "failed", None
         lam = np.maximum(-np.asarray(res.ineqlin.marginals, dtype=float), 0.0)
-        self.value = res.fun
+        self.value, self.x = res.fun, np.asarray(res.x, dtype=float)
         if self.A_eq is not None:
             lam = np.concatenate([lam, -np.asarray(res.eqlin.marginals, dtype=float)])
         return "optimal", lam

@@ -117,6 +117,40 @@ def dual_residual(c, lam, H_lo, H_hi):
     return interval_sum(np.vstack([c[None], plo]), np.vstack([c[None], phi]), axis=0)
 
 
+#: the smallest positive float (a subnormal): each product that underflows errs by less
+SMALLEST = 2.0 ** -1074
+
+
+def point_residual(c, lam, A):
+    """``[r] = c + Aᵀλ`` for a *float* matrix ``A`` (rows by constraints), enclosed: one
+    matrix-vector product and its a-priori bound instead of :func:`dual_residual`'s
+    interval products.
+
+    Whatever the order of the sums (BLAS, FMA), the computed ``r̃`` errs by at most
+    ``γ_{m+1} (|c| + |A|ᵀ|λ|)`` plus ``m+1`` underflows of at most :data:`SMALLEST`
+    each (Higham 3.1, 3.5); the margin taken is twice that, so that the float
+    evaluation of ``|c| + |A|ᵀ|λ|`` itself is covered, then one ulp outward.
+
+    Examples
+    --------
+    >>> A = np.array([[0.1, 0.2], [0.3, -0.7]])
+    >>> r_lo, r_hi = point_residual(np.array([1.0, 0.0]), np.array([0.5, 2.0]), A)
+    >>> bool(np.all(r_lo <= [1.65, -1.3]) and np.all([1.65, -1.3] <= r_hi))
+    True
+    """
+    c = np.asarray(c, dtype=float)
+    lam = np.asarray(lam, dtype=float)
+    A = np.asarray(A, dtype=float)
+    m = A.shape[0]
+    with iv.quiet():
+        r = c + A.T @ lam
+        mag = np.abs(c) + np.abs(A).T @ np.abs(lam)
+        err = iv.up(iv.up(mag * (2.0 * (m + 2) * UNIT_ROUNDOFF)) + 2.0 * (m + 2) * SMALLEST)
+        r_lo, r_hi = iv.down(r - err), iv.up(r + err)
+    bad = ~(np.isfinite(r_lo) & np.isfinite(r_hi))
+    return np.where(bad, -np.inf, r_lo), np.where(bad, np.inf, r_hi)
+
+
 def lower_bound(r_lo, r_hi, zl, zu, lam, b_lo, b_hi) -> float:
     """The Neumaier–Shcherbina bound ``Σ_j lo([r_j]·[zl_j, zu_j]) - hi(Σ_k λ_k [b_k])``.
 

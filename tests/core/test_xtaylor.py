@@ -82,19 +82,19 @@ def test_a_timeout_bounds_a_solve_with_the_lp(tmp_path, monkeypatch):
     # each LP made slow here, so that one batch outlasts the timeout
     import time
 
-    import scipy.optimize
-
     from cuik.app.loading import load_model
+    from cuik.core import quadratic_relaxation
     from cuik.core.result import Status
     from cuik.core.solver import Solver
 
-    linprog = scipy.optimize.linprog
+    for backend in (quadratic_relaxation._HighsLP, quadratic_relaxation._LinprogLP):
+        solve_lp = backend.solve
 
-    def slow_linprog(*args, **kwargs):
-        time.sleep(0.2)   # 2n = 24 LPs a box: 4.8 s
-        return linprog(*args, **kwargs)
+        def slow_solve(self, c, solve_lp=solve_lp):
+            time.sleep(0.2)   # 2n = 24 LPs a box: 4.8 s
+            return solve_lp(self, c)
 
-    monkeypatch.setattr(scipy.optimize, "linprog", slow_linprog)
+        monkeypatch.setattr(backend, "solve", slow_solve)
     path = tmp_path / "dietmaier.bch"
     path.write_text(DIETMAIER)
     solver = Solver(load_model(str(path), solvable=True).store).with_options(lp=True, timeout=3.0)
@@ -102,3 +102,82 @@ def test_a_timeout_bounds_a_solve_with_the_lp(tmp_path, monkeypatch):
     result = solver.solve()
     assert time.perf_counter() - t < 3.0 + 2.0   # the promise: T + max(2 s, 10 %)
     assert result.status is Status.TIME_LIMIT and result.unfinished
+
+
+def _box_lp(exprs, symbols, lo, hi, **kw):
+    lo, hi = np.array([lo], dtype=float), np.array([hi], dtype=float)
+    lp = XTaylor(Krawczyk(exprs, symbols), **kw)
+    nlo, nhi = lp.contract(lo.copy(), hi.copy())
+    return lp, nlo[0], nhi[0]
+
+
+def test_an_infeasible_polytope_empties_the_box():
+    # x + y = 3 and x - y = 0 meet at (1.5, 1.5), outside [0, 1]^2: the LP's polytope is
+    # empty, and the elastic LP proves it (lo > hi), by either backend
+    x, y = sp.symbols("x y")
+    for backend in ("highs", "linprog"):
+        lp, lo, hi = _box_lp([x + y - 3, x - y], [x, y], [0, 0], [1, 1], backend=backend)
+        assert np.any(lo > hi) and lp.emptied == 1, backend
+
+
+def test_the_highs_backend_and_linprog_agree():
+    x, y = sp.symbols("x y")
+    exprs = [x ** 2 + y ** 2 - 1, x - y ** 3]
+    _, lo_h, hi_h = _box_lp(exprs, [x, y], [0.2, 0.2], [1.5, 1.5], backend="highs")
+    _, lo_l, hi_l = _box_lp(exprs, [x, y], [0.2, 0.2], [1.5, 1.5], backend="linprog")
+    assert np.allclose(lo_h, lo_l, atol=1e-6) and np.allclose(hi_h, hi_l, atol=1e-6)
+    assert np.all(hi_h - lo_h < 1.3)   # the LP narrows the box
+
+
+def test_the_lp_skips_the_bounds_a_primal_point_already_reaches():
+    # the zero is the lower corner: the first LP (min x0) ends there, which shows every
+    # lower bound reached, so only the 6 upper bounds are optimised after it (7 LPs, not
+    # 12), and they take the box down to the zero
+    syms = sp.symbols("x0:6")
+    exprs = [s - 0.5 * sp.Rational(1, 10 ** 9) * s ** 2 for s in syms]   # zero at 0 only
+    lp, lo, hi = _box_lp(exprs, list(syms), [0.0] * 6, [1e-3] * 6)
+    assert lp.lps == 7 and np.all(lo <= 0) and np.all(0 <= hi) and np.all(hi < 1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.data())
+def test_the_point_residual_encloses_the_exact_sum(data):
+    from fractions import Fraction
+
+    from cuik.core import safe_lp
+
+    m, n = data.draw(st.integers(1, 12)), data.draw(st.integers(1, 5))
+    num = st.floats(-1e6, 1e6, allow_nan=False) | st.sampled_from([0.0, 1e-310, -1e-300, 3.0])
+    A = np.array([[data.draw(num) for _ in range(n)] for _ in range(m)])
+    lam = np.abs(np.array([data.draw(num) for _ in range(m)]))
+    c = np.array([data.draw(num) for _ in range(n)])
+    r_lo, r_hi = safe_lp.point_residual(c, lam, A)
+    for j in range(n):
+        exact = Fraction(c[j]) + sum(Fraction(A[k, j]) * Fraction(lam[k]) for k in range(m))
+        assert Fraction(r_lo[j]) <= exact <= Fraction(r_hi[j])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.data())
+def test_the_cleaned_rows_keep_every_point_the_rows_held(data):
+    # rows built around a planted point y (exactly: b = a·y in fractions, rounded up),
+    # with coefficients 10^-30 to 10^30 apart: after _clean every row still holds y,
+    # exactly, or the box is declared empty only if some row excludes it (never here)
+    from fractions import Fraction
+
+    from cuik.core import interval as iv
+
+    m, n = data.draw(st.integers(1, 6)), data.draw(st.integers(1, 5))
+    coef = st.floats(-10, 10, allow_nan=False).map(lambda v: v * 10.0 ** data.draw(st.integers(-30, 30)))
+    A = np.array([[data.draw(coef) for _ in range(n)] for _ in range(m)])
+    w = np.array([data.draw(st.floats(1e-3, 1e3)) for _ in range(n)])
+    y = np.array([data.draw(st.floats(0, 1)) for _ in range(n)]) * w
+    exact = [sum(Fraction(A[i, j]) * Fraction(y[j]) for j in range(n)) for i in range(m)]
+    b = np.array([float(e) for e in exact])
+    b = np.where([Fraction(v) >= e for v, e in zip(b, exact)], b, iv.up(b))
+    cleaned = XTaylor._clean(A, b, w)
+    assert not isinstance(cleaned, str)
+    A2, b2, _ = cleaned
+    assert np.all(np.isfinite(A2))
+    for i in range(len(b2)):
+        assert b2[i] == np.inf or sum(Fraction(A2[i, j]) * Fraction(y[j]) for j in range(n)) <= Fraction(b2[i])
