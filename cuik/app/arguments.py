@@ -134,6 +134,13 @@ def add_relax_flag(p: argparse.ArgumentParser) -> None:
                    help="linear relaxation of a quadratic system, 2n LPs a box (SolverOptions.relax)")
 
 
+def add_lp_flag(p: argparse.ArgumentParser) -> None:
+    """``--lp auto|on|off``: the X-Taylor LP relaxation of square systems (``docs/cli.md``)."""
+    p.add_argument("--lp", choices=("auto", "on", "off"), default=None,
+                   help="X-Taylor LP relaxation (square systems): auto (default: where it pays), "
+                        "on (every box), off (SolverOptions.lp)")
+
+
 def add_worker_flags(p: argparse.ArgumentParser) -> None:
     """``--workers N`` and ``--scheduler ADDRESS``: the solve on a Dask cluster (``docs/distributed.md``)."""
     p.add_argument("--workers", type=positive_int, metavar="N",

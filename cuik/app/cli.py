@@ -15,7 +15,8 @@ from collections.abc import Sequence  # not typing's: 5 ms more of cuik --help
 
 from cuik.core.errors import CuikInputError, caused_by_interrupt
 
-from .arguments import ArgumentParser, UsageError, VersionAction, add_relax_flag, add_solving_flags, add_worker_flags
+from .arguments import (ArgumentParser, UsageError, VersionAction, add_lp_flag, add_relax_flag, add_solving_flags,
+                        add_worker_flags)
 from .exit_codes import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_LIMIT, EXIT_OK, exit_code
 
 
@@ -43,6 +44,7 @@ def build_parser(command: str | None = None, frontends: bool = True) -> Argument
     p.add_argument("model", help="the model file (TOML, or Minibex .bch)")
     add_solving_flags(p)
     add_relax_flag(p)
+    add_lp_flag(p)
     p.add_argument("--plot", metavar="FILE", help="draw the solutions (.png or .svg), where the model kind can")
     add_worker_flags(p)
 
@@ -50,6 +52,7 @@ def build_parser(command: str | None = None, frontends: bool = True) -> Argument
     p.add_argument("model", help="the model file (TOML, or Minibex .bch)")
     add_solving_flags(p)
     add_relax_flag(p)
+    add_lp_flag(p)
 
     p = sub.add_parser("equations", help="print the loop equations a model compiles to, and its unknowns")
     p.add_argument("model", help="the model file (TOML, or Minibex .bch)")
@@ -124,6 +127,8 @@ def solver_options(args, model):
         opts["shave_slices"] = args.shave
     if getattr(args, "relax", False):
         opts["relax"] = True
+    if getattr(args, "lp", None) is not None:
+        opts["lp"] = {"auto": None, "on": True, "off": False}[args.lp]
     if opts.get("timeout") is not None:
         opts["timeout"] = remaining(opts["timeout"], args)
     return SolverOptions(**opts)

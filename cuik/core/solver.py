@@ -128,10 +128,13 @@ class SolverOptions:
         subexpressions evaluated once) instead of one per equation. Default: for
         systems of at most :data:`SHAVE_MAX_VARIABLES` unknowns, where every
         equation shares variables with the others and the agenda saves little.
-    lp : bool
-        The X-Taylor linear relaxation (:mod:`cuik.core.xtaylor`: 2n LPs per box,
-        with safe bounds) after interval Newton, on the boxes Newton did not
-        certify (square systems).
+    lp : bool, optional
+        The X-Taylor linear relaxation (:mod:`cuik.core.xtaylor`: up to 2n LPs a box,
+        with safe bounds, in rounds with a propagation while they narrow the box)
+        after interval Newton, on the boxes Newton did not certify (square systems).
+        True: on every such box; False: never. Default: where it pays
+        (:func:`lp_plan`): tried once the search has taken :data:`LP_START_SECONDS`,
+        kept while it empties or halves :data:`LP_MIN_YIELD` of the boxes it runs on.
     relax : bool
         Cuik's linear relaxation of a quadratic system
         (:mod:`cuik.core.quadratic_relaxation`): every equation linear in its
@@ -162,7 +165,7 @@ class SolverOptions:
     shave_slices: int | None = None
     newton_method: str = "gauss-seidel"
     grouped: bool | None = None
-    lp: bool = False
+    lp: bool | None = None
     relax: bool = False
     shave_rounds: int | None = None
     propagation_budget: int = PROPAGATION_BUDGET
@@ -375,6 +378,101 @@ def search_plan(options: SolverOptions, n: int, *, newton: bool, gauss_seidel: b
         split=SPLIT, wide=WIDE if slices else WIDE_UNSHAVED, resolution_ulps=float(RESOLUTION_ULPS), stage=False)
 
 
+#: the X-Taylor LP and a propagation are run again on a box, at most LP_ROUNDS times
+#: in all, while a round narrows some width by more than LP_ROUND_GAIN of it
+LP_ROUNDS = 4
+LP_ROUND_GAIN = 0.2
+#: by default (SolverOptions.lp None) the LP is first tried when the search has taken
+#: LP_START_SECONDS of CPU time (a search that ends sooner never pays for it) ...
+LP_START_SECONDS = 0.5
+#: ... on LP_WINDOW boxes; it stays on, LP_WINDOW boxes at a time, while it empties or
+#: narrows by a bisection's worth at least (its widths' product halved) LP_MIN_YIELD of
+#: them; else it is off until the search's time has grown LP_BACKOFF times, then tried again
+LP_WINDOW = 10
+LP_MIN_YIELD = 0.9
+LP_BACKOFF = 4.0
+
+
+@dataclass(frozen=True)
+class LPPlan:
+    """When the X-Taylor LP runs in a solve (:func:`lp_plan`), by name.
+
+    Attributes
+    ----------
+    mode : {"off", "every box", "adaptive"}
+        Never; on every box Newton did not certify (``SolverOptions(lp=True)``);
+        where it pays (the default), by the fields below.
+    start_seconds : float
+        CPU seconds of the search before the LP is first tried.
+    window : int
+        Boxes the LP runs on between two verdicts.
+    min_yield : float
+        It stays on while this fraction of a window's boxes is emptied, or narrowed
+        by at least a bisection's worth (the product of the widths halved).
+    backoff : float
+        Off, it is tried again when the search's CPU time has grown this many times.
+    rounds : int
+        LP rounds on a box, each followed by a propagation, at most ...
+    round_gain : float
+        ... while a round narrows some width by more than this fraction.
+    """
+
+    mode: str
+    start_seconds: float
+    window: int
+    min_yield: float
+    backoff: float
+    rounds: int
+    round_gain: float
+
+
+def lp_plan(options: SolverOptions, *, newton: bool) -> LPPlan:
+    """The X-Taylor LP's rule for a solve, resolved once (:class:`LPPlan`).
+
+    Off without interval Newton (not a square system, or one the engine cannot run);
+    else ``options.lp``: True on every box, False never, None (the default) adaptive.
+
+    Examples
+    --------
+    >>> lp_plan(SolverOptions(), newton=True).mode, lp_plan(SolverOptions(lp=True), newton=False).mode
+    ('adaptive', 'off')
+    """
+    mode = "off" if not newton or options.lp is False else "every box" if options.lp else "adaptive"
+    return LPPlan(mode, start_seconds=LP_START_SECONDS, window=LP_WINDOW, min_yield=LP_MIN_YIELD,
+                  backoff=LP_BACKOFF, rounds=LP_ROUNDS, round_gain=LP_ROUND_GAIN)
+
+
+class _LPSwitch:
+    """The LP's state in one run, following its :class:`LPPlan`: whether it runs now,
+    and the verdict on each window of boxes it ran on."""
+
+    def __init__(self, plan: LPPlan):
+        self.plan = plan
+        self.on = plan.mode == "every box"
+        self.next_try = plan.start_seconds
+        self.seen = self.paid = 0
+
+    def wants(self, spent: float) -> bool:
+        """Whether the LP runs on the next boxes, the search having taken ``spent`` CPU seconds."""
+        if self.plan.mode == "adaptive" and not self.on and spent >= self.next_try:
+            self.on, self.seen, self.paid = True, 0, 0
+        return self.on
+
+    def room(self) -> int:
+        """Boxes left in the current window (any number on every box)."""
+        return self.plan.window - self.seen if self.plan.mode == "adaptive" else 1 << 62
+
+    def record(self, boxes: int, paid: int, spent: float) -> None:
+        """The LP ran on ``boxes`` boxes and paid on ``paid`` of them."""
+        if self.plan.mode != "adaptive":
+            return
+        self.seen += boxes
+        self.paid += paid
+        if self.seen >= self.plan.window:
+            if self.paid < self.plan.min_yield * self.seen:
+                self.on, self.next_try = False, max(spent, self.plan.start_seconds) * self.plan.backoff
+            self.seen = self.paid = 0
+
 #: staged boxes hold their Jacobian (n² numbers twice): at most this many numbers a stage
 STAGE_NUMBERS = 1 << 21
 
@@ -399,7 +497,9 @@ class _Run:
                                 gauss_seidel=self.newton is not None and self.newton.GAUSS_SEIDEL,
                                 ratio=self.prop.ratio, budget=self.budget)
         self.slices = self.plan.slices
-        self.xtaylor = XTaylor(self.newton) if opts.lp and self.newton is not None else None
+        self.lp_plan = lp_plan(opts, newton=self.newton is not None)
+        self.lp = _LPSwitch(self.lp_plan)
+        self.xtaylor = XTaylor(self.newton) if self.lp_plan.mode != "off" else None
         self.relax = solver.relaxation() if opts.relax else None
         read = set()
         for c in self.prop.contractors:
@@ -477,8 +577,9 @@ class _Run:
         n = len(self.w0)
         fp, self.python_contractors = kernel.search_program(self.prop.contractors, n)
         programs = self.newton_programs or (kernel.Program([], n, []),) * 2
-        plan.stage = bool(self.python_contractors or self.xtaylor is not None or self.relax is not None
-                          or self.ineq is not None or self.cover is not None)
+        staging = bool(self.python_contractors or self.relax is not None
+                       or self.ineq is not None or self.cover is not None)
+        self.c0 = time.process_time()   # the LP's rule counts the search's CPU time
         stage_cap = max(1, min(opts.batch, STAGE_NUMBERS // max(2 * n * n if newton is not None else n, 1)))
         lo, hi = self.stack.pop(self.stack.count)
         count, chunk, last_report = len(lo), SEARCH_FIRST_CALL, self.t0
@@ -492,6 +593,8 @@ class _Run:
                 return stopped
             left = None if opts.max_boxes is None else opts.max_boxes - stats["boxes_processed"]
             plan.max_boxes = chunk if left is None else max(1, min(chunk, left))
+            # the engine hands its boxes to Python only where a contractor there wants them
+            plan.stage = staging or (self.xtaylor is not None and self.lp.wants(time.process_time() - self.c0))
             t = time.perf_counter()
             try:
                 lo, hi, count, slo, shi, scert, nsol, s, staged = kernel.search(
@@ -573,12 +676,12 @@ class _Run:
         eps, budget, prop = self.options.epsilon, self.budget, self.prop
         if self.python_contractors:
             lo, hi = prop.run(lo, hi, agenda=self.python_contractors, max_steps=budget)
-        for relaxation in (self.xtaylor, self.relax):   # the LP contractors, where switched on
-            if relaxation is None:
-                continue
+        if self.xtaylor is not None:
+            self._xtaylor_stage(lo, hi, cert)
+        if self.relax is not None:
             todo = np.nonzero(~cert & ~np.any(lo > hi, axis=1) & ~np.all(hi - lo <= eps, axis=1))[0]
             if len(todo):
-                lo[todo], hi[todo] = relaxation.contract(lo[todo], hi[todo], deadline=self._search_deadline())
+                lo[todo], hi[todo] = self.relax.contract(lo[todo], hi[todo], deadline=self._search_deadline())
                 lo[todo], hi[todo] = prop.run(lo[todo], hi[todo], max_steps=budget)
         empty = np.any(lo > hi, axis=1) | np.any(np.isnan(lo) | np.isnan(hi), axis=1)
         crossed = np.zeros(len(lo), dtype=bool)
@@ -590,6 +693,36 @@ class _Run:
         if self.ineq is not None and len(alive):
             settled[alive] = self.ineq.settled(lo[alive], hi[alive], eps)
         return (lo, hi, cert & ~empty, jac, jl, jh), empty, crossed, settled, found
+
+    def _xtaylor_stage(self, lo, hi, cert):
+        """The X-Taylor LP on the staged boxes Newton did not certify and that are not at
+        epsilon (in place), while its rule wants it (:class:`LPPlan`): in rounds, each
+        followed by a propagation, while a round narrows the box; each window's boxes
+        are counted for the rule's verdict (emptied, or narrowed by a bisection's worth)."""
+        eps, budget, prop, rule, stats = self.options.epsilon, self.budget, self.prop, self.lp_plan, self.stats
+        todo = np.nonzero(~cert & ~np.any(lo > hi, axis=1) & ~np.all(hi - lo <= eps, axis=1))[0]
+        while len(todo) and self.lp.wants(time.process_time() - self.c0):
+            take, todo = todo[:self.lp.room()], todo[self.lp.room():]
+            first = hi[take] - lo[take]
+            active = take
+            for _ in range(rule.rounds):
+                before = hi[active] - lo[active]
+                lo[active], hi[active] = self.xtaylor.contract(lo[active], hi[active],
+                                                               deadline=self._search_deadline())
+                lo[active], hi[active] = prop.run(lo[active], hi[active], max_steps=budget)
+                after = hi[active] - lo[active]
+                active = active[~np.any(after < 0, axis=1) & ~np.all(after <= eps, axis=1)
+                                & np.any(after < (1 - rule.round_gain) * before, axis=1)]
+                if not len(active):
+                    break
+            last = hi[take] - lo[take]
+            emptied = np.any(last < 0, axis=1)
+            with np.errstate(all="ignore"):   # log2 of the widths' ratio, summed: bits gained
+                bits = np.where(first > 0, np.log2(first / np.maximum(last, 1e-300)), 0.0)
+            paid = emptied | (np.sum(np.where(np.isfinite(bits), bits, 0.0), axis=1) >= 1.0)
+            stats["lp_boxes"] = stats.get("lp_boxes", 0) + len(take)
+            stats["lp_emptied"] = stats.get("lp_emptied", 0) + int(emptied.sum())
+            self.lp.record(len(take), int(paid.sum()), time.process_time() - self.c0)
 
     def _periodic(self):
         """``(column, lo, hi)`` of every variable whose domain is one whole turn."""
