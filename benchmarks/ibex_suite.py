@@ -15,9 +15,11 @@ cuik / ibexsolve on the files both solved.
     python benchmarks/ibex_suite.py                          # every file, 10 s each
     python benchmarks/ibex_suite.py --limit 30 --filter Bratu
     python benchmarks/ibex_suite.py --json suite.json         # the same as a JSON document
+    python benchmarks/ibex_suite.py --ibex-under 2            # the files ibexsolve solved in under 2 s
 
 cuik's time is given twice: ``solve s`` is the solve alone (``stats.seconds``),
-``wall s`` the whole command (Python start, reading, compiling, solving). The
+``wall s`` the whole command (Python start, reading, compiling, solving), ``cpu s`` the
+CPU seconds the command took (the machine may be shared: wall time is not CPU time). The
 process is killed if it outlives the limit by more than ``--grace`` seconds
 (``killed``: it did not stop at its limit, a defect too). Exit codes of
 ``cuik solve``: 0 solved, 1 proved infeasible, 2 refused (bad or unsupported
@@ -30,6 +32,7 @@ import argparse
 import fnmatch
 import json
 import math
+import resource
 import subprocess
 import sys
 import time
@@ -70,19 +73,27 @@ def unknowns(path: Path) -> int | None:
         return None
 
 
-def run_cuik(path: Path, limit: float, grace: float, epsilon: float | None) -> dict:
-    """One ``cuik solve`` in a subprocess: its status, counts, times and message."""
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def run_cuik(path: Path, limit: float, grace: float, epsilon: float | None, lp: str | None = None) -> dict:
+    """One ``cuik solve`` in a subprocess: its status, counts, times (``cpu_s``: the
+    subprocess's CPU seconds, user and system) and message."""
     cmd = [sys.executable, "-m", "cuik", "solve", str(path), "--json", "--timeout", str(limit)]
     if epsilon is not None:
         cmd += ["--epsilon", str(epsilon)]
-    t = time.perf_counter()
+    if lp is not None:
+        cmd += ["--lp", lp]
+    t, cpu = time.perf_counter(), _children_cpu()
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=limit + grace, cwd=ROOT)
     except subprocess.TimeoutExpired:
         return {"status": "killed", "wall_s": round(time.perf_counter() - t, 3),
                 "message": f"still running {limit + grace:g} s after the start (limit {limit:g} s)"}
     out = {"status": EXIT_STATUS.get(proc.returncode, f"exit {proc.returncode}"),
-           "wall_s": round(time.perf_counter() - t, 3)}
+           "wall_s": round(time.perf_counter() - t, 3), "cpu_s": round(_children_cpu() - cpu, 3)}
     if proc.returncode in (0, 1, 3):
         try:
             doc = json.loads(proc.stdout)
@@ -134,6 +145,8 @@ def summarize(rows: list[dict]) -> dict:
     both = [r for r in rows if r["verdict"] in ("equal", "FEWER", "more")]
     solve_ratio = geometric_mean([r["cuik"]["solve_s"] / r["ibex"]["cpu_s"] for r in both if r["ibex"].get("cpu_s")])
     wall_ratio = geometric_mean([r["cuik"]["wall_s"] / r["ibex"]["cpu_s"] for r in both if r["ibex"].get("cpu_s")])
+    cpu_ratio = geometric_mean([r["cuik"]["cpu_s"] / r["ibex"]["cpu_s"] for r in both
+                                if r["ibex"].get("cpu_s") and r["cuik"].get("cpu_s")])
     statuses = {}
     for r in rows:
         statuses[r["cuik"]["status"]] = statuses.get(r["cuik"]["status"], 0) + 1
@@ -151,11 +164,14 @@ def summarize(rows: list[dict]) -> dict:
         "neither": len(by.get("neither", [])),
         "geomean_time_ratio_solve": solve_ratio,
         "geomean_time_ratio_wall": wall_ratio,
+        "geomean_time_ratio_cpu": cpu_ratio,
+        "cpu_s": round(sum(r["cuik"].get("cpu_s") or 0.0 for r in rows), 3),
+        "wall_s": round(sum(r["cuik"].get("wall_s") or 0.0 for r in rows), 3),
     }
 
 
-HEADER = ["file", "n", "cuik", "sols", "cert", "boxes", "solve s", "wall s", "ibexsolve", "sols", "cells", "s",
-          "verdict"]
+HEADER = ["file", "n", "cuik", "sols", "cert", "boxes", "solve s", "wall s", "cpu s", "ibexsolve", "sols", "cells",
+          "s", "verdict"]
 
 
 def _fmt(v, digits=3):
@@ -170,7 +186,8 @@ def row_cells(r: dict) -> list[str]:
     c, i = r["cuik"], r["ibex"] or {}
     status = c["status"] + (f" ({c['unfinished']} left)" if c.get("unfinished") else "")
     return [r["file"], _fmt(r["unknowns"]), status, _fmt(c.get("solutions")), _fmt(c.get("certified")),
-            _fmt(c.get("boxes")), _fmt(c.get("solve_s")), _fmt(c.get("wall_s")), i.get("status", "-"),
+            _fmt(c.get("boxes")), _fmt(c.get("solve_s")), _fmt(c.get("wall_s")), _fmt(c.get("cpu_s")),
+            i.get("status", "-"),
             _fmt(ibex_count(r["ibex"])), _fmt(i.get("cells")), _fmt(i.get("cpu_s")), r["verdict"]]
 
 
@@ -198,10 +215,12 @@ def print_summary(s: dict, limit: float) -> None:
     print(f"only cuik solved: {len(s['only_cuik'])}{names(s['only_cuik'])}")
     print(f"only ibexsolve solved: {len(s['only_ibex'])}{names(s['only_ibex'])}")
     print(f"neither: {s['neither']}")
-    for key, what in (("geomean_time_ratio_solve", "solve"), ("geomean_time_ratio_wall", "whole command")):
+    for key, what in (("geomean_time_ratio_solve", "solve"), ("geomean_time_ratio_wall", "whole command"),
+                      ("geomean_time_ratio_cpu", "whole command's CPU")):
         v = s[key]
         print(f"geometric mean of the time ratio cuik / ibexsolve ({what}) on the files both solved: "
               + ("-" if v is None else f"{v:.3g}"))
+    print(f"cuik's commands: {s['wall_s']:.1f} s wall, {s['cpu_s']:.1f} s CPU in all")
 
 
 def main(argv=None) -> int:
@@ -214,6 +233,9 @@ def main(argv=None) -> int:
     parser.add_argument("--grace", type=float, default=None, metavar="S",
                         help="kill a run this long after its limit (default: max(10, limit))")
     parser.add_argument("--epsilon", type=float, default=None, help="cuik's --epsilon (default: cuik's own)")
+    parser.add_argument("--lp", choices=("auto", "on", "off"), default=None, help="cuik's --lp (default: cuik's own)")
+    parser.add_argument("--ibex-under", type=float, default=None, metavar="S",
+                        help="only the files ibexsolve solved in under S seconds (its reference cpu_s)")
     args = parser.parse_args(argv)
     suite = Path(args.suite)
     if not suite.is_dir():
@@ -223,11 +245,14 @@ def main(argv=None) -> int:
     reference = json.loads(ref_path.read_text())["files"] if ref_path.exists() else {}
     grace = args.grace if args.grace is not None else max(10.0, args.limit)
     files = suite_files(suite, args.filter)
+    if args.ibex_under is not None:
+        files = [f for f in files if ibex_count(reference.get(f)) is not None
+                 and (reference[f].get("cpu_s") or 0.0) < args.ibex_under]
     rows = []
     print(f"{len(files)} files from {args.suite}, limit {args.limit:g} s per file", flush=True)
     for rel in files:
         path = suite / rel
-        cuik = run_cuik(path, args.limit, grace, args.epsilon)
+        cuik = run_cuik(path, args.limit, grace, args.epsilon, args.lp)
         ibex = reference.get(rel)
         row = {"file": rel, "unknowns": unknowns(path), "cuik": cuik, "ibex": ibex, "ibex_solutions": ibex_count(ibex),
                "verdict": verdict(cuik, ibex)}
@@ -238,7 +263,8 @@ def main(argv=None) -> int:
     summary = summarize(rows)
     print_summary(summary, args.limit)
     if args.json:
-        doc = {"suite": args.suite, "limit": args.limit, "epsilon": args.epsilon, "rows": rows, "summary": summary}
+        doc = {"suite": args.suite, "limit": args.limit, "epsilon": args.epsilon, "lp": args.lp,
+               "ibex_under": args.ibex_under, "rows": rows, "summary": summary}
         Path(args.json).write_text(json.dumps(doc, indent=1))
     return 0
 
