@@ -76,7 +76,7 @@ import sympy as sp
 
 from . import interval as iv
 from .expr import to_sympy
-from .safe_lp import dual_residual, lower_bound, sum_down, sum_up
+from .safe_lp import _lp, dual_residual, lower_bound, sum_down, sum_up
 from .tape import enclose_number
 
 #: a bound moves only when it gains more than this fraction of the width
@@ -146,111 +146,6 @@ def _squared_forms(expr, symbols, least=2):
                     if p.total_degree() == 1:
                         out.append(p)
     return out
-
-
-# -- the LP solver ---------------------------------------------------------------------
-def _highs_core():
-    """scipy's own HiGHS bindings (the solver behind ``linprog(method="highs")``), or None."""
-    try:
-        from scipy.optimize._highspy import _core
-        _core._Highs, _core.HighsLp, _core.HighsModelStatus  # noqa: B018 (the names used)
-    except (ImportError, AttributeError):
-        return None
-    return _core
-
-
-class _HighsLP:
-    """One polytope ``A_ub z ≤ b_ub, A_eq z = b_eq, zl ≤ z ≤ zu`` in HiGHS, solved for many
-    objectives: each solve starts from the last optimal basis (a few simplex pivots,
-    not a new solve). Only the duals are used, in the safe bound."""
-
-    def __init__(self, core, A_ub, b_ub, A_eq, b_eq, zl, zu):
-        self.core = core
-        A = np.vstack([A_ub, A_eq])
-        R, m = A.shape
-        self.R_ub = len(b_ub)
-        lp = core.HighsLp()
-        lp.num_col_, lp.num_row_ = m, R
-        lp.col_cost_ = np.zeros(m)
-        lp.col_lower_, lp.col_upper_ = np.array(zl, dtype=float), np.array(zu, dtype=float)
-        lp.row_lower_ = np.concatenate([np.full(self.R_ub, -np.inf), b_eq])
-        lp.row_upper_ = np.concatenate([b_ub, b_eq])
-        mat = lp.a_matrix_
-        mat.format_ = core.MatrixFormat.kRowwise
-        nz = A != 0
-        mat.start_ = np.concatenate([[0], np.cumsum(nz.sum(axis=1))]).astype(np.int32)
-        mat.index_ = np.nonzero(nz)[1].astype(np.int32)
-        mat.value_ = A[nz]
-        mat.num_col_, mat.num_row_ = m, R
-        lp.a_matrix_ = mat
-        self.h = h = core._Highs()
-        h.setOptionValue("output_flag", False)
-        h.setOptionValue("presolve", "off")  # small LPs, re-solved from the last basis
-        # primal simplex: a new objective leaves the last basis primal feasible
-        # (measured on Dietmaier: 0.9 ms an LP instead of 1.6 ms with the dual)
-        h.setOptionValue("simplex_strategy", 4)
-        self.ok = h.passModel(lp) == core.HighsStatus.kOk
-        self.cost = np.zeros(m)
-
-    def set_bounds(self, k, lo, hi):
-        self.h.changeColBounds(int(k), float(lo), float(hi))
-
-    def solve(self, c):
-        """``("optimal", λ)``, ``("infeasible", None)`` or ``("failed", None)``; ``λ`` the
-        multipliers of the rows (``≥ 0`` on the inequalities) for ``c + Aᵀλ ≥``-bounds;
-        the LP's (float) optimum in ``self.value``."""
-        h, core = self.h, self.core
-        changed = np.nonzero(c != self.cost)[0]
-        for k in changed:
-            h.changeColCost(int(k), float(c[k]))
-        self.cost = c.copy()
-        if not self.ok or h.run() != core.HighsStatus.kOk:
-            return "failed", None
-        status = h.getModelStatus()
-        if status == core.HighsModelStatus.kInfeasible:
-            return "infeasible", None
-        if status != core.HighsModelStatus.kOptimal:
-            return "failed", None
-        y = -np.asarray(h.getSolution().row_dual, dtype=float)
-        y[:self.R_ub] = np.maximum(y[:self.R_ub], 0.0)
-        self.value = h.getInfo().objective_function_value
-        return "optimal", y
-
-
-class _LinprogLP:
-    """The same as :class:`_HighsLP` through ``scipy.optimize.linprog`` (a new solve each time)."""
-
-    def __init__(self, A_ub, b_ub, A_eq, b_eq, zl, zu):
-        self.A_ub, self.b_ub = A_ub, b_ub
-        self.A_eq, self.b_eq = (A_eq, b_eq) if len(b_eq) else (None, None)
-        self.bounds = np.column_stack([zl, zu])
-
-    def set_bounds(self, k, lo, hi):
-        self.bounds[k] = lo, hi
-
-    def solve(self, c):
-        from scipy.optimize import linprog  # imported when an LP is first needed
-
-        res = linprog(c, A_ub=self.A_ub, b_ub=self.b_ub, A_eq=self.A_eq, b_eq=self.b_eq,
-                      bounds=self.bounds, method="highs")
-        if res.status == 2:
-            return "infeasible", None
-        if res.status != 0 or res.ineqlin is None:
-            return "failed", None
-        lam = np.maximum(-np.asarray(res.ineqlin.marginals, dtype=float), 0.0)
-        self.value = res.fun
-        if self.A_eq is not None:
-            lam = np.concatenate([lam, -np.asarray(res.eqlin.marginals, dtype=float)])
-        return "optimal", lam
-
-
-def _lp(A_ub, b_ub, A_eq, b_eq, zl, zu, backend="highs"):
-    core = _highs_core() if backend == "highs" else None
-    if core is not None:
-        lp = _HighsLP(core, A_ub, b_ub, A_eq, b_eq, zl, zu)
-        if lp.ok:
-            return lp
-    return _LinprogLP(A_ub, b_ub, A_eq, b_eq, zl, zu)
 
 
 class QuadraticRelaxation:

@@ -39,6 +39,9 @@ True
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
 
 from . import interval as iv
@@ -117,6 +120,40 @@ def dual_residual(c, lam, H_lo, H_hi):
     return interval_sum(np.vstack([c[None], plo]), np.vstack([c[None], phi]), axis=0)
 
 
+#: the smallest positive float (a subnormal): each product that underflows errs by less
+SMALLEST = 2.0 ** -1074
+
+
+def point_residual(c, lam, A):
+    """``[r] = c + Aᵀλ`` for a *float* matrix ``A`` (rows by constraints), enclosed: one
+    matrix-vector product and its a-priori bound instead of :func:`dual_residual`'s
+    interval products.
+
+    Whatever the order of the sums (BLAS, FMA), the computed ``r̃`` errs by at most
+    ``γ_{m+1} (|c| + |A|ᵀ|λ|)`` plus ``m+1`` underflows of at most :data:`SMALLEST`
+    each (Higham 3.1, 3.5); the margin taken is twice that, so that the float
+    evaluation of ``|c| + |A|ᵀ|λ|`` itself is covered, then one ulp outward.
+
+    Examples
+    --------
+    >>> A = np.array([[0.1, 0.2], [0.3, -0.7]])
+    >>> r_lo, r_hi = point_residual(np.array([1.0, 0.0]), np.array([0.5, 2.0]), A)
+    >>> bool(np.all(r_lo <= [1.65, -1.3]) and np.all([1.65, -1.3] <= r_hi))
+    True
+    """
+    c = np.asarray(c, dtype=float)
+    lam = np.asarray(lam, dtype=float)
+    A = np.asarray(A, dtype=float)
+    m = A.shape[0]
+    with iv.quiet():
+        r = c + A.T @ lam
+        mag = np.abs(c) + np.abs(A).T @ np.abs(lam)
+        err = iv.up(iv.up(mag * (2.0 * (m + 2) * UNIT_ROUNDOFF)) + 2.0 * (m + 2) * SMALLEST)
+        r_lo, r_hi = iv.down(r - err), iv.up(r + err)
+    bad = ~(np.isfinite(r_lo) & np.isfinite(r_hi))
+    return np.where(bad, -np.inf, r_lo), np.where(bad, np.inf, r_hi)
+
+
 def lower_bound(r_lo, r_hi, zl, zu, lam, b_lo, b_hi) -> float:
     """The Neumaier–Shcherbina bound ``Σ_j lo([r_j]·[zl_j, zu_j]) - hi(Σ_k λ_k [b_k])``.
 
@@ -148,3 +185,151 @@ def lower_bound(r_lo, r_hi, zl, zu, lam, b_lo, b_hi) -> float:
                          np.asarray(b_hi, dtype=float)[keep])
         bound = float(iv.down(sum_down(t_lo) - sum_up(q_hi)))
     return bound if bound == bound else -np.inf
+
+
+# -- the LP solver ---------------------------------------------------------------------
+def _highs_core():
+    """scipy's own HiGHS bindings (the solver behind ``linprog(method="highs")``), or None.
+
+    The extension is loaded on its own when it can be (and registered under its name,
+    so that a later ``import scipy.optimize`` takes the same module): importing it
+    through ``scipy.optimize`` costs 0.4 s of CPU, most of a short solve, for the rest
+    of that package."""
+    name = "scipy.optimize._highspy._core"
+    core = sys.modules.get(name)
+    if core is None:
+        core = _load_alone(name)
+    if core is None:
+        try:
+            from scipy.optimize._highspy import _core as core
+        except ImportError:
+            return None
+    try:
+        core._Highs, core.HighsLp, core.HighsModelStatus, core.HighsStatus  # noqa: B018 (the names used)
+    except AttributeError:
+        return None
+    return core
+
+
+def _load_alone(name):
+    """The extension module ``name`` of scipy loaded from its file without its parent
+    packages' ``__init__`` (registered in ``sys.modules``), or None."""
+    import importlib.machinery
+    import importlib.util
+
+    try:
+        import scipy
+    except ImportError:
+        return None
+    folder = Path(scipy.__file__).parent.joinpath(*name.split(".")[1:-1])
+    for suffix in importlib.machinery.EXTENSION_SUFFIXES:
+        path = folder / (name.rsplit(".", 1)[1] + suffix)
+        if path.is_file():
+            try:
+                spec = importlib.util.spec_from_file_location(name, path)
+                module = importlib.util.module_from_spec(spec)
+                sys.modules[name] = module
+                spec.loader.exec_module(module)
+                return module
+            except Exception:   # any failure: the ordinary import instead
+                sys.modules.pop(name, None)
+                return None
+    return None
+
+
+class _HighsLP:
+    """One polytope ``A_ub z ≤ b_ub, A_eq z = b_eq, zl ≤ z ≤ zu`` in HiGHS, solved for many
+    objectives: each solve starts from the last optimal basis (a few simplex pivots,
+    not a new solve). Only the duals are used, in the safe bound."""
+
+    def __init__(self, core, A_ub, b_ub, A_eq, b_eq, zl, zu):
+        self.core = core
+        A = np.vstack([A_ub, A_eq])
+        R, m = A.shape
+        self.R_ub = len(b_ub)
+        lp = core.HighsLp()
+        lp.num_col_, lp.num_row_ = m, R
+        lp.col_cost_ = np.zeros(m)
+        lp.col_lower_, lp.col_upper_ = np.array(zl, dtype=float), np.array(zu, dtype=float)
+        lp.row_lower_ = np.concatenate([np.full(self.R_ub, -np.inf), b_eq])
+        lp.row_upper_ = np.concatenate([b_ub, b_eq])
+        mat = lp.a_matrix_
+        mat.format_ = core.MatrixFormat.kRowwise
+        nz = A != 0
+        mat.start_ = np.concatenate([[0], np.cumsum(nz.sum(axis=1))]).astype(np.int32)
+        mat.index_ = np.nonzero(nz)[1].astype(np.int32)
+        mat.value_ = A[nz]
+        mat.num_col_, mat.num_row_ = m, R
+        lp.a_matrix_ = mat
+        self.h = h = core._Highs()
+        h.setOptionValue("output_flag", False)
+        h.setOptionValue("presolve", "off")  # small LPs, re-solved from the last basis
+        # primal simplex: a new objective leaves the last basis primal feasible
+        # (measured on Dietmaier: 0.9 ms an LP instead of 1.6 ms with the dual)
+        h.setOptionValue("simplex_strategy", 4)
+        # a warning is a model taken all the same (tiny entries, such as the 5e-324 of an
+        # outward-rounded zero, dropped: the LP is only a source of multipliers)
+        self.ok = h.passModel(lp) in (core.HighsStatus.kOk, core.HighsStatus.kWarning)
+        self.cost = np.zeros(m)
+
+    def set_bounds(self, k, lo, hi):
+        self.h.changeColBounds(int(k), float(lo), float(hi))
+
+    def solve(self, c):
+        """``("optimal", λ)``, ``("infeasible", None)`` or ``("failed", None)``; ``λ`` the
+        multipliers of the rows (``≥ 0`` on the inequalities) for ``c + Aᵀλ ≥``-bounds;
+        the LP's (float) optimum in ``self.value``, its primal point in ``self.x``."""
+        h, core = self.h, self.core
+        changed = np.nonzero(c != self.cost)[0]
+        for k in changed:
+            h.changeColCost(int(k), float(c[k]))
+        self.cost = c.copy()
+        if not self.ok or h.run() != core.HighsStatus.kOk:
+            return "failed", None
+        status = h.getModelStatus()
+        if status == core.HighsModelStatus.kInfeasible:
+            return "infeasible", None
+        if status != core.HighsModelStatus.kOptimal:
+            return "failed", None
+        solution = h.getSolution()
+        y = -np.asarray(solution.row_dual, dtype=float)
+        y[:self.R_ub] = np.maximum(y[:self.R_ub], 0.0)
+        self.value = h.getInfo().objective_function_value
+        self.x = np.asarray(solution.col_value, dtype=float)
+        return "optimal", y
+
+
+class _LinprogLP:
+    """The same as :class:`_HighsLP` through ``scipy.optimize.linprog`` (a new solve each time)."""
+
+    def __init__(self, A_ub, b_ub, A_eq, b_eq, zl, zu):
+        self.A_ub, self.b_ub = A_ub, b_ub
+        self.A_eq, self.b_eq = (A_eq, b_eq) if len(b_eq) else (None, None)
+        self.bounds = np.column_stack([zl, zu])
+
+    def set_bounds(self, k, lo, hi):
+        self.bounds[k] = lo, hi
+
+    def solve(self, c):
+        from scipy.optimize import linprog  # imported when an LP is first needed
+
+        res = linprog(c, A_ub=self.A_ub, b_ub=self.b_ub, A_eq=self.A_eq, b_eq=self.b_eq,
+                      bounds=self.bounds, method="highs")
+        if res.status == 2:
+            return "infeasible", None
+        if res.status != 0 or res.ineqlin is None:
+            return "failed", None
+        lam = np.maximum(-np.asarray(res.ineqlin.marginals, dtype=float), 0.0)
+        self.value, self.x = res.fun, np.asarray(res.x, dtype=float)
+        if self.A_eq is not None:
+            lam = np.concatenate([lam, -np.asarray(res.eqlin.marginals, dtype=float)])
+        return "optimal", lam
+
+
+def _lp(A_ub, b_ub, A_eq, b_eq, zl, zu, backend="highs"):
+    core = _highs_core() if backend == "highs" else None
+    if core is not None:
+        lp = _HighsLP(core, A_ub, b_ub, A_eq, b_eq, zl, zu)
+        if lp.ok:
+            return lp
+    return _LinprogLP(A_ub, b_ub, A_eq, b_eq, zl, zu)
