@@ -1,12 +1,15 @@
 """``cuik plan MODEL --from A --to B``: a certified path between two configurations of a
-one-dof mechanism, or a proof that none exists (:mod:`mechanisms.plan`).
+mechanism, or a proof that none exists (:mod:`mechanisms.plan`, :mod:`mechanisms.surface`).
 
-``--from`` and ``--to`` are joint values ``NAME=VALUE,...``. The first joint named is
-held at its value and the loop is solved for the others (:class:`cuik.Solver`); among
-the configurations found, the one nearest to the other values given is taken (an
-error lists them when they are several and nothing else tells them apart). Then
-the model is solved with certified manifold boxes, the curve traced
-(:func:`mechanisms.trace.trace`), and :func:`mechanisms.plan.plan` answers.
+``--from`` and ``--to`` are joint values ``NAME=VALUE,...``. The first ``d`` joints
+named (``d`` the degrees of freedom) are held at their values and the loop is solved
+for the others (:class:`cuik.Solver`); among the configurations found, the one nearest
+to the other values given is taken (an error lists them when they are several and
+nothing else tells them apart). Then the model is solved with certified manifold
+boxes and, for one dof, the curve traced (:func:`mechanisms.trace.trace`) and
+:func:`mechanisms.plan.plan` answers; for ``d ≥ 2`` the boxes' adjacency graph gives
+the path (:func:`mechanisms.surface.plan_surface`), the solve starting from the box of
+the ``--limits``.
 
 Output: a table (or ``--json``: the verdict, the path's configurations by joint, its
 largest loop residual), ``--animate FILE.gif|.html|.mp4`` (the mechanism moving along
@@ -30,18 +33,22 @@ def configure(parser: argparse.ArgumentParser) -> None:
     """The flags of ``cuik plan``."""
     from cuik.app.arguments import add_solving_flags
 
-    parser.add_argument("model", help="a mechanism with one degree of freedom")
+    parser.add_argument("model", help="a mechanism with one or more degrees of freedom")
     add_solving_flags(parser)
     parser.add_argument("--from", dest="start", required=True, metavar="J=V,...",
-                        help="the start configuration: joint values (the first is held, the others choose)")
+                        help="the start configuration: joint values (the first d are held, d the degrees of "
+                             "freedom; the others choose)")
     parser.add_argument("--to", dest="goal", required=True, metavar="J=V,...", help="the goal configuration")
     parser.add_argument("--avoid-singular", action="store_true",
                         help="no singular point on the path (nor a turning point of --inputs)")
-    parser.add_argument("--inputs", metavar="J,...", help="input joints: their turning points are singular too")
+    parser.add_argument("--inputs", metavar="J,...",
+                        help="input joints: their turning points are singular too (d >= 2: d joints, "
+                             "det J_-inputs = 0 is)")
     parser.add_argument("--animate", metavar="FILE", help="the mechanism moving along the path (.gif, .html, .mp4)")
     parser.add_argument("--limits", metavar="J=LO:HI,...",
                         help="joint limits narrower than the model's ranges (the path stays inside them)")
-    parser.add_argument("--step", type=float, default=0.05, help="the trace's largest step (default 0.05)")
+    parser.add_argument("--step", type=float, default=0.05,
+                        help="the trace's largest step (d >= 2: of the path's parameters; default 0.05)")
 
 
 def parse_values(text: str, names: list[str], flag: str) -> list[tuple[int, float]]:
@@ -105,44 +112,58 @@ def parse_limits(text: str, store) -> dict:
     return out
 
 
-def configuration(store, values, flag: str, options=None):
-    """The configuration with ``values[0]``'s joint held, nearest to the other values."""
+def configuration(store, values, flag: str, options=None, *, held: int = 1, box=None):
+    """The configuration with the first ``held`` joints of ``values`` held, nearest to the
+    other values, inside ``box`` (the joint limits; default the store's ranges)."""
     import numpy as np
 
     from cuik.core.solver import Solver
 
-    lo, hi = (np.array(a, dtype=float) for a in store.initial_box())
+    lo, hi = (np.array(a, dtype=float) for a in (box if box is not None else store.initial_box()))
+    lim_lo, lim_hi = lo.copy(), hi.copy()
     names = store.names
-    k, v = values[0]
-    var = store.variables[k]
-    vv = v
-    if var.periodic:
-        vv = var.lo + math.fmod(v - var.lo, 2 * math.pi) % (2 * math.pi)
-    if not lo[k] <= vv <= hi[k]:
-        raise CuikInputError(f"{names[k]} = {v:g} is outside its range [{lo[k]:g}, {hi[k]:g}]", field=flag)
-    lo[k] = hi[k] = vv
+    if len(values) < held:
+        raise CuikInputError(f"a mechanism with {held} degrees of freedom: give at least {held} joint values "
+                             f"(the first {held} are held)", field=flag)
+    for k, v in values[:held]:
+        var = store.variables[k]
+        vv = v
+        if var.periodic:
+            vv = var.lo + math.fmod(v - var.lo, 2 * math.pi) % (2 * math.pi)
+            if box is not None and not lo[k] <= vv <= hi[k]:      # a limit of a whole turn: its own frame
+                vv = lo[k] + math.fmod(v - lo[k], 2 * math.pi) % (2 * math.pi)
+        if not lo[k] <= vv <= hi[k]:
+            raise CuikInputError(f"{names[k]} = {v:g} is outside its range [{lo[k]:g}, {hi[k]:g}]", field=flag)
+        lo[k] = hi[k] = vv
+    heldcols = [k for k, _ in values[:held]]
+    held_text = ", ".join(f"{names[k]} = {v:g}" for k, v in values[:held])
     opts = dataclasses.replace(options, manifold=False, timeout=None) if options is not None else None
     result = Solver(store, opts).solve(initial=(lo, hi)) if opts is not None else Solver(store).solve(
         initial=(lo, hi))
-    points = [_polish(store, 0.5 * (np.asarray(c.lo) + np.asarray(c.hi)), k) for c in result.solutions]
+    points = [_polish(store, 0.5 * (np.asarray(c.lo) + np.asarray(c.hi)), heldcols) for c in result.solutions]
     points = [p for p in points if p is not None]
     if not points:
-        raise CuikInputError(f"no configuration has {names[k]} = {v:g} (the loop cannot close there, "
+        raise CuikInputError(f"no configuration has {held_text} (the loop cannot close there, "
                              "inside the ranges and limits)", field=flag)
-    if len(values) == 1 and len(points) > 1:
+    if len(values) == held and len(points) > 1:
         listed = "; ".join(", ".join(f"{n} = {x:.4g}" for n, x in zip(names, _wrap(store, p))) for p in points)
-        raise CuikInputError(f"{len(points)} configurations have {names[k]} = {v:g} ({listed}): "
+        raise CuikInputError(f"{len(points)} configurations have {held_text} ({listed}): "
                              "give another joint to choose", field=flag)
 
     def miss(p):
         return max((abs(math.remainder(p[c] - w, 2 * math.pi)) if store.variables[c].periodic else abs(p[c] - w))
-                   for c, w in values[1:]) if len(values) > 1 else 0.0
+                   for c, w in values[held:]) if len(values) > held else 0.0
 
     best = min(points, key=miss)
-    for j, var in enumerate(store.variables):   # inside every limit, not only the held joint's
-        if not var.periodic and not var.lo <= best[j] <= var.hi:
+    for j, var in enumerate(store.variables):   # inside every limit, not only the held joints'
+        x = best[j]
+        if var.periodic:
+            if box is None:
+                continue
+            x = lim_lo[j] + math.fmod(x - lim_lo[j] + 1e-12, 2 * math.pi) % (2 * math.pi) - 1e-12
+        if not lim_lo[j] - 1e-12 <= x <= lim_hi[j] + 1e-12:
             raise CuikInputError(f"the configuration has {names[j]} = {best[j]:.6g}, outside its limits "
-                                 f"[{var.lo:g}, {var.hi:g}]", field=flag)
+                                 f"[{lim_lo[j]:g}, {lim_hi[j]:g}]", field=flag)
     return best
 
 
@@ -151,7 +172,8 @@ def _wrap(store, x):
 
 
 def _polish(store, x, held):
-    """Newton on the loop with joint ``held`` fixed, from ``x``; None if it does not converge."""
+    """Newton on the loop with the joints ``held`` (a column or a list) fixed, from ``x``; None
+    if it does not converge."""
     import numpy as np
     import sympy as sp
 
@@ -160,7 +182,8 @@ def _polish(store, x, held):
     f = sp.lambdify(store.symbols, eqs, "math")
     J = sp.lambdify(store.symbols, sp.Matrix(eqs).jacobian(store.symbols).tolist(), "math")
     y = np.array(x, dtype=float)
-    free = [j for j in range(len(y)) if j != held]
+    held = {held} if isinstance(held, int) else set(held)
+    free = [j for j in range(len(y)) if j not in held]
     for _ in range(30):
         F = np.array(f(*y), dtype=float)
         if np.max(np.abs(F)) < 1e-15:
@@ -194,9 +217,11 @@ def run(args) -> int:
     model = load_model(args.model, solvable=True)
     store = model.store
     n, m = len(store.variables), len(store.primary_equations())
-    if n - m != 1:
-        raise CuikInputError(f"cuik plan moves one-dof mechanisms: {m} equations in {n} unknowns leave "
-                             f"{n - m} degrees of freedom", file=args.model)
+    if n - m < 1:
+        raise CuikInputError(f"cuik plan moves mechanisms with degrees of freedom: {m} equations in {n} unknowns "
+                             f"leave {n - m}", file=args.model)
+    if n - m > 1:
+        return _run_surface(args, model, n - m)
     names = store.names
     if args.limits:
         from .plan import limited_store
@@ -220,6 +245,56 @@ def run(args) -> int:
     timeout = None if opts.timeout is None else max(remaining(args.timeout or opts.timeout, args), 0.5)
     curve = trace(store, result, max_step=args.step, timeout=timeout)
     p = plan(store, result, curve, start, goal, avoid_singular=args.avoid_singular, inputs=inputs)
+    residual = max((mech.loop_residual(x) for x in p.points), default=0.0) if mech is not None else None
+    with sigint_held():
+        if args.json:
+            print(json.dumps(plan_json(model, p, start, goal, residual, result)))
+        else:
+            print(plan_table(model, p, start, goal, residual, result))
+        sys.stdout.flush()
+    if args.animate and p.verdict == "path":
+        animate(mech, p.points, args.animate, title=f"{model.name}: a certified path")
+        if not args.json:
+            print(f"animation written to {args.animate}")
+    if p.verdict == "path":
+        return EXIT_OK
+    if p.verdict == "no-path":
+        return EXIT_INFEASIBLE
+    return EXIT_LIMIT
+
+
+def _run_surface(args, model, d: int) -> int:
+    """``cuik plan`` on a mechanism with ``d ≥ 2`` degrees of freedom (:mod:`mechanisms.surface`)."""
+    import numpy as np
+
+    from cuik.app.cli import solver_options
+    from cuik.app.exit_codes import EXIT_INFEASIBLE, EXIT_LIMIT, EXIT_OK
+    from cuik.core.solver import Solver
+
+    from .animate import animate
+    from .surface import plan_surface
+
+    store = model.store
+    names = store.names
+    lo, hi = (np.array(a, dtype=float) for a in store.initial_box())
+    for j, (a, b) in (parse_limits(args.limits, store) if args.limits else {}).items():
+        lo[j], hi[j] = max(a, lo[j]), min(b, hi[j])
+    start_values = parse_values(args.start, names, "--from")
+    goal_values = parse_values(args.goal, names, "--to")
+    inputs = [] if not args.inputs else [c for c, _ in parse_values(
+        ",".join(f"{p.strip()}=0" for p in args.inputs.split(",")), names, "--inputs")]
+    if inputs and len(inputs) != d:
+        raise CuikInputError(f"a mechanism with {d} degrees of freedom has {d} inputs, got {len(inputs)}",
+                             field="--inputs")
+    mech = model.extra.get("mechanism")
+    if args.animate and (mech is None or not mech.planar):
+        raise CuikInputError("--animate draws planar mechanisms (a linkage model)", field="--animate")
+    opts = solver_options(args, model)
+    start = configuration(store, start_values, "--from", opts, held=d, box=(lo, hi))
+    goal = configuration(store, goal_values, "--to", opts, held=d, box=(lo, hi))
+    result = Solver(store, dataclasses.replace(opts, manifold=True)).solve(initial=(lo, hi))
+    p = plan_surface(store, result, start, goal, limits=(lo, hi), avoid_singular=args.avoid_singular,
+                     inputs=inputs, step=args.step)
     residual = max((mech.loop_residual(x) for x in p.points), default=0.0) if mech is not None else None
     with sigint_held():
         if args.json:
@@ -267,5 +342,7 @@ def plan_table(model, p, start, goal, residual, result) -> str:
                       if p.singular else "")
                    + (f"; largest loop residual {residual:.2g}" if residual is not None else ""))
     out.append(f"solve {result.status.value}, {len(result.manifold)} certified manifold boxes, "
-               f"{len(result.solutions)} components")
+               f"{len(result.solutions)} components"
+               + (f"; {p.stats['nodes']} boxes in the graph, {p.stats['edges']} proved joins"
+                  if "edges" in p.stats else ""))
     return "\n".join(out)

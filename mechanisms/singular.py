@@ -56,6 +56,8 @@ from cuik.core.store import ConstraintStore
 
 #: a manifold box narrower than this along its parameter is not split again (it stays undecided)
 MIN_WIDTH = 1e-3
+#: ... for a mechanism of two or more dof (a box has 2 parameters: many more boxes next to the singular set)
+MIN_WIDTH_SURFACE = 1e-2
 #: splits of a manifold box whose determinant's sign is not proved, at most (2^depth halves)
 MAX_DEPTH = 12
 #: a cluster is a loop singularity when the smallest singular value of ``J`` over the largest is at most this
@@ -254,35 +256,63 @@ def jacobian(store) -> sp.Matrix:
     return sp.Matrix([[sp.diff(e, s) for s in store.symbols] for e in eqs])
 
 
-def minor(J: sp.Matrix, drop: int) -> sp.Expr:
-    """``det J_{-drop}``: the determinant without the column ``drop`` (Berkowitz: no division)."""
-    cols = [c for c in range(J.shape[1]) if c != drop]
+def minor(J: sp.Matrix, drop) -> sp.Expr:
+    """``det J_{-drop}``: the determinant without the column ``drop`` (an int, or a
+    sequence of ``d`` columns for a ``d``-dof mechanism; Berkowitz: no division)."""
+    drop = _columns(drop)
+    cols = [c for c in range(J.shape[1]) if c not in drop]
     return J[:, cols].det(method="berkowitz")
 
 
-def singular_system(store, kind: str = "loop", drive: int | None = None) -> ConstraintStore:
+def _columns(drive) -> tuple[int, ...]:
+    """``drive`` (an int, a sequence of ints, or None) as a tuple of columns."""
+    if drive is None:
+        return ()
+    if isinstance(drive, (int, np.integer)):
+        return (int(drive),)
+    return tuple(int(j) for j in drive)
+
+
+def singular_system(store, kind: str = "loop", drive=None) -> ConstraintStore:
     """The store whose solutions are the singular configurations of ``kind``.
 
-    Its primary equations are ``f = 0`` and one minor (``det J_{-drive}``, or for the
-    loop kind ``det J_{-0}``): a square system. For the loop kind the other minors are
-    added as pruning equations (they vanish there too).
+    ``d = n - m`` degrees of freedom. For an input or output kind its primary
+    equations are ``f = 0`` and the minor ``det J_{-drive}`` (``drive``: ``d`` columns):
+    square for one dof (isolated points), a ``(d - 1)``-manifold otherwise (a curve of
+    a two-dof mechanism), which the solver covers with manifold boxes. For the loop kind
+    (``rank J < m``: every minor zero) ``d`` minors are primary (a square system:
+    those that drop the columns ``{i, ..., i + d - 1}``, ``i < d``) and the others are
+    pruning equations.
     """
     n, m = len(store.variables), len(store.primary_equations())
-    if n - m != 1:
-        raise ValueError(f"singular points of a curve: {m} equations in {n} unknowns leave {n - m} "
-                         "degrees of freedom, not 1")
+    d = n - m
+    if d < 1:
+        raise ValueError(f"singular configurations of a mechanism: {m} equations in {n} unknowns leave "
+                         f"{d} degrees of freedom")
     out = ConstraintStore(name=f"{store.name}-singular-{kind}")
     for v in store.variables:
         out.add_variable(v.name, v.lo, v.hi, periodic=v.periodic)
     for e in store.equations:
         out.add_equation(e.expr, name=e.name, primary=e.primary, source=e.source, relation=e.relation)
     J = jacobian(store)
-    first = 0 if kind == "loop" else int(drive)
-    out.add_equation(minor(J, first), name=f"det J_-{store.names[first]}", source="singular")
-    if kind == "loop":
-        for j in range(n):
-            if j != first:
-                out.add_equation(minor(J, j), name=f"det J_-{store.names[j]}", primary=False, source="singular")
+
+    def label(cols):
+        return f"det J_-{','.join(store.names[j] for j in cols)}"
+
+    if kind != "loop":
+        cols = _columns(drive)
+        if len(cols) != d:
+            raise ValueError(f"{kind} singularities of a {d}-dof mechanism need {d} joints, got {len(cols)}")
+        out.add_equation(minor(J, cols), name=label(cols), source="singular")
+        return out
+    import itertools
+
+    primary = [tuple(range(i, i + d)) for i in range(d)]
+    for cols in primary:
+        out.add_equation(minor(J, cols), name=label(cols), source="singular")
+    for cols in itertools.combinations(range(n), d):
+        if cols not in primary:
+            out.add_equation(minor(J, cols), name=label(cols), primary=False, source="singular")
     return out
 
 
@@ -305,8 +335,13 @@ def _newton(f, jf, x, iterations=30):
     return y
 
 
-def singular_points(store, kind: str = "loop", drive: int | None = None, options=None):
+def singular_points(store, kind: str = "loop", drive=None, options=None, initial=None):
     """The boxes that hold the singular configurations of ``kind``, and how the solve ended.
+
+    For one dof, and for the loop kind, the solution clusters of a square system; for
+    an input or output kind of a ``d ≥ 2``-dof mechanism, the boxes of the singular
+    manifold's cover (``certified``: a manifold box, one sheet of it) and its boxes at
+    epsilon. ``initial`` is the box to search (default the store's ranges).
 
     Returns
     -------
@@ -317,20 +352,26 @@ def singular_points(store, kind: str = "loop", drive: int | None = None, options
     from cuik.core.solver import Solver, SolverOptions
 
     system = singular_system(store, kind, drive)
-    opts = dataclasses.replace(options or SolverOptions(), manifold=False)
-    result = Solver(system, opts).solve()
+    surface = len(system.primary_equations()) < len(system.variables)
+    opts = dataclasses.replace(options or SolverOptions(), manifold=surface)
+    result = Solver(system, opts).solve(initial=initial)
     prim = [e.expr for e in system.primary_equations()]
     f = sp.lambdify(system.symbols, prim, "math")
     jf = sp.lambdify(system.symbols, sp.Matrix(prim).jacobian(system.symbols).tolist(), "math")
     loop_j = sp.lambdify(store.as_sympy().symbols, jacobian(store).tolist(), "math")
     points = []
-    for c in result.solutions:
-        lo, hi = np.asarray(c.lo, dtype=float), np.asarray(c.hi, dtype=float)
+    if surface:
+        boxes = [(b.lo, b.hi, True) for b in result.manifold]
+        boxes += [(lo, hi, False) for lo, hi, _ in list(result.unknown) + list(result.boundary)]
+    else:
+        boxes = [(c.lo, c.hi, bool(c.certified)) for c in result.solutions]
+    for lo, hi, certified in boxes:
+        lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
         x = _newton(f, jf, 0.5 * (lo + hi))
         if not (np.all(lo - 1e-9 <= x) and np.all(x <= hi + 1e-9)):
             x = 0.5 * (lo + hi)
         s = _sigma(loop_j, x)
-        points.append(SingularBox(lo, hi, bool(c.certified), x, s, s <= LOOP_SIGMA))
+        points.append(SingularBox(lo, hi, certified, x, s, s <= LOOP_SIGMA))
     return points, result
 
 
@@ -343,7 +384,7 @@ def _split_and_prove(solver, box, entries, symbols, min_width, depth, deadline):
     sign = int(regular_sign(mlo, mhi)[0])
     if sign:
         return [RegularBox(lo.copy(), hi.copy(), sign, tuple(box.parameters))], []
-    (p,) = box.parameters
+    p = max(box.parameters, key=lambda j: hi[j] - lo[j])      # the widest parameter
     if depth >= MAX_DEPTH or hi[p] - lo[p] <= min_width or (deadline is not None and time.perf_counter() > deadline):
         return [], [(lo.copy(), hi.copy())]
     regular, undecided = [], []
@@ -353,7 +394,7 @@ def _split_and_prove(solver, box, entries, symbols, min_width, depth, deadline):
         sub_lo[p], sub_hi[p] = a, b
         res = solver.solve(initial=(sub_lo, sub_hi))
         for sub in res.manifold:
-            if len(sub.parameters) != 1:
+            if len(sub.parameters) != len(box.parameters):
                 undecided.append((sub.lo.copy(), sub.hi.copy()))
                 continue
             r, u = _split_and_prove(solver, sub, entries, symbols, min_width, depth + 1, deadline)
@@ -364,47 +405,130 @@ def _split_and_prove(solver, box, entries, symbols, min_width, depth, deadline):
     return regular, undecided
 
 
-def regular_boxes(store, result, kind: str = "loop", drive: int | None = None, *, min_width: float = MIN_WIDTH,
+def regular_boxes(store, result, kind: str = "loop", drive=None, *, min_width: float = MIN_WIDTH,
                   options=None, deadline: float | None = None):
-    """The boxes of the curve off the singular set of ``kind``, and the undecided ones.
+    """The boxes of the curve (or the ``d``-manifold) off the singular set of ``kind``, and the
+    undecided ones.
 
     ``result`` is a solve of ``store`` with manifold certification. For the loop kind
     these are its certified manifold boxes; otherwise each is tested (its interval
-    minor ``J_{-drive}`` proved regular, :func:`regular_sign`) and split where it fails.
+    minor ``J_{-drive}`` proved regular, :func:`regular_sign`) and split where it fails
+    (halved along its widest parameter and solved again, down to ``min_width``).
     """
     from cuik.core.solver import Solver, SolverOptions
 
     if kind == "loop":
         return [RegularBox(b.lo.copy(), b.hi.copy(), 0, tuple(b.parameters)) for b in result.manifold], []
     J = jacobian(store)
-    cols = [c for c in range(J.shape[1]) if c != drive]
+    drop = _columns(drive)
+    cols = [c for c in range(J.shape[1]) if c not in drop]
     entries = J[:, cols].tolist()
+    symbols = store.as_sympy().symbols
     solver = Solver(store, dataclasses.replace(options or SolverOptions(), manifold=True))
+    if len(store.variables) - len(store.primary_equations()) > 1:
+        return _prove_surface(store, solver, list(result.manifold), entries, symbols, min_width, deadline)
     regular, undecided = [], []
     for box in result.manifold:
-        r, u = _split_and_prove(solver, box, entries, store.as_sympy().symbols, min_width, 0, deadline)
+        r, u = _split_and_prove(solver, box, entries, symbols, min_width, 0, deadline)
         regular += r
         undecided += u
     return regular, undecided
 
 
-def singular(store, kind: str = "loop", drive: int | None = None, options=None,
-             deadline: float | None = None) -> SingularSet:
-    """The singular set of a one-dof mechanism's curve, and its certified complement.
+def _signs(entries, symbols, boxes) -> np.ndarray:
+    """:func:`regular_sign` of the interval minor over each ``(lo, hi, ...)`` box, in batches."""
+    out = np.zeros(len(boxes), dtype=int)
+    for a in range(0, len(boxes), 4096):
+        part = boxes[a:a + 4096]
+        mlo, mhi = interval_matrix(entries, symbols, np.array([b[0] for b in part]), np.array([b[1] for b in part]))
+        out[a:a + len(part)] = regular_sign(mlo, mhi)
+    return out
+
+
+def _prove_surface(store, solver, boxes, entries, symbols, min_width, deadline):
+    """:func:`regular_boxes` for ``d ≥ 2``, breadth first and in batches: the boxes not
+    proved are halved along their widest parameter, each half certified again by the
+    parametric Krawczyk test (with the same parameters: a tighter enclosure), or else
+    solved again (:meth:`Solver.solve` from it), and tested again."""
+    import time
+
+    from cuik.core.manifold import ParametricKrawczyk
+
+    test = ParametricKrawczyk.from_store(store)
+    dlo, dhi = store.initial_box()
+    free = _periodic(store)
+    d = len(store.variables) - len(store.primary_equations())
+    regular, undecided = [], []
+    level = [(b.lo, b.hi, tuple(int(j) for j in b.parameters)) for b in boxes]
+    for depth in range(MAX_DEPTH + 1):
+        if not level:
+            break
+        signs = _signs(entries, symbols, level)
+        halves = []
+        late = deadline is not None and time.perf_counter() > deadline
+        for (lo, hi, par), sign in zip(level, signs):
+            if sign:
+                regular.append(RegularBox(np.array(lo, dtype=float), np.array(hi, dtype=float), int(sign), par))
+                continue
+            p = max(par, key=lambda j: hi[j] - lo[j])
+            if depth >= MAX_DEPTH or hi[p] - lo[p] <= min_width or late:
+                undecided.append((np.array(lo, dtype=float), np.array(hi, dtype=float)))
+                continue
+            mid = 0.5 * (lo[p] + hi[p])
+            for a, b in ((lo[p], mid), (mid, hi[p])):
+                sub_lo, sub_hi = np.array(lo, dtype=float), np.array(hi, dtype=float)
+                sub_lo[p], sub_hi[p] = a, b
+                halves.append((sub_lo, sub_hi, par))
+        level = []
+        if not halves:
+            continue
+        ok, klo, khi, params = test.certify(np.array([h[0] for h in halves]), np.array([h[1] for h in halves]),
+                                            dlo, dhi, free)
+        for i, (sub_lo, sub_hi, par) in enumerate(halves):
+            if ok[i] and tuple(params[i]) == par:
+                level.append((klo[i].copy(), khi[i].copy(), par))
+                continue
+            res = solver.solve(initial=(sub_lo, sub_hi))
+            for sub in res.manifold:
+                if len(sub.parameters) == d:
+                    level.append((sub.lo.copy(), sub.hi.copy(), tuple(int(j) for j in sub.parameters)))
+                else:
+                    undecided.append((sub.lo.copy(), sub.hi.copy()))
+            undecided += [(lo_, hi_) for lo_, hi_, _ in list(res.unknown) + list(res.boundary)]
+            undecided += [(lo_, hi_) for lo_, hi_ in res.unfinished]
+    undecided += [(np.array(lo, dtype=float), np.array(hi, dtype=float)) for lo, hi, _ in level]
+    return regular, undecided
+
+
+def singular(store, kind: str = "loop", drive=None, options=None,
+             deadline: float | None = None, initial=None, min_width: float | None = None) -> SingularSet:
+    """The singular set of a mechanism's configurations, and its certified complement.
 
     Parameters
     ----------
     store : ConstraintStore
-        ``n`` unknowns, ``n - 1`` primary equations.
+        ``n`` unknowns, ``m = n - d`` primary equations (``d`` degrees of freedom).
     kind : str
         ``"loop"``, ``"output"`` (``drive`` is the input joint) or ``"input"``
         (``drive`` is the output joint).
-    drive : int, optional
-        The column of the input (output) joint.
+    drive : int or sequence of int, optional
+        The column of the input (output) joint; ``d`` columns for ``d`` dof.
     options : SolverOptions, optional
-        For both solves (the singular system, and the curve's cover).
+        For both solves (the singular system, and the cover of the configurations).
     deadline : float, optional
         A ``time.perf_counter()`` value after which boxes are no longer split.
+    initial : pair of arrays, optional
+        The box searched (joint limits; default the store's ranges). Both solves
+        start from it; the cover's certified boxes may reach past it along whole-turn
+        angles.
+    min_width : float, optional
+        A box whose minor is not proved regular is split down to this width of its
+        widest parameter (default :data:`MIN_WIDTH` for one dof,
+        :data:`MIN_WIDTH_SURFACE` beyond).
+
+    With ``d ≥ 2`` and an input or output kind the singular set is a ``(d - 1)``-manifold
+    (the five-bar's type II curve), covered by the solver's manifold boxes
+    (:attr:`SingularSet.points`, ``certified`` for the certified ones).
 
     Examples
     --------
@@ -435,15 +559,19 @@ def singular(store, kind: str = "loop", drive: int | None = None, options=None,
     if kind != "loop" and drive is None:
         raise ValueError(f"{kind} singularities need the {'input' if kind == 'output' else 'output'} joint")
     options = options or SolverOptions()
-    points, sres = singular_points(store, kind, drive, options)
+    dof = len(store.variables) - len(store.primary_equations())
+    if min_width is None:
+        min_width = MIN_WIDTH if dof == 1 else MIN_WIDTH_SURFACE
+    points, sres = singular_points(store, kind, drive, options, initial=initial)
     t1 = time.perf_counter()
     cover_opts = dataclasses.replace(options, manifold=True)
     if options.timeout is not None:   # the timeout bounds both solves together
         cover_opts = dataclasses.replace(cover_opts, timeout=max(options.timeout - (t1 - t0), 0.01))
         end = t0 + options.timeout
         deadline = end if deadline is None else min(deadline, end)
-    cover = Solver(store, cover_opts).solve()
-    regular, undecided = regular_boxes(store, cover, kind, drive, options=options, deadline=deadline)
+    cover = Solver(store, cover_opts).solve(initial=initial)
+    regular, undecided = regular_boxes(store, cover, kind, drive, options=options, deadline=deadline,
+                                       min_width=min_width)
     undecided += [(lo, hi) for lo, hi, _ in list(cover.unknown) + list(cover.boundary)]
     # complete: every singular configuration is in a box of ``points`` (the cover only adds
     # the boxes off the set: a cut-short cover leaves more undecided, nothing wrong)
@@ -451,6 +579,9 @@ def singular(store, kind: str = "loop", drive: int | None = None, options=None,
     stats = {"singular_boxes_processed": sres.stats.get("boxes_processed", 0),
              "cover_boxes_processed": cover.stats.get("boxes_processed", 0),
              "singular_seconds": round(t1 - t0, 6), "seconds": round(time.perf_counter() - t0, 6),
-             "regular_boxes": len(regular), "undecided_boxes": len(undecided)}
-    return SingularSet(kind, list(store.names), [] if drive is None else [store.names[drive]], points, regular,
+             "regular_boxes": len(regular), "undecided_boxes": len(undecided), "dof": dof,
+             "cover_boxes": len(cover.manifold), "cover_status": cover.status.value}
+    if dof > 1:
+        stats["singular_clusters"] = len(sres.solutions)
+    return SingularSet(kind, list(store.names), [store.names[j] for j in _columns(drive)], points, regular,
                        undecided, complete, sres.status.value, _periodic(store), stats)

@@ -8,6 +8,12 @@ Two cases, by the model:
   ``J`` (:mod:`mechanisms.singular`): boxes holding every singular configuration of
   the kind (certified when exactly one), and the certified manifold boxes of the
   curve off the singular set, with the determinant's sign;
+- **d ≥ 2 degrees of freedom** (the five-bar): the same with ``d`` joints,
+  ``--inputs J1,J2``: the output singularities ``det J_{-inputs} = 0`` are then a
+  ``(d - 1)``-manifold (a curve), covered by the solver's manifold boxes; the boxes of
+  the configuration surface off it carry the minor's sign. ``--limits J=LO:HI,...``
+  narrows the search (both solves start from that box); ``--plot`` draws the boxes
+  in the plane of two joints (``--joints``, default the inputs);
 - **a 3-RPR** (three RPR legs to one platform; :mod:`mechanisms.parallel`): the
   parallel singularities ``det A = 0`` in the platform's pose, over a grid of
   certified cells (``--resolution``), with the legs in ``--legs LO,HI`` (the model's
@@ -48,11 +54,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
     parser.add_argument("model", help="a one-dof mechanism, or a 3-RPR")
     add_solving_flags(parser)
-    parser.add_argument("--inputs", metavar="JOINT", help="output singularities for this input joint (one dof)")
-    parser.add_argument("--outputs", metavar="JOINT", help="input singularities for this output joint (one dof)")
+    parser.add_argument("--inputs", metavar="J,...",
+                        help="output singularities for these input joints (one per degree of freedom)")
+    parser.add_argument("--outputs", metavar="J,...",
+                        help="input singularities for these output joints (one per degree of freedom)")
+    parser.add_argument("--limits", metavar="J=LO:HI,...",
+                        help="joint limits narrower than the model's ranges (the search stays inside them)")
     parser.add_argument("--plot", metavar="FILE", help="draw the singular set and the boxes off it (.png or .svg)")
     parser.add_argument("--joints", metavar="A,B",
-                        help="the two unknowns the plot shows (one dof; default the first two)")
+                        help="the two unknowns the plot shows (default the first two; d = 2: the inputs)")
     parser.add_argument("--legs", metavar="LO,HI",
                         help=f"a 3-RPR's leg range (default the model's, or {DEFAULT_LEGS[0]:g},{DEFAULT_LEGS[1]:g})")
     parser.add_argument("--resolution", type=positive_int, default=DEFAULT_RESOLUTION,
@@ -123,9 +133,9 @@ def run(args) -> int:
     if args.animate:
         raise CuikInputError("--animate draws a 3-RPR's assembly-mode change (for a one-dof mechanism: "
                              "cuik trace --animate, cuik plan --animate)", field="--animate")
-    if n - m != 1:
-        raise CuikInputError(f"cuik singular handles one-dof mechanisms and 3-RPRs: {m} equations in {n} unknowns "
-                             f"leave {n - m} degrees of freedom", file=args.model)
+    if n - m < 1:
+        raise CuikInputError(f"cuik singular handles mechanisms with degrees of freedom and 3-RPRs: {m} equations "
+                             f"in {n} unknowns leave {n - m}", file=args.model)
     return _run_curve(args, model)
 
 
@@ -133,6 +143,8 @@ def run(args) -> int:
 
 def _run_curve(args, model) -> int:
     import time
+
+    import numpy as np
 
     from cuik.app.cli import remaining, solver_options
     from cuik.app.exit_codes import exit_code
@@ -142,17 +154,30 @@ def _run_curve(args, model) -> int:
 
     store = model.store
     names = store.names
+    dof = len(store.variables) - len(store.primary_equations())
     if args.inputs and args.outputs:
         raise CuikInputError("give --inputs or --outputs, not both", field="--outputs")
-    drive = _column(args.inputs, names, "--inputs")
-    kind = "loop"
-    if drive is not None:
-        kind = "output"
-    elif args.outputs:
-        kind, drive = "input", _column(args.outputs, names, "--outputs")
+    kind, drive = "loop", None
+    for flag, text, k in (("--inputs", args.inputs, "output"), ("--outputs", args.outputs, "input")):
+        if text:
+            cols = [_column(p.strip(), names, flag) for p in text.split(",") if p.strip()]
+            if len(cols) != dof or len(set(cols)) != dof:
+                raise CuikInputError(f"{flag}: a mechanism with {dof} degree{'s' if dof > 1 else ''} of freedom "
+                                     f"takes {dof} different joint{'s' if dof > 1 else ''}, got {text!r}",
+                                     field=flag)
+            kind, drive = k, (cols[0] if dof == 1 else tuple(cols))
+    initial = None
+    if args.limits:
+        from .plan_cli import parse_limits
+
+        lo, hi = (np.array(a, dtype=float) for a in store.initial_box())
+        for j, (a, b) in parse_limits(args.limits, store).items():
+            lo[j], hi[j] = max(a, lo[j]), min(b, hi[j])
+        initial = (lo, hi)
     opts = solver_options(args, model)
     deadline = None if opts.timeout is None else time.perf_counter() + remaining(opts.timeout, args)
-    s = singular(store, kind, drive, opts, deadline=deadline)
+    s = singular(store, kind, drive, opts, deadline=deadline, initial=initial)
+    s.stats["limits"] = None if initial is None else [initial[0].tolist(), initial[1].tolist()]
     with sigint_held():
         if args.json:
             print(json.dumps(curve_json(model, s)))
@@ -160,7 +185,12 @@ def _run_curve(args, model) -> int:
             print(curve_table(model, s))
         sys.stdout.flush()
     if args.plot:
-        plot_curve(model, s, args.plot, joint_columns(args.joints, names))
+        if dof == 1:
+            plot_curve(model, s, args.plot, joint_columns(args.joints, names))
+        else:
+            joints = (joint_columns(args.joints, names) if args.joints or kind == "loop" or dof != 2
+                      else tuple(drive))
+            plot_surface(model, s, args.plot, joints, initial)
         if not args.json:
             print(f"plot written to {args.plot}")
     return exit_code(Status.SOLVED if s.complete else Status.TIME_LIMIT)
@@ -191,6 +221,9 @@ def curve_table(model, s) -> str:
     """The singular boxes and counts, in lines of text."""
     from cuik.app.report import plural
 
+    if s.stats.get("dof", 1) > 1:
+        return surface_table(model, s)
+
     what = {"loop": "loop singularities (rank J < m)",
             "output": f"output singularities for the input {', '.join(s.drive)} (det J_-{''.join(s.drive)} = 0)",
             "input": f"input singularities for the output {', '.join(s.drive)} (det J_-{''.join(s.drive)} = 0)"}
@@ -214,6 +247,92 @@ def curve_table(model, s) -> str:
     if not s.complete:
         out.append(f"incomplete search ({s.status}): a singular configuration may lie outside the boxes above")
     return "\n".join(out)
+
+
+def surface_table(model, s) -> str:
+    """:func:`curve_table` for a mechanism of ``d ≥ 2`` degrees of freedom: counts and ranges."""
+    import numpy as np
+
+    from cuik.app.report import plural
+
+    d = s.stats["dof"]
+    drive = ",".join(s.drive)
+    what = {"loop": "loop singularities (rank J < m)",
+            "output": f"output singularities for the inputs {drive} (det J_-{drive} = 0)",
+            "input": f"input singularities for the outputs {drive} (det J_-{drive} = 0)"}
+    out = [f"model {model.name} ({model.kind}), {plural(len(s.variables), 'unknown')}, {d} degrees of freedom: "
+           f"{what[s.kind]}"]
+    if s.stats.get("limits"):
+        lo, hi = s.stats["limits"]
+        narrowed = [f"{nm} in [{a:.4g}, {b:.4g}]" for nm, a, b, v0 in zip(s.variables, lo, hi, model.store.variables)
+                    if a > v0.lo or b < v0.hi]
+        out.append("limits: " + ", ".join(narrowed))
+    if s.points:
+        cert = sum(p.certified for p in s.points)
+        pts = np.array([_wrapped(p.point, s.periodic) for p in s.points])
+        dim = "isolated configurations" if s.kind == "loop" else f"a {d - 1}-manifold"
+        out.append(f"the singular set ({dim}): {plural(len(s.points), 'box', 'boxes')}, {cert} certified "
+                   f"(one sheet each), in {plural(s.stats.get('singular_clusters', 0), 'cluster')}")
+        out.append("  its points range over " + ", ".join(f"{nm} [{a:.4g}, {b:.4g}]" for nm, a, b in
+                                                         zip(s.variables, pts.min(axis=0), pts.max(axis=0))))
+    else:
+        out.append("no singular configuration" + (" (proved: the singular system has no solution)"
+                                                 if s.complete else ""))
+    signs = {1: 0, -1: 0, 0: 0}
+    for r in s.regular:
+        signs[r.sign] += 1
+    sign_text = (f" (det > 0 on {signs[1]}, det < 0 on {signs[-1]})" if s.kind != "loop" else "")
+    out.append(f"{plural(len(s.regular), 'certified box', 'certified boxes')} of the configurations off the singular "
+               f"set{sign_text}, {len(s.undecided)} undecided; {s.stats['seconds']:.3g} s")
+    if not s.complete:
+        out.append(f"incomplete search ({s.status}): a singular configuration may lie outside the boxes above")
+    return "\n".join(out)
+
+
+def plot_surface(model, s, file, joints, limits=None) -> None:
+    """A ``d ≥ 2`` singular set in the plane of two joints: the boxes off it by the minor's
+    sign (one panel per sign: the two sides overlap in the plane), the undecided boxes, and
+    the singular set's boxes and points."""
+    import numpy as np
+
+    from cuik.app.plotting import pyplot, save_figure
+
+    plt = pyplot()
+    i, j = joints
+    signs = (1, -1) if s.kind != "loop" else (0,)
+    fig, axes = plt.subplots(1, len(signs), figsize=(6.0 * len(signs), 5.6), squeeze=False)
+    colour = {1: "C0", -1: "C1", 0: "C2"}
+    if limits is not None:
+        box = (limits[0][i], limits[1][i], limits[0][j], limits[1][j])
+    else:
+        box = (-math.pi, math.pi, -math.pi, math.pi)
+    pts = np.array([_wrapped(p.point, s.periodic) for p in s.points]).reshape(-1, len(s.variables))
+    for ax, sign in zip(axes[0], signs):
+        for r in s.regular:
+            if r.sign == sign:
+                ax.add_patch(plt.Rectangle((r.lo[i], r.lo[j]), r.hi[i] - r.lo[i], r.hi[j] - r.lo[j],
+                                           fc=colour[sign], ec="none", alpha=0.25))
+        for lo, hi in s.undecided:
+            ax.add_patch(plt.Rectangle((lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j], fc="none", ec="0.45", lw=0.3))
+        for p in s.points:
+            ax.add_patch(plt.Rectangle((p.lo[i], p.lo[j]), p.hi[i] - p.lo[i], p.hi[j] - p.lo[j],
+                                       fc="none", ec="crimson", lw=0.6))
+        if len(pts):
+            ax.plot(pts[:, i], pts[:, j], ".", ms=2.5, color="k")
+        ax.set_xlim(box[0], box[1])
+        ax.set_ylim(box[2], box[3])
+        ax.set_aspect("equal")
+        ax.set_xlabel(s.variables[i])
+        ax.set_ylabel(s.variables[j])
+        count = sum(r.sign == sign for r in s.regular)
+        side = {1: "det > 0", -1: "det < 0", 0: "off the set"}[sign]
+        ax.set_title(f"{count} certified boxes with {side} (shaded), grey: undecided", fontsize=8)
+        ax.grid(True, lw=0.3)
+    what = {"loop": "loop singularities", "output": f"output singularities for {','.join(s.drive)}",
+            "input": f"input singularities for {','.join(s.drive)}"}[s.kind]
+    fig.suptitle(f"{model.name}: {what}: {len(s.points)} boxes (red), their points (black)", fontsize=9)
+    fig.tight_layout()
+    save_figure(fig, file)
 
 
 def plot_curve(model, s, file, joints) -> None:
