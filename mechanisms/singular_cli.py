@@ -294,6 +294,7 @@ def plot_surface(model, s, file, joints, limits=None) -> None:
     sign (one panel per sign: the two sides overlap in the plane), the undecided boxes, and
     the singular set's boxes and points."""
     import numpy as np
+    from matplotlib.collections import PolyCollection
 
     from cuik.app.plotting import pyplot, save_figure
 
@@ -306,17 +307,20 @@ def plot_surface(model, s, file, joints, limits=None) -> None:
         box = (limits[0][i], limits[1][i], limits[0][j], limits[1][j])
     else:
         box = (-math.pi, math.pi, -math.pi, math.pi)
+
+    def rects(boxes):
+        """The boxes' projections as polygons, for one collection (fast with many boxes)."""
+        a = np.array([[b[0][i], b[0][j], b[1][i], b[1][j]] for b in boxes]).reshape(-1, 4)
+        return np.stack([a[:, [0, 1]], a[:, [2, 1]], a[:, [2, 3]], a[:, [0, 3]]], axis=1)
+
     pts = np.array([_wrapped(p.point, s.periodic) for p in s.points]).reshape(-1, len(s.variables))
+    undecided = rects(s.undecided)
+    singular_boxes = rects([(p.lo, p.hi) for p in s.points])
     for ax, sign in zip(axes[0], signs):
-        for r in s.regular:
-            if r.sign == sign:
-                ax.add_patch(plt.Rectangle((r.lo[i], r.lo[j]), r.hi[i] - r.lo[i], r.hi[j] - r.lo[j],
-                                           fc=colour[sign], ec="none", alpha=0.25))
-        for lo, hi in s.undecided:
-            ax.add_patch(plt.Rectangle((lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j], fc="none", ec="0.45", lw=0.3))
-        for p in s.points:
-            ax.add_patch(plt.Rectangle((p.lo[i], p.lo[j]), p.hi[i] - p.lo[i], p.hi[j] - p.lo[j],
-                                       fc="none", ec="crimson", lw=0.6))
+        ax.add_collection(PolyCollection(rects([(r.lo, r.hi) for r in s.regular if r.sign == sign]),
+                                         facecolors=colour[sign], edgecolors="none", alpha=0.25))
+        ax.add_collection(PolyCollection(undecided, facecolors="none", edgecolors="0.45", linewidths=0.3))
+        ax.add_collection(PolyCollection(singular_boxes, facecolors="none", edgecolors="crimson", linewidths=0.6))
         if len(pts):
             ax.plot(pts[:, i], pts[:, j], ".", ms=2.5, color="k")
         ax.set_xlim(box[0], box[1])

@@ -36,8 +36,13 @@ over the whole of ``P`` (the parametric Krawczyk test): a connected **sheet**.
 Joint limits: the solve is asked for the limits' box only (``initial``); along a
 whole-turn angle the certified boxes may reach past it (harmless), so a box becomes a
 node only cut to the limits: each parameter's range cut (its sheet over a smaller
-convex range is still one sheet), every other joint's range inside the limits
-(:func:`sheets`).
+convex range is still one sheet), every other joint's range inside the limits, else
+the box is halved in its parameters and its sheet enclosed again over each half
+(:meth:`_System.enclose`, :func:`sheets`).
+
+Everything that is claimed rests on interval evaluations (:mod:`cuik.core.interval`,
+the solver's tapes): the floats only steer (the Newton projections, the choice of the
+midpoint, the route).
 """
 
 from __future__ import annotations
@@ -593,8 +598,8 @@ def _distance(p, q, periodic) -> float:
 
 
 def _route(nodes, found, starts, goals, periodic):
-    """Dijkstra over the nodes (weights: the distance of the box centres): the chain of
-    ``(node, edge)`` from a start node to a goal node, or None."""
+    """Dijkstra over the nodes (weights: the distance of the box centres): the nodes of the
+    shortest chain from a start node to a goal node, or None."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import dijkstra
 
@@ -626,8 +631,9 @@ def _route(nodes, found, starts, goals, periodic):
 
 def _densify(system, node: Sheet, p, q, step):
     """Configurations on ``node``'s sheet from ``p`` to ``q`` (both in its frame): the
-    parameters on the segment between theirs, the rest by Newton; every one proved in
-    the box and closing the loop. ``(points, ok)``, ``p`` left out, ``q`` last."""
+    parameters on the segment between theirs, the rest by Newton; only those proved in
+    the box and closing the loop are kept. ``(points, ok)``, ``p`` left out, ``q`` last,
+    ``ok`` False when some were left out."""
     par = list(node.parameters)
     free = [j for j in range(len(p)) if j not in node.parameters]
     span = float(np.max(np.abs(q[par] - p[par]))) if par else 0.0
@@ -641,7 +647,7 @@ def _densify(system, node: Sheet, p, q, step):
     ok, Xlo, Xhi = system.prove(x, free)
     ok &= system.residual(x) <= RESIDUAL
     ok &= _within(Xlo, Xhi, node.lo, node.hi, 0)
-    return np.concatenate([x, np.asarray(q, dtype=float)[None]]), bool(np.all(ok))
+    return np.concatenate([x[ok], np.asarray(q, dtype=float)[None]]), bool(np.all(ok))
 
 
 def minor_signs(store, lo, hi, inputs) -> np.ndarray:
@@ -656,8 +662,9 @@ def minor_signs(store, lo, hi, inputs) -> np.ndarray:
     J = jacobian(store)
     cols = [c for c in range(J.shape[1]) if c not in set(inputs)]
     entries = J[:, cols].tolist()
+    symbols = store.as_sympy().symbols
     for a in range(0, len(lo), 4096):
-        mlo, mhi = interval_matrix(entries, store.symbols, lo[a:a + 4096], hi[a:a + 4096])
+        mlo, mhi = interval_matrix(entries, symbols, lo[a:a + 4096], hi[a:a + 4096])
         out[a:a + 4096] = regular_sign(mlo, mhi)
     return out
 
@@ -734,6 +741,9 @@ def plan_surface(store, result, start, goal, *, limits=None, avoid_singular: boo
     llo, lhi = (np.asarray(a, dtype=float) for a in limits)
     system = _System(store)
     empty = np.zeros((0, n))
+    for which, x in (("start", start), ("goal", goal)):
+        if not _frame(x, llo[None], lhi[None], periodic, LOCATE_TOL)[0][0]:
+            return Plan("undecided", f"the {which} is outside the limits", empty)
     complete = result.status.value == "solved" and not result.unfinished
     clo, chi, csrc = _cover_boxes(store, result, llo, lhi)
     labels = box_components(clo, chi, periodic)
@@ -756,7 +766,8 @@ def plan_surface(store, result, start, goal, *, limits=None, avoid_singular: boo
         s1 = {nodes[i].sign for i, _ in starts} - {0}
         s2 = {nodes[i].sign for i, _ in goals} - {0}
         if len(s1) == 1 and len(s2) == 1 and s1 != s2:
-            return Plan("no-path", "the minor det J_-(inputs) is proved of opposite signs at the two "
+            drive = ",".join(store.names[j] for j in inputs)
+            return Plan("no-path", f"the minor det J_-{drive} is proved of opposite signs at the two "
                                    "configurations: every motion between them passes an output singularity",
                         empty, components=(c1, c2), stats=stats)
         sign = next(iter(s1)) if len(s1) == 1 else 0
@@ -842,5 +853,5 @@ def _path(system, nodes, found, chain, starts, goals, start, goal, periodic, ste
     stats = dict(stats, boxes_on_path=len(chain), densified=bool(proved))
     reason = f"a path through {len(chain)} certified boxes, consecutive ones sharing a proved configuration"
     if not proved:
-        reason += " (some densified points could not be proved in their box: the chain itself is)"
+        reason += " (some densified points could not be proved in their box and were left out)"
     return Plan("path", reason, pts, boxes, [], components, stats)
