@@ -187,3 +187,20 @@ def test_cli_plan_five_bar(capsys):
         assert main(["plan", path, *limits, *argv]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and flag in err and "Traceback" not in err
+
+
+@pytest.mark.slow
+def test_the_modes_meet_at_the_folded_circle(model):
+    # around O1 = O5 = acos(3/4) the crank ends meet (P_A = P_B): there the distal dyad spins
+    # about them, a circle of configurations joining the two modes (about 20 s CPU)
+    region = (0.55, 0.9)
+    assert region[0] < fb.FOLDED < region[1]
+    limits = _limits(model.store, region)
+    result = Solver(model.store).solve(initial=limits)
+    a, b = fb.configuration(0.6, 0.62, 1), fb.configuration(0.85, 0.8, -1)
+    p = plan_surface(model.store, result, a, b, limits=limits)
+    _check_path(p, a, b, limits)
+    assert fb.mode(p.points[0]) == 1 and fb.mode(p.points[-1]) == -1
+    assert min(fb.distance(x[0], x[4]) for x in p.points) < 0.05       # next to P_A = P_B
+    q = plan_surface(model.store, result, a, b, limits=limits, avoid_singular=True, inputs=(0, 4))
+    assert q.verdict == "no-path" and "opposite signs" in q.reason
