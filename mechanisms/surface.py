@@ -719,18 +719,22 @@ def plan_surface(store, result, start, goal, *, limits=None, avoid_singular: boo
 
     Examples
     --------
-    The unit sphere (two degrees of freedom) and a small sphere apart: a path from the
-    north pole to the south pole, and none to the small sphere:
+    Three whole-turn angles and ``cos c + cos a cos b / 4 = 1/2``: two tori (two degrees
+    of freedom), ``c = ±acos(1/2 - cos a cos b / 4)``. A path on the upper one, around it;
+    none from it to the lower one:
 
+    >>> import math
     >>> from cuik import ConstraintStore, Solver
     >>> store = ConstraintStore()
-    >>> _ = [store.add_variable(v, -3, 3) for v in "xyz"]
-    >>> store.add_equation("(x^2 + y^2 + z^2 - 1)*((x - 2)^2 + y^2 + z^2 - 0.25) = 0")
+    >>> _ = [store.add_variable(v, -math.pi, math.pi, periodic=True) for v in "abc"]
+    >>> store.add_equation("cos(c) + 0.25*cos(a)*cos(b) = 0.5")
     >>> result = Solver(store).solve()
-    >>> p = plan_surface(store, result, [0, 0, 1.0], [0, 0, -1.0])
-    >>> p.verdict, bool(np.allclose(np.linalg.norm(p.points, axis=1), 1.0))
+    >>> def upper(a, b):
+    ...     return [a, b, math.acos(0.5 - 0.25 * math.cos(a) * math.cos(b))]
+    >>> p = plan_surface(store, result, upper(0, 0), upper(3, -2.5))
+    >>> p.verdict, max(abs(math.cos(c) + 0.25 * math.cos(a) * math.cos(b) - 0.5) for a, b, c in p.points) < 1e-12
     ('path', True)
-    >>> plan_surface(store, result, [0, 0, 1.0], [2.5, 0, 0]).verdict
+    >>> plan_surface(store, result, upper(0, 0), [0, 0, -upper(0, 0)[2]]).verdict
     'no-path'
     """
     periodic = _periodic(store)

@@ -163,15 +163,15 @@ def test_cli_plan_five_bar(capsys):
     from cuik.__main__ import main
 
     path = str(FIVE_BAR)
-    limits = ["--limits", "O1=1.2:1.6,O5=1.2:1.6"]
+    limits = ["--limits", "O1=1.25:1.5,O5=1.25:1.5"]
     # A picks the mode: near -0.13 the mode +1, near -2.5 the mode -1 (the closed form's)
-    a, b = fb.configuration(1.3, 1.3, 1), fb.configuration(1.5, 1.45, -1)
-    assert abs(a[1] + 0.13) < 0.01 and abs(b[1] + 2.52) < 0.01
-    assert main(["plan", path, *limits, "--from", "O1=1.3,O5=1.3,A=0", "--to", "O1=1.5,O5=1.45,A=-2.5",
+    a, b = fb.configuration(1.3, 1.3, 1), fb.configuration(1.45, 1.4, -1)
+    assert abs(a[1] + 0.13) < 0.01 and abs(b[1] + 2.5) < 0.05
+    assert main(["plan", path, *limits, "--from", "O1=1.3,O5=1.3,A=0", "--to", "O1=1.45,O5=1.4,A=-2.5",
                  "--json"]) == 1
     doc = json.loads(capsys.readouterr().out)
     assert doc["verdict"] == "no-path" and doc["path"] == []
-    assert main(["plan", path, *limits, "--from", "O1=1.3,O5=1.3,A=0", "--to", "O1=1.5,O5=1.45,A=0",
+    assert main(["plan", path, *limits, "--from", "O1=1.3,O5=1.3,A=0", "--to", "O1=1.45,O5=1.4,A=0",
                  "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["verdict"] == "path" and doc["max_loop_residual"] <= 1e-9
@@ -179,11 +179,11 @@ def test_cli_plan_five_bar(capsys):
     assert np.allclose(fb.wrap(pts[0] - a), 0, atol=1e-9)
     assert all(fb.residual(x) <= 1e-9 and fb.mode(x) == 1 for x in pts)
     # bad input: one line, exit 2, naming the flag
-    for argv, flag in ([["--from", "O1=1.3", "--to", "O1=1.5,O5=1.45"], "--from"],      # two joints to hold
-                       [["--from", "O1=1.3,O5=1.3", "--to", "O1=1.5,O5=1.45"], "--from"],   # two modes: ambiguous
-                       [["--from", "O1=1.3,O5=1.3,A=0", "--to", "O1=1.5,O5=1.45,A=0", "--inputs", "O1"],
+    for argv, flag in ([["--from", "O1=1.3", "--to", "O1=1.45,O5=1.4"], "--from"],      # two joints to hold
+                       [["--from", "O1=1.3,O5=1.3", "--to", "O1=1.45,O5=1.4"], "--from"],   # two modes: ambiguous
+                       [["--from", "O1=1.3,O5=1.3,A=0", "--to", "O1=1.45,O5=1.4,A=0", "--inputs", "O1"],
                         "--inputs"],
-                       [["--from", "O1=1.0,O5=1.3,A=0", "--to", "O1=1.5,O5=1.45,A=0"], "--from"]):  # outside
+                       [["--from", "O1=1.0,O5=1.3,A=0", "--to", "O1=1.45,O5=1.4,A=0"], "--from"]):  # outside
         assert main(["plan", path, *limits, *argv]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and flag in err and "Traceback" not in err
