@@ -136,10 +136,20 @@ def test_injection_is_refused_never_run(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("flags", [["--epsilon", "abc"], ["--epsilon", "0"], ["--max-boxes", "-3"],
-                                   ["--timeout", "soon"], ["--frobnicate"]])
+                                   ["--timeout", "soon"], ["--frobnicate"], ["--lp", "always"]])
 def test_bad_flags_exit_2(flags, capsys):
     code, out, err = run(["solve", str(MODELS / "equations" / "circle-parabola.toml")] + flags, capsys)
     assert code == 2 and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("mode", ["on", "off", "auto"])
+def test_lp_flag(mode, capsys):
+    # --lp on: the X-Taylor LP on every box (stats say how many); off and auto (a solve
+    # far shorter than the rule's start): none; the same two certified roots either way
+    code, out, _ = run(["solve", str(MODELS / "equations" / "circle-parabola.toml"), "--json", "--lp", mode], capsys)
+    doc = json.loads(out)
+    assert code == 0 and len(doc["solutions"]) == 2 and all(s["certified"] for s in doc["solutions"])
+    assert ("lp_boxes" in doc["stats"]) == (mode == "on")
 
 
 def test_console_script_subprocess():
