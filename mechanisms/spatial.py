@@ -27,31 +27,46 @@ unknowns place the platform. Three kinds of leg are read:
       |p + b_i - e_i|² = l²
 
 Unknowns (the *point formulation*: the solver works in the positions of the
-platform's joint centres, not in a rotation). With a general platform motion they are
-the base-frame positions of the *frame*: four platform points off one plane
-(``platform.frame``, or :func:`_tetrahedron`'s choice), or three for a platform of
-three points or a planar one, named by their numbers (``x1 y1 z1 x3 …``); and, with
-more than three platform points, ``n = (P_j - P_i) × (P_k - P_i)`` of the frame's
-first three (``nx ny nz``). Every other platform point is the fixed affine combination
+platform's joint centres, not in a rotation). With a general platform motion and four
+platform points off one plane, the *frame* ``[o, j, k, h]`` (``platform.frame``, or
+:func:`_tetrahedron`'s choice), they are the base-frame position of the first, ``P_o``
+(``x1 y1 z1``), and the differences ``U_m = P_m - P_o`` of the other three (``dx3 dy3
+dz3 dx4 …``): 12 unknowns. Every platform point is the fixed combination
 
-    P_m = P_i + α_m (P_j - P_i) + β_m (P_k - P_i) + γ_m (P_l - P_i)     (or ``+ γ_m n``),
+    P_m = P_o + α_m U_j + β_m U_k + γ_m U_h,
 
-``(α_m, β_m, γ_m)`` exact rationals from the decimals written (the same combination
-of the platform-frame points ``b``). The equations are the distances
-``|P_i - P_j|² = |b_i - b_j|²`` among the frame's points, ``n``'s three cross-product
-equations and the legs': all of degree 2, sums of squares of affine forms, so Cuik's
-linear relaxation applies (``relax``, on by default for this kind).
+``(α_m, β_m, γ_m)`` exact rationals from the decimals written (the same combination of
+the platform-frame points ``b``). The primary equations are the triangle ``o, j, k``'s
+sides, ``|U_j|² = |b_j - b_o|²``, ``|U_k|² = …``, ``|U_j - U_k|² = …``; the three of
+the orientation, which place ``P_h``::
+
+    U_h = α U_j + β U_k + γ U_j × U_k,     b_h - b_o = α e_1 + β e_2 + γ e_1 × e_2
+                                            (e_1 = b_j - b_o, e_2 = b_k - b_o);
+
+and the six legs'. ``P_h``'s three distances follow from them and only prune. All are of
+degree 2, the distances and legs sums of squares of affine forms, so Cuik's linear
+relaxation applies (``relax``, on by default for this kind).
 
 Distances cannot tell the platform from its mirror image (IBEX's ``Dietmaier.bch``,
 the six distances of four points, has 54 solutions: 40 assembly modes and 14 of the
-mirrored platform). ``n`` orients it: the three linear equations
+mirrored platform). The orientation equations hold for the platform moved by a proper
+rotation and not for its mirror image (whose cross product turns over): the primary
+system has the 40 assembly modes as its solutions, each found once.
 
-    P_l - P_i = α (P_j - P_i) + β (P_k - P_i) + γ n,     b_l - b_i = α e_1 + β e_2 + γ e_1 × e_2,
+A platform of three points, or a planar one, has three frame points, whose positions
+are the unknowns (``x1 y1 z1 x2 …``), their distances the shape; with more than three
+points, ``n = (P_j - P_i) × (P_k - P_i)`` (``nx ny nz``, three bilinear equations) gives
+the others, ``P_m = P_i + α_m (P_j - P_i) + β_m (P_k - P_i) + γ_m n``, and orients the
+platform. (Three platform points need no ``n``: a triangle's mirror image is a rotated
+copy.) With ``motion = "translation"`` the unknowns are the platform origin's position
+``x y z``.
 
-hold for the platform and not for its mirror image; they only prune (not primary: the
-system is square without them), and each assembly mode is found once. (Three platform
-points need no ``n``: a triangle's mirror image is a rotated copy.) With ``motion =
-"translation"`` the unknowns are the platform origin's position ``x y z``.
+The initial box: each frame point within its leg's sphere, ``a_i ± L_i``, and each
+``U_m`` within ``±|b_m - b_o|`` (a rational bound above the square root) and the
+difference of the two points' boxes, all exact and rounded outward. ``[ranges]`` cuts an
+unknown, or names any platform point's coordinate (``z4``: with the difference
+unknowns, two linear inequalities on ``z1 + dz4``) or ``nx``, ``ny``, ``nz`` (of
+``U_j × U_k``: two quadratic inequalities).
 
 Numbers are the decimals the file writes (:mod:`mechanisms.values`): they reach the
 equations as exact rationals, which the compiler encloses in intervals; ranges are
@@ -74,7 +89,7 @@ from cuik.app.models import Model, check_fields, short, solve_options
 from cuik.core.errors import ModelError
 from cuik.core.store import ConstraintStore
 
-from .values import exact, exact_data, exact_interval, length
+from .values import exact, exact_data, exact_interval, length, outward
 
 LEG_TYPES = ("SPS", "RPS", "RSS")
 TOP_FIELDS = {"kind", "name", "description", "legs", "base", "platform", "lengths", "angles",
@@ -82,9 +97,10 @@ TOP_FIELDS = {"kind", "name", "description", "legs", "base", "platform", "length
 BASE_FIELDS = {"points", "axes"}
 PLATFORM_FIELDS = {"points", "motion", "frame"}
 
-#: CID slices per variable for this kind when the file's ``[solve]`` does not say: the solver's
-#: default turns shaving off above 12 unknowns, and a Stewart platform's formulation has 15
-#: (Dietmaier's 40 modes: 2,971 boxes, 128 s of CPU with 16 slices; stopped after 260 s without)
+#: CID slices per variable for this kind when the file's ``[solve]`` does not say (the solver's
+#: own default is 32 for the 12 unknowns of a Stewart platform; measured on Dietmaier's 40 modes,
+#: the screening of docs/mechanisms.md: 16 slices 3,877 boxes, 98 CPU s; 32 slices 3,749, 101 s;
+#: the earlier 15-unknown formulation stopped after 260 s without shaving)
 SHAVE_SLICES = 16
 SOLVE_FIELDS = {"relax"}  # on top of the common ones (cuik.app.models.solve_options)
 
@@ -117,14 +133,17 @@ class SpatialRobot:
     # -- forward computation in floats (for tests and reports) ------------------
     def platform_points(self, x) -> np.ndarray:
         """The platform's joint centres in the base frame at the solution ``x`` (one value per
-        unknown), shape ``(legs, 3)``: ``P_1 + α (P_2 - P_1) + β (P_3 - P_1) + γ n``, or ``p + b_i``."""
+        unknown), shape ``(legs, 3)``: ``P_o + α U_j + β U_k + γ U_h`` (four frame points),
+        ``P_i + α (P_j - P_i) + β (P_k - P_i) + γ n`` (three), or ``p + b_i``."""
         x = np.asarray(x, dtype=float)
         if self.motion == "translation":
             return x[:3] + np.array(self.platform, dtype=float)
-        p1, p2, p3 = x[0:3], x[3:6], x[6:9]
-        w = x[9:12] - p1 if len(self.chosen) == 4 else np.cross(p2 - p1, p3 - p1)
-        return np.array([p1 + float(a) * (p2 - p1) + float(b) * (p3 - p1) + float(g) * w
-                         for a, b, g in self.basis])
+        if len(self.chosen) == 4:  # P_o, then U_j, U_k, U_h
+            p0, u, v, w = x[0:3], x[3:6], x[6:9], x[9:12]
+        else:
+            p0, u, v = x[0:3], x[3:6] - x[0:3], x[6:9] - x[0:3]
+            w = np.cross(u, v)
+        return np.array([p0 + float(a) * u + float(b) * v + float(g) * w for a, b, g in self.basis])
 
     def unknowns(self, points) -> np.ndarray:
         """The values of the store's unknowns that put the platform's joint centres at ``points``
@@ -133,6 +152,8 @@ class SpatialRobot:
         if self.motion == "translation":
             return q[0] - np.array(self.platform[0], dtype=float)
         values = {f"{c}{i + 1}": q[i][k] for i in range(len(q)) for k, c in enumerate("xyz")}
+        o = self.chosen[0]
+        values.update({f"d{c}{i + 1}": q[i][k] - q[o][k] for i in range(len(q)) for k, c in enumerate("xyz")})
         i, j, k = self.chosen[:3]
         n = np.cross(q[j] - q[i], q[k] - q[i])
         values.update(nx=n[0], ny=n[1], nz=n[2])
@@ -344,6 +365,23 @@ def _check_ranges(ranges: dict, names: list[str], *, file: Path) -> None:
                              field=f"ranges.{key}")
 
 
+def _sphere_box(robot: SpatialRobot, i: int) -> list[tuple[float, float]]:
+    """The box of the sphere of leg ``i`` (SPS, RPS: ``a_i ± L_i``, exact, rounded outward)."""
+    return [outward(a - robot.lengths[i], a + robot.lengths[i]) for a in robot.base[i]]
+
+
+def _sqrt_up(q) -> Fraction:
+    """A rational at least ``√q`` (``q`` a non-negative rational), within 1e-15 of it."""
+    q = Fraction(int(sp.numer(q)), int(sp.denom(q)))
+    scale = 10 ** 15
+    return Fraction(math.isqrt(math.ceil(q * scale * scale)) + 1, scale)
+
+
+def _outward_sum(a: float, b: float) -> tuple[float, float]:
+    """The floats around ``a + b`` (exact sum, rounded outward)."""
+    return outward(Fraction(a) + Fraction(b), Fraction(a) + Fraction(b))
+
+
 def _reach(robot: SpatialRobot, i: int) -> float:
     """A bound on the distance from base point ``a_i`` to platform point ``i``, rounded up."""
     if robot.legs == "RSS":
@@ -363,24 +401,26 @@ def _general_unknowns(robot: SpatialRobot, ranges: dict, *, file: Path) -> None:
     if (b[1] - b[0]).cross(b[2] - b[0]) == sp.zeros(3, 1):
         raise ModelError("the first three platform points are collinear", file=f, field="platform.points")
     robot.chosen = _frame(robot, b, file=file)
+    if len(robot.chosen) == 4:
+        _tetrahedron_unknowns(robot, b, ranges, file=file)
+        return
+    # three points (a 3-RPS, a planar platform): their positions, and n for the other points
     c = [b[i] for i in robot.chosen]
     e1, e2 = c[1] - c[0], c[2] - c[0]
     e3 = e1.cross(e2)
     with_n = len(b) > 3  # n tells a platform from its mirror image; three points need none
-    gens = [e1, e2, c[3] - c[0] if len(c) == 4 else e3]
-    robot.basis = [_coefficients(gens, bi - c[0]) for bi in b]
+    robot.basis = [_coefficients([e1, e2, e3], bi - c[0]) for bi in b]
     names = [f"{x}{i + 1}" for i in robot.chosen for x in "xyz"] + (["nx", "ny", "nz"] if with_n else [])
     _check_ranges(ranges, names, file=file)
     st = robot.store
     pts = []
     for i in robot.chosen:
-        reach = _reach(robot, i)
-        pts.append([st.add_variable(f"{x}{i + 1}", *_range(ranges, f"{x}{i + 1}", float(robot.base[i][k]) - reach,
-                                                            float(robot.base[i][k]) + reach, file=file))
+        box = _sphere_box(robot, i)
+        pts.append([st.add_variable(f"{x}{i + 1}", *_range(ranges, f"{x}{i + 1}", *box[k], file=file))
                     for k, x in enumerate("xyz")])
     u, v = _sub(pts[1], pts[0]), _sub(pts[2], pts[0])
     if with_n:
-        area = math.sqrt(float(e3.dot(e3))) * (1 + 1e-9)  # |n| = |e3|: a bound on each component
+        area = float(_sqrt_up(e3.dot(e3)))  # |n| = |e3|: a bound on each component
         n = [st.add_variable(name, *_range(ranges, name, -area, area, file=file)) for name in ("nx", "ny", "nz")]
     # the platform's shape: the distances among the unknown points
     for (i, p), (j, q) in itertools.combinations(zip(robot.chosen, pts), 2):
@@ -391,21 +431,90 @@ def _general_unknowns(robot: SpatialRobot, ranges: dict, *, file: Path) -> None:
     i0, i1, i2 = (k + 1 for k in robot.chosen[:3])
     for k, x in enumerate(_cross(u, v) if with_n else []):
         st.add_equation(n[k] - sp.expand(x), name=f"n{'xyz'[k]}", source=f"n = (P{i1} - P{i0}) x (P{i2} - P{i0})")
-    if len(c) == 4:
-        # P4 - P1 = α u + β v + γ n holds for the platform, not for its mirror image: three
-        # linear equations that only prune (the system is square without them)
-        al, be, ga = _coefficients([e1, e2, e3], c[3] - c[0])
-        for k in range(3):
-            st.add_equation(sp.expand(pts[0][k] + _q(al) * u[k] + _q(be) * v[k] + _q(ga) * n[k] - pts[3][k]),
-                            name=f"orientation {'xyz'[k]}", primary=False,
-                            source="P4 = P1 + a (P2 - P1) + b (P3 - P1) + c n, of the chosen four")
-    w = _sub(pts[3], pts[0]) if len(c) == 4 else n if with_n else None
     for i, (al, be, ga) in enumerate(robot.basis):
         if i in robot.chosen:
             p = pts[robot.chosen.index(i)]
         else:
-            p = [sp.expand(pts[0][k] + _q(al) * u[k] + _q(be) * v[k] + _q(ga) * w[k]) for k in range(3)]
+            p = [sp.expand(pts[0][k] + _q(al) * u[k] + _q(be) * v[k] + _q(ga) * n[k]) for k in range(3)]
         _leg(robot, st, i, p)
+
+
+def _tetrahedron_unknowns(robot: SpatialRobot, b, ranges: dict, *, file: Path) -> None:
+    """The difference formulation of a platform with four points off one plane (module docstring).
+
+    ``robot.chosen = [o, j, k, h]``: the unknowns are ``P_o`` and ``U_m = P_m - P_o`` for
+    ``m = j, k, h``; the primary equations ``|U_j|²``, ``|U_k|²``, ``|U_j - U_k|²``, the
+    orientation ``U_h = α U_j + β U_k + γ U_j × U_k`` and the legs; the three distances
+    of ``P_h`` only prune. A range of a platform point's coordinate that is no unknown
+    (``x3`` is ``x1 + dx3``) is two linear inequalities, and narrows ``U``'s range.
+    """
+    f = str(file)
+    o, j, k, h = robot.chosen
+    c = [b[m] for m in robot.chosen]
+    e1, e2 = c[1] - c[0], c[2] - c[0]
+    robot.basis = [_coefficients([e1, e2, c[3] - c[0]], bi - c[0]) for bi in b]
+    names = [f"{x}{o + 1}" for x in "xyz"] + [f"d{x}{m + 1}" for m in (j, k, h) for x in "xyz"]
+    coords = [f"{x}{m + 1}" for m in range(len(b)) for x in "xyz"]
+    _check_ranges(ranges, names + [q for q in coords if q not in names] + ["nx", "ny", "nz"], file=file)
+    st = robot.store
+    # every platform point's box: its sphere's, cut by the file's range of its coordinates
+    boxes = []
+    for m in range(len(b)):
+        box = _sphere_box(robot, m)
+        boxes.append([_range(ranges, f"{x}{m + 1}", *box[t], file=file) for t, x in enumerate("xyz")])
+    p0 = [st.add_variable(f"{x}{o + 1}", *boxes[o][t]) for t, x in enumerate("xyz")]
+    U = {}
+    for m in (j, k, h):
+        # |U_m| = |b_m - b_o|, and P_m = P_o + U_m in P_m's box: the difference of the boxes
+        d = float(_sqrt_up((b[m] - b[o]).dot(b[m] - b[o])))
+        rng = []
+        for t, x in enumerate("xyz"):
+            lo, hi = _outward_sum(boxes[m][t][0], -boxes[o][t][1]), _outward_sum(boxes[m][t][1], -boxes[o][t][0])
+            if max(lo[0], -d) > min(hi[1], d):
+                raise ModelError(f"platform points {o + 1} and {m + 1} are {d:.6g} apart, which their legs "
+                                 "cannot reach (within the ranges)", file=f, field="lengths")
+            rng.append(_range(ranges, f"d{x}{m + 1}", max(lo[0], -d), min(hi[1], d), file=file))
+        U[m] = [st.add_variable(f"d{x}{m + 1}", *rng[t]) for t, x in enumerate("xyz")]
+    uj, uk, ul = U[j], U[k], U[h]
+    name = {m: m + 1 for m in range(len(b))}
+    # the shape: two sides and their angle fix P_j and P_k around P_o ...
+    for (m1, v1), (m2, v2), primary in (((o, None), (j, uj), True), ((o, None), (k, uk), True),
+                                        ((j, uj), (k, uk), True), ((o, None), (h, ul), False),
+                                        ((j, uj), (h, ul), False), ((k, uk), (h, ul), False)):
+        diff = v2 if v1 is None else _sub(v2, v1)
+        dd = b[m1] - b[m2]
+        st.add_equation(_square(diff) - dd.dot(dd), name=f"platform {name[m1]}-{name[m2]}", primary=primary,
+                        source=f"|P{name[m1]} - P{name[m2]}|^2 = |b{name[m1]} - b{name[m2]}|^2")
+    # ... and the orientation places P_h: U_h = a U_j + b U_k + c U_j x U_k holds for the
+    # platform moved by a proper rotation, not for its mirror image (where the cross
+    # product turns over); P_h's distances follow, and only prune
+    al, be, ga = _coefficients([e1, e2, e1.cross(e2)], c[3] - c[0])
+    cross = _cross(uj, uk)
+    for t in range(3):
+        st.add_equation(sp.expand(ul[t] - _q(al) * uj[t] - _q(be) * uk[t] - _q(ga) * cross[t]),
+                        name=f"orientation {'xyz'[t]}",
+                        source=f"P{name[h]} - P{name[o]} = a U{name[j]} + b U{name[k]} + c U{name[j]} x U{name[k]}, "
+                               f"U{name[j]} = P{name[j]} - P{name[o]}, U{name[k]} = P{name[k]} - P{name[o]}")
+    pts = []
+    for i, (a1, a2, a3) in enumerate(robot.basis):
+        p = [sp.expand(p0[t] + _q(a1) * uj[t] + _q(a2) * uk[t] + _q(a3) * ul[t]) for t in range(3)]
+        pts.append(p)
+        _leg(robot, st, i, p)
+    # a file's range of a coordinate that is no unknown: two inequalities (x3 = x1 + dx3 in [lo, hi])
+    for i, p in enumerate(pts):
+        for t, x in enumerate("xyz"):
+            key = f"{x}{i + 1}"
+            if key in ranges and key not in names:
+                lo, hi = exact_interval(ranges[key], file=file, field=f"ranges.{key}")
+                st.add_equation(p[t] - hi, name=f"range {key} hi", relation="<=", source=f"{key} <= {hi!r}")
+                st.add_equation(lo - p[t], name=f"range {key} lo", relation="<=", source=f"{key} >= {lo!r}")
+    # n = U_j x U_k (the earlier formulation's unknowns): a range is two quadratic inequalities
+    for t, key in enumerate(("nx", "ny", "nz")):
+        if key in ranges:
+            lo, hi = exact_interval(ranges[key], file=file, field=f"ranges.{key}")
+            q = sp.expand(cross[t])
+            st.add_equation(q - hi, name=f"range {key} hi", relation="<=", source=f"{key} <= {hi!r}")
+            st.add_equation(lo - q, name=f"range {key} lo", relation="<=", source=f"{key} >= {lo!r}")
 
 
 def _frame(robot: SpatialRobot, b, *, file: Path) -> list[int]:

@@ -86,12 +86,15 @@ def test_dietmaier_data_are_the_bch_numbers():
     assert np.linalg.det(b[1:4] - b[0]) < 0
 
 
-def _numeric_mode(robot, seed):
-    """One assembly mode by Newton from a random pose (scipy), independent of cuik."""
+def _numeric_mode(robot, seed, mirror=False):
+    """One assembly mode by Newton from a random pose (scipy), independent of cuik; with
+    ``mirror``, one of the platform's mirror image (``b`` with ``z`` turned over)."""
     from scipy.optimize import least_squares
     from scipy.spatial.transform import Rotation
 
     a, b = np.array(robot.base, dtype=float), np.array(robot.platform, dtype=float)
+    if mirror:
+        b = b * np.array([1.0, 1.0, -1.0])
     lengths = np.array(robot.lengths, dtype=float)
 
     def f(v):
@@ -128,6 +131,61 @@ def test_stewart_finds_a_numerical_mode_in_a_small_range():
     rr, pp, misfit = _pose(small, mid)
     assert misfit < 1e-9 and np.linalg.det(rr) > 0
     assert np.allclose(_legs(small, rr, pp), np.array(robot.lengths, dtype=float), atol=1e-9)
+
+
+def _mode_points(robot, seed, mirror=False):
+    r, p = _numeric_mode(robot, seed, mirror)
+    b = np.array(robot.platform, dtype=float)
+    return (b * np.array([1.0, 1.0, -1.0]) if mirror else b) @ r.T + p
+
+
+def _with_ranges(text, ranges):
+    data = __import__("tomllib").loads(text + "\n[ranges]\n" + "".join(
+        f"{n} = [{float(lo)!r}, {float(hi)!r}]\n" for n, (lo, hi) in ranges.items()))
+    return build(Path("small.toml"), data)
+
+
+def test_stewart_initial_box_holds_every_mode():
+    """The initial box (each frame point within its leg's sphere, each difference within the
+    platform's distance) holds the unknowns of modes found by least squares, strictly."""
+    robot = load_model(STEWART).extra["robot"]
+    lo, hi = robot.store.initial_box()
+    for seed in range(6):
+        x = robot.unknowns(_mode_points(robot, seed))
+        assert np.all(lo < x) and np.all(x < hi)
+        assert np.allclose(robot.platform_points(x), _mode_points(robot, seed), atol=1e-12)
+
+
+def test_stewart_ranges_of_point_coordinates():
+    """``[ranges]`` names the coordinates of any platform point (the unknowns of the earlier
+    formulation, x3 ... z5 and nx, ny, nz, among them): around a mode, one certified solution, there."""
+    robot = load_model(STEWART).extra["robot"]
+    q = _mode_points(robot, seed=5)
+    ranges = {f"{c}{i + 1}": (q[i][k] - 0.02, q[i][k] + 0.02) for i in range(6) for k, c in enumerate("xyz")}
+    o, j, k = robot.chosen[:3]
+    n = np.cross(q[j] - q[o], q[k] - q[o])
+    ranges.update({f"n{c}": (n[t] - 0.02, n[t] + 0.02) for t, c in enumerate("xyz")})
+    small = _with_ranges(STEWART.read_text(), ranges)
+    assert any(e.relation == "<=" for e in small.store.equations)
+    result = solve(small.store, relax=True)
+    assert result.status.value == "solved"
+    assert len(result.solutions) == 1 and result.solutions[0].certified
+    assert np.max(np.abs(small.platform_points(_mid(result.solutions[0])) - q)) < 1e-8
+
+
+def test_stewart_mirrored_platform_is_no_solution():
+    """A mode of the platform's mirror image keeps every leg length and distance, and the
+    orientation equations refuse it: around it the solver proves that there is no solution."""
+    robot = load_model(STEWART).extra["robot"]
+    q = _mode_points(robot, seed=3, mirror=True)
+    a, b = np.array(robot.base, dtype=float), np.array(robot.platform, dtype=float)
+    assert np.allclose(np.linalg.norm(q - a, axis=1), np.array(robot.lengths, dtype=float), atol=1e-9)
+    for i, j in itertools.combinations(range(6), 2):
+        assert abs(np.linalg.norm(q[i] - q[j]) - np.linalg.norm(b[i] - b[j])) < 1e-9
+    x = robot.unknowns(q)
+    small = _with_ranges(STEWART.read_text(), {n: (v - 0.02, v + 0.02) for n, v in zip(robot.store.names, x)})
+    result = solve(small.store, relax=True)
+    assert result.status.value == "infeasible"
 
 
 @pytest.mark.slow
