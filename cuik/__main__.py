@@ -37,6 +37,12 @@ def script() -> None:
     "interrupted" (3), or, once the command has returned, changes nothing.
     """
     status, interrupts = 3, None
+    # numpy's OpenBLAS starts a thread per core as numpy is imported, and those threads
+    # spin: 0.08 s of CPU on every command (0.23 -> 0.15 s user for a one-box Minibex
+    # solve, the same wall time). The command's linear algebra is on matrices of a few
+    # rows (the search runs in the compiled engine), so one thread loses nothing; a
+    # user's own setting wins. Dask's workers, started from here, inherit it.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     try:
         try:
             from cuik.app import interrupts
