@@ -117,11 +117,14 @@ def solver_options(args, model):
     """The model's ``[solve]`` table, overridden by the flags given.
 
     A timeout bounds the whole command: what reading and compiling the model took
-    is taken off it (``args.started`` is when the command started).
+    is taken off it (``args.started`` is when the command started), and the solver
+    leaves time at the end for the report the command will write, text or ``--json``
+    (``SolverOptions.report``: the text counts the unfinished boxes, JSON writes them).
     """
-    from cuik.core.solver import SolverOptions
+    from cuik.core.solver import JSON_REPORT, TEXT_REPORT, SolverOptions
 
     opts = dict(model.solve_options)
+    opts["report"] = JSON_REPORT if getattr(args, "json", False) else TEXT_REPORT
     if args.epsilon is not None:
         opts["epsilon"] = args.epsilon
     if args.no_bisect:

@@ -42,10 +42,70 @@ from .xtaylor import XTaylor
 #: the shaving contractors (``SolverOptions.shave_method``)
 SHAVE_METHODS = ("cid", "3bcid", "acid")
 #: with a timeout, the loop stops early enough to report its boxes: this long a bound
+#: in JSON (``cuik solve --json``: measured 1.3 to 1.8 µs a number, float repr and the
+#: encoder, on 3,000 to 10,000 boxes of 100 to 1,000 unknowns, a 2-core machine at load 1 to 3)
 REPORT_SECONDS_PER_NUMBER = 1.5e-6
 #: ... and to group and cluster them first: this long a box (the grid grouping of
 #: 2·10^5 boxes on a sphere and their clusters: about 2 s on a 2-core machine)
 FINISH_SECONDS_PER_BOX = 1e-5
+#: the text report (``cuik solve`` without ``--json``) writes every unknown of a solution
+#: cluster as ``mid ± rad`` in exact decimals (:func:`cuik.app.report.interval_text`):
+#: measured 33 to 34 µs a cell (50 to 300 clusters of 100 to 1,000 unknowns, a 2-core
+#: machine at load 3), taken as 40 µs; of the unfinished boxes it writes only their count
+#: (measured under 0.1 µs a box: nothing but the grouping's FINISH_SECONDS_PER_BOX)
+TEXT_SECONDS_PER_CELL = 4e-5
+
+
+@dataclass(frozen=True)
+class ReportCost:
+    """What the report of a solve costs, by box: with a timeout, the loop stops this
+    long before it (:attr:`SolverOptions.report`; half the timeout at most).
+
+    The cost is counted on the boxes the run holds when the loop checks its limits:
+    the solution boxes found (each one taken as a cluster of its own, as the report
+    writes them when there was no time to group them) and the unfinished ones.
+
+    Attributes
+    ----------
+    solution_per_unknown : float
+        Seconds per unknown of a solution box (JSON: its hull's two numbers; text:
+        one ``mid ± rad`` cell, :data:`TEXT_SECONDS_PER_CELL`).
+    unfinished_per_unknown : float
+        Seconds per unknown of an unfinished box (JSON: two numbers; text: 0, the
+        report counts them).
+    per_box : float
+        Seconds per box, found or left, whatever the format: grouping and clustering
+        the solution boxes, the result's lists (:data:`FINISH_SECONDS_PER_BOX`).
+
+    Examples
+    --------
+    >>> round(JSON_REPORT.seconds(1000, solutions=0, unfinished=3000), 3)
+    9.03
+    >>> round(TEXT_REPORT.seconds(1000, solutions=0, unfinished=3000), 3)
+    0.03
+    """
+
+    solution_per_unknown: float
+    unfinished_per_unknown: float
+    per_box: float = FINISH_SECONDS_PER_BOX
+
+    def __post_init__(self):
+        for name in ("solution_per_unknown", "unfinished_per_unknown", "per_box"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and 0 <= value < float("inf")):
+                raise ValueError(f"ReportCost.{name} must be a finite number >= 0, got {value!r}")
+
+    def seconds(self, n: int, solutions: int, unfinished: int) -> float:
+        """The report's seconds for ``solutions`` solution boxes and ``unfinished`` boxes of ``n`` unknowns."""
+        return ((self.solution_per_unknown * n + self.per_box) * solutions
+                + (self.unfinished_per_unknown * n + self.per_box) * unfinished)
+
+
+#: ``cuik solve --json`` (and the Python API's default, the reserve it always had): every
+#: box, found or left, written as 2n numbers of :data:`REPORT_SECONDS_PER_NUMBER`
+JSON_REPORT = ReportCost(2 * REPORT_SECONDS_PER_NUMBER, 2 * REPORT_SECONDS_PER_NUMBER)
+#: ``cuik solve`` as text: each solution box a row of n cells, the unfinished boxes counted
+TEXT_REPORT = ReportCost(TEXT_SECONDS_PER_CELL, 0.0)
 #: boxes contracted together in one batch
 BATCH = 256
 #: the compiled loop returns to Python about this often (limits, progress, Ctrl-C)
@@ -154,6 +214,12 @@ class SolverOptions:
         Krawczyk test proves to be crossed by the solution manifold is final,
         whatever its width (:mod:`cuik.core.manifold`); epsilon then bounds only
         the boxes it cannot prove. False: every box is held to epsilon.
+    report : ReportCost
+        With a timeout, what writing the result will cost per box: the loop stops
+        that long before the timeout (half of it at most), so that the report ends
+        within it. Default :data:`JSON_REPORT` (every box as JSON numbers);
+        ``cuik solve`` sets :data:`TEXT_REPORT` for its text output, whose
+        unfinished boxes cost only their count.
     """
 
     epsilon: float = 1e-8
@@ -170,6 +236,7 @@ class SolverOptions:
     propagation_budget: int = PROPAGATION_BUDGET
     shave_method: str | None = None
     manifold: bool = True
+    report: ReportCost = JSON_REPORT
 
     def __post_init__(self):
         if not self.epsilon > 0:
@@ -180,6 +247,8 @@ class SolverOptions:
             raise ValueError(f"shave_method must be one of {', '.join(SHAVE_METHODS)}, got {self.shave_method!r}")
         if self.batch < 1:
             raise ValueError(f"batch must be at least 1, got {self.batch}")
+        if not isinstance(self.report, ReportCost):
+            raise ValueError(f"report must be a ReportCost, got {self.report!r}")
 
 
 class Solver:
@@ -547,8 +616,9 @@ class _Run:
             return Status.TIME_LIMIT
         if opts.max_boxes is not None and self.stats["boxes_processed"] >= opts.max_boxes:
             return Status.BOX_LIMIT
-        # every box found or left is reported, which takes time too (JSON: about a
-        # microsecond a number): the loop leaves that time, up to half the timeout
+        # every box found or left is reported, which takes time too (JSON: about 1.5 µs
+        # a number; text: a cell of each solution box, the unfinished ones only counted,
+        # SolverOptions.report): the loop leaves that time, up to half the timeout
         deadline = self._search_deadline()
         if deadline is not None and time.perf_counter() >= deadline:
             return Status.TIME_LIMIT
@@ -560,9 +630,14 @@ class _Run:
         timeout = self.options.timeout
         if timeout is None:
             return None
-        boxes = self.stack.count + len(self.sol_lo)
-        reserve = min(0.5 * timeout, (REPORT_SECONDS_PER_NUMBER * 2 * len(self.w0) + FINISH_SECONDS_PER_BOX) * boxes)
-        return self.t0 + timeout - reserve
+        return self.t0 + timeout - self._report_reserve(timeout)
+
+    def _report_reserve(self, timeout: float) -> float:
+        """The seconds left at the end for the report of the boxes held now, in the
+        format the options say (:attr:`SolverOptions.report`), half the timeout at
+        most: the loop always has the other half, so a longer limit never stops sooner."""
+        cost = self.options.report.seconds(len(self.w0), solutions=len(self.sol_lo), unfinished=self.stack.count)
+        return min(0.5 * timeout, cost)
 
     def _branch_and_prune(self) -> Status | None:
         """The loop, compiled: :func:`cuik.core.kernel.search` on the stack, in calls of

@@ -6,6 +6,7 @@ closed form must lie in a reported box (a solution or an unfinished one), whatev
 the limit and wherever it lands.
 """
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -135,4 +136,99 @@ def test_a_ctrl_c_as_the_end_begins_loses_no_box(monkeypatch):
     result = solve(_sphere(), epsilon=0.05, manifold=False)
     assert result.status is Status.INTERRUPTED and result.stats["interrupted"]
     assert result.stats["solution_boxes"] > 100
+    assert _holds_all(result, _sphere_points(500))
+
+
+# -- the reserve for the report (issue 19, item 5): what the format will really cost --
+
+def _run_holding(n, solutions, unfinished, **options):
+    """A run of ``n`` unknowns (one equation) holding that many solution and unfinished boxes."""
+    from cuik.core.solver import Solver, _BoxStack, _Run
+
+    store = ConstraintStore()
+    xs = [store.add_variable(f"x{i}", -2, 2) for i in range(n)]
+    store.add_equation(xs[0] ** 2 - 1)
+    run = _Run(Solver(store, manifold=False, **options), None, None)
+    lo, hi = np.full((unfinished, n), -1.0), np.full((unfinished, n), 1.0)
+    run.stack = _BoxStack(lo, hi)
+    run.sol_lo = [np.full(n, 0.5)] * solutions
+    run.sol_hi = [np.full(n, 0.5)] * solutions
+    return run
+
+
+def test_the_text_reserve_is_smaller_than_the_json_one_for_the_same_state():
+    # the issue's case: BroydenTri-1000 --timeout 10 stopped at 4.9 s, its reserve sized
+    # for 3,110 boxes written as JSON numbers, while the text report counts them
+    from cuik.core.solver import JSON_REPORT, TEXT_REPORT
+
+    text = _run_holding(1000, 2, 3110, timeout=10.0, report=TEXT_REPORT)
+    json_ = _run_holding(1000, 2, 3110, timeout=10.0, report=JSON_REPORT)
+    assert text._report_reserve(10.0) < 0.2 < 5.0 == json_._report_reserve(10.0)   # JSON: the half cap
+    assert text._search_deadline() - text.t0 > json_._search_deadline() - json_.t0 + 4.8
+    # a smaller JSON state is reserved in full: 2n numbers a box
+    small = _run_holding(1000, 0, 300, timeout=10.0, report=JSON_REPORT)
+    assert small._report_reserve(10.0) == pytest.approx(300 * (2000 * 1.5e-6 + 1e-5))
+    assert _run_holding(1000, 0, 300, timeout=10.0, report=TEXT_REPORT)._report_reserve(10.0) \
+        == pytest.approx(300 * 1e-5)
+
+
+def test_the_text_reserve_counts_the_cells_of_the_solution_boxes():
+    # the text report writes n cells (mid ± rad, exact decimals: some 34 µs each) a
+    # cluster, each solution box taken as a cluster of its own: more than JSON there
+    from cuik.core.solver import JSON_REPORT, TEXT_REPORT, TEXT_SECONDS_PER_CELL
+
+    text = _run_holding(200, 100, 0, timeout=60.0, report=TEXT_REPORT)
+    assert text._report_reserve(60.0) == pytest.approx(100 * (200 * TEXT_SECONDS_PER_CELL + 1e-5))
+    json_ = _run_holding(200, 100, 0, timeout=60.0, report=JSON_REPORT)
+    assert text._report_reserve(60.0) > json_._report_reserve(60.0)
+
+
+def test_the_python_api_keeps_the_json_reserve_by_default():
+    from cuik.core.solver import JSON_REPORT, REPORT_SECONDS_PER_NUMBER, SolverOptions
+
+    assert SolverOptions().report == JSON_REPORT
+    assert JSON_REPORT.unfinished_per_unknown == JSON_REPORT.solution_per_unknown == 2 * REPORT_SECONDS_PER_NUMBER
+    with pytest.raises(ValueError, match="report"):
+        SolverOptions(report=0.5)
+
+
+def test_the_command_reserves_for_the_format_it_writes(tmp_path):
+    from cuik.app.cli import build_parser, solver_options
+    from cuik.app.loading import load_model
+    from cuik.core.solver import JSON_REPORT, TEXT_REPORT
+
+    model = tmp_path / "sphere.toml"
+    model.write_text('kind = "equations"\nequations = ["x^2 + y^2 + z^2 = 1"]\n'
+                     '[variables]\nx = [-2, 2]\ny = [-2, 2]\nz = [-2, 2]\n')
+    loaded = load_model(model, solvable=True)
+    for words, report in ((["solve", str(model)], TEXT_REPORT), (["solve", str(model), "--json"], JSON_REPORT),
+                          (["compare", str(model), "--json"], JSON_REPORT)):
+        args = build_parser(words[0], frontends=False).parse_args(words + ["--timeout", "5"])
+        assert solver_options(args, loaded).report == report
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 4000), st.integers(0, 4000), st.floats(0.01, 100.0), st.floats(0.01, 100.0),
+       st.sampled_from(["text", "json"]))
+def test_a_longer_timeout_never_stops_the_loop_sooner(solutions, unfinished, t1, t2, kind):
+    # the same state, two limits: the longer one's deadline is never earlier (the
+    # reserve is capped at half the timeout), and the loop always keeps half of it
+    from cuik.core.solver import JSON_REPORT, TEXT_REPORT
+
+    report = TEXT_REPORT if kind == "text" else JSON_REPORT
+    short, long = sorted((t1, t2))
+    run = _run_holding(50, solutions, unfinished, timeout=short, report=report)
+    first = run._search_deadline() - run.t0
+    run.options = dataclasses.replace(run.options, timeout=long)
+    second = run._search_deadline() - run.t0
+    tol = 1e-9   # the clock's floats: t0 + T - reserve - t0
+    assert first <= second + tol
+    assert short / 2 - tol <= first <= short + tol and long / 2 - tol <= second <= long + tol
+
+
+def test_a_text_report_under_a_short_timeout_loses_no_box():
+    from cuik.core.solver import TEXT_REPORT
+
+    result = solve(_sphere(), epsilon=0.01, manifold=False, timeout=0.3, report=TEXT_REPORT)
+    assert result.status is Status.TIME_LIMIT
     assert _holds_all(result, _sphere_points(500))
