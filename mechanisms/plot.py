@@ -52,15 +52,87 @@ def _draw_planar(ax, mech: Mechanism, x, title: str) -> None:
 
 
 def _draw_spatial(ax, mech: Mechanism, x, title: str) -> None:
-    """Draw a spatial mechanism at configuration ``x`` on the 3-D axes ``ax``: one segment per link."""
-    frames = mech.frames(x)
-    graph = mech.fk_graph or mech.graph
-    for e in graph.edges:
-        if e.source in frames and e.target in frames:
-            a, b = frames[e.source][:3, 3], frames[e.target][:3, 3]
-            ax.plot([a[0], b[0]], [a[1], b[1]], [a[2], b[2]], "-o", color="C0", ms=3, lw=2)
+    """Draw a spatial mechanism at configuration ``x`` on the 3-D axes ``ax``.
+
+    A linkage (no tree of its own for forward kinematics) is drawn as the planar one
+    is: every body through its joints' points (:func:`spatial_bodies`), the ground
+    dashed, the sliders' segments; an URDF model, one segment per joint of its tree,
+    from frame origin to frame origin (a joint's frame is its child link's).
+    """
+    if mech.fk_graph is None and mech.anchors:
+        bodies, segments = spatial_bodies(mech, x)
+        ground = mech.graph.root
+        for body, p in bodies.items():
+            ring = np.vstack([p, p[:1]]) if len(p) >= 3 else p
+            if body == ground:
+                ax.plot(ring[:, 0], ring[:, 1], ring[:, 2], "--^", color="0.35", ms=7, lw=1)
+            else:
+                ax.plot(ring[:, 0], ring[:, 1], ring[:, 2], "-o", color="C0", ms=3, lw=2,
+                        mfc="white", mec="k")
+        for u, v in segments:
+            ax.plot([u[0], v[0]], [u[1], v[1]], [u[2], v[2]], color="C1", lw=3)
+        every = np.vstack([p for p in bodies.values()] + [np.reshape(segments, (-1, 3))])
+        _equal_3d(ax, every)
+    else:
+        frames = mech.frames(x)
+        graph = mech.fk_graph or mech.graph
+        for e in graph.edges:
+            if e.source in frames and e.target in frames:
+                a, b = frames[e.source][:3, 3], frames[e.target][:3, 3]
+                ax.plot([a[0], b[0]], [a[1], b[1]], [a[2], b[2]], "-o", color="C0", ms=3, lw=2)
     ax.set_title(title, fontsize=9)
     ax.tick_params(labelsize=6)
+
+
+def spatial_bodies(mech: Mechanism, x) -> tuple[dict, np.ndarray]:
+    """What a drawing of the linkage ``mech`` at ``x`` joins: every body's joint points in the
+    ground frame (``{body: (k, 3)}``, :meth:`~mechanisms.mechanism.Mechanism.points`) and the
+    sliders' segments, ``(s, 2, 3)``.
+
+    A body is drawn through its points, not from frame origin to frame origin: a body's
+    frame sits where its file puts it (the RSSR's rocker at its pivot), and its other
+    joints are elsewhere on it (the rocker's ball end ``B``, 1.5 from the pivot).
+
+    Examples
+    --------
+    The RSSR of ``models/linkages/rssr.toml`` at one of its assembly modes:
+
+    >>> from .linkage import build
+    >>> joints = [
+    ...     {"name": "O2", "type": "revolute", "bodies": ["ground", "crank"], "axis": [0, 0, 1], "angle": 0.7},
+    ...     {"name": "A", "type": "spherical", "bodies": ["crank", "coupler"], "points": [[1, 0, 0], [0, 0, 0]]},
+    ...     {"name": "B", "type": "universal", "bodies": ["coupler", "rocker"], "points": [[0, 0, 3], [0, 0, 1.5]],
+    ...      "axis": [1, 0, 0], "axis2": [0, 1, 0]},
+    ...     {"name": "O4", "type": "revolute", "bodies": ["ground", "rocker"], "points": [[1.5, 2, 1], [0, 0, 0]],
+    ...      "axis": [1, 0, 0]},
+    ... ]
+    >>> mech = build(Path("rssr.toml"), {"kind": "linkage", "space": "spatial", "joints": joints})
+    >>> x = [-0.72650554551719, 0.271926419733455, -0.53002762256028, 0.431638294066497,
+    ...      -0.273183305908077, -0.09476296918965]
+    >>> bodies, _ = spatial_bodies(mech, x)
+    >>> [(b, len(p)) for b, p in sorted(bodies.items())]
+    [('coupler', 2), ('crank', 2), ('ground', 2), ('rocker', 2)]
+    >>> a, b = bodies["coupler"]
+    >>> round(float(np.linalg.norm(b - a)), 9)   # the coupler, 3 long, from A to B
+    3.0
+    """
+    frames = mech.frames(x)
+    bodies = mech.points(x)
+    segs = []
+    for a, pa, b, pb in mech.segments:
+        segs.append([(frames[a] @ np.append(pa, 1.0))[:3], (frames[b] @ np.append(pb, 1.0))[:3]])
+    return bodies, np.array(segs, dtype=float).reshape(-1, 2, 3)
+
+
+def _equal_3d(ax, points) -> None:
+    """One scale on the three axes of ``ax``, around ``points`` (a link's length reads true)."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    half = 0.5 * float(max(hi - lo)) * 1.08 + 1e-9
+    mid = 0.5 * (lo + hi)
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_zlim(mid[2] - half, mid[2] + half)
+    ax.set_box_aspect((1, 1, 1))
 
 
 def plot(mech: Mechanism, result, file: str | Path) -> None:
