@@ -208,8 +208,12 @@ def main(argv=None) -> int:
               f"{w['over_bound_s']:+.2f} s over the bound")
     if s["worst_undershoot"]:
         w = s["worst_undershoot"]
-        print(f"worst undershoot (stopped by the timeout): {w['file']} ({w['mode']}) "
-              f"ended {w['under_s']:.2f} s before T")
+        if w["under_s"] > 0:
+            print(f"worst undershoot (stopped by the timeout): {w['file']} ({w['mode']}) "
+                  f"ended {w['under_s']:.2f} s before T")
+        else:
+            print(f"no undershoot: every run the timeout stopped ended at T or after it (the earliest: "
+                  f"{w['file']} ({w['mode']}), {-w['under_s']:.2f} s after T)")
     print(load_text())
     if args.json_out:
         Path(args.json_out).write_text(json.dumps({"timeout": args.timeout, "workers": args.workers,
