@@ -1,7 +1,8 @@
-"""Animations of a planar mechanism moving along a path of configurations (``--animate FILE``).
+"""Animations of a mechanism moving along a path of configurations (``--animate FILE``).
 
 :func:`animate` draws one frame per configuration, the bodies, sliders and joints as
-:mod:`mechanisms.plot` draws an assembly mode, with matplotlib's animation writers:
+:mod:`mechanisms.plot` draws an assembly mode (a planar mechanism in the plane, a spatial
+linkage in 3-D, every body through its joints' points), with matplotlib's animation writers:
 
 - ``.gif``: :class:`matplotlib.animation.PillowWriter` (pillow ships with matplotlib);
 - ``.html``: :class:`matplotlib.animation.HTMLWriter`, the frames embedded in the page
@@ -36,7 +37,8 @@ FPS = 20
 @dataclass
 class Animation:
     """What :func:`animate` wrote: the file, the frame configurations ``(F, n)``, and for
-    each frame the points drawn for every body (``{body: (k, 2)}``, the ground frame)."""
+    each frame the points drawn for every body (``{body: (k, 2)}``, the ground frame;
+    ``(k, 3)`` for a spatial linkage)."""
 
     file: Path
     configurations: np.ndarray
@@ -78,16 +80,24 @@ def frames(points: np.ndarray, max_frames: int = MAX_FRAMES) -> np.ndarray:
     return np.unique(np.round(np.linspace(0, n - 1, max_frames)).astype(int))
 
 
+def drawable(mech) -> bool:
+    """True for what :func:`animate` draws: a planar mechanism, or a spatial linkage (a body's
+    joints' points are known; an URDF model's spatial arm is not drawn)."""
+    return mech is not None and (mech.planar or (mech.fk_graph is None and bool(mech.anchors)))
+
+
 def _drawn(mech, x) -> dict:
-    """The points of every body drawn for configuration ``x``, and the slider segments."""
-    pts = {body: p[:, :2].copy() for body, p in mech.points(x).items()}
+    """The points of every body drawn for configuration ``x``, and the slider segments
+    (in the plane for a planar mechanism, in 3-D for a spatial one)."""
+    dim = 2 if mech.planar else 3
+    pts = {body: p[:, :dim].copy() for body, p in mech.points(x).items()}
     frames_ = mech.frames(x)
     segs = []
     for a, pa, b, pb in mech.segments:
-        u = (frames_[a] @ np.append(pa, 1.0))[:2]
-        v = (frames_[b] @ np.append(pb, 1.0))[:2]
+        u = (frames_[a] @ np.append(pa, 1.0))[:dim]
+        v = (frames_[b] @ np.append(pb, 1.0))[:dim]
         segs.append(np.array([u, v]))
-    pts["__segments__"] = np.array(segs).reshape(-1, 2)
+    pts["__segments__"] = np.array(segs).reshape(-1, dim)
     return pts
 
 
@@ -98,7 +108,8 @@ def animate(mech, configurations, file: str | Path, *, title: str = "", max_fram
     Parameters
     ----------
     mech : Mechanism
-        A planar mechanism (its ``points`` and ``segments`` are drawn).
+        A planar mechanism or a spatial linkage (:func:`drawable`: its ``points`` and
+        ``segments`` are drawn, in 3-D for a spatial one).
     configurations : array ``(K, n)``
         The path, one configuration per row, in the order of ``mech.joints``.
     file : str or Path
@@ -113,17 +124,21 @@ def animate(mech, configurations, file: str | Path, *, title: str = "", max_fram
     Animation
     """
     check_animation_path(file)
-    if not mech.planar:
-        raise CuikInputError("animations draw planar mechanisms only", field="--animate")
+    if not drawable(mech):
+        raise CuikInputError("animations draw planar mechanisms and spatial linkages", field="--animate")
     X = np.asarray(configurations, dtype=float)
     chosen = X[frames(X, max_frames)]
     drawn = [_drawn(mech, x) for x in chosen]
+    dim = 2 if mech.planar else 3
     trail_xy = None
     if trail is not None:
         link, point = trail
         p = np.append(point, 1.0)
-        trail_xy = np.array([(mech.frames(x)[link] @ p)[:2] for x in X])
-    write_frames(drawn, file, title=title, ground=mech.graph.root, fps=fps, trail_xy=trail_xy)
+        trail_xy = np.array([(mech.frames(x)[link] @ p)[:dim] for x in X])
+    if mech.planar:
+        write_frames(drawn, file, title=title, ground=mech.graph.root, fps=fps, trail_xy=trail_xy)
+    else:
+        write_frames_3d(drawn, file, title=title, ground=mech.graph.root, fps=fps, trail_xyz=trail_xy)
     return Animation(Path(file), chosen, drawn)
 
 
@@ -131,8 +146,6 @@ def write_frames(drawn: list[dict], file: str | Path, *, title: str = "", ground
                  fps: int = FPS, trail_xy=None) -> None:
     """Write one frame per entry of ``drawn`` (``{body: (k, 2) points}``, the key
     ``"__segments__"`` holding pairs of slider or leg ends) to ``file``."""
-    from matplotlib import animation as manim
-
     from cuik.app.plotting import pyplot
 
     check_animation_path(file)
@@ -180,6 +193,13 @@ def write_frames(drawn: list[dict], file: str | Path, *, title: str = "", ground
         heading.set_text(f"{title} (frame {k + 1}/{len(drawn)})")
         return []
 
+    _save(plt, fig, draw, len(drawn), file, fps)
+
+
+def _save(plt, fig, draw, count: int, file, fps: int) -> None:
+    """Write the ``count`` frames ``draw(k)`` draws on ``fig`` with the writer of ``file``'s suffix."""
+    from matplotlib import animation as manim
+
     suffix = Path(file).suffix.lower()
     if suffix == ".gif":
         writer = manim.PillowWriter(fps=fps)
@@ -187,10 +207,57 @@ def write_frames(drawn: list[dict], file: str | Path, *, title: str = "", ground
         writer = manim.HTMLWriter(fps=fps, embed_frames=True)
     else:
         writer = manim.FFMpegWriter(fps=fps)
-    anim = manim.FuncAnimation(fig, draw, frames=len(drawn), blit=False, repeat=False)
+    anim = manim.FuncAnimation(fig, draw, frames=count, blit=False, repeat=False)
     try:
         anim.save(str(file), writer=writer, dpi=80)
     except OSError as exc:
         raise CuikInputError(f"{file}: cannot be written ({exc.strerror or exc})", field="--animate") from None
     finally:
         plt.close(fig)
+
+
+def write_frames_3d(drawn: list[dict], file: str | Path, *, title: str = "", ground: str = "ground",
+                    fps: int = FPS, trail_xyz=None) -> None:
+    """:func:`write_frames` in 3-D: ``drawn`` holds ``(k, 3)`` points per body (a spatial
+    linkage), drawn on one scale on the three axes (a link's length reads true), the
+    ground dashed, the sliders' segments in orange."""
+    from cuik.app.plotting import pyplot
+
+    check_animation_path(file)
+    plt = pyplot()
+    every = np.vstack([np.vstack([p for p in d.values() if len(p)]) for d in drawn])
+    lo, hi = every.min(axis=0), every.max(axis=0)
+    half = 0.54 * float(max(hi - lo)) + 1e-9
+    mid = 0.5 * (lo + hi)
+    fig = plt.figure(figsize=(5.6, 5.0))
+    ax = fig.add_subplot(projection="3d")
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_zlim(mid[2] - half, mid[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.tick_params(labelsize=6)
+    if trail_xyz is not None:
+        ax.plot(trail_xyz[:, 0], trail_xyz[:, 1], trail_xyz[:, 2], color="C2", lw=0.8)
+    bodies = [b for b in drawn[0] if b != "__segments__" and len(drawn[0][b])]
+    lines = {}
+    for body in bodies:
+        if body == ground:
+            lines[body] = ax.plot([], [], [], "--^", color="0.35", ms=7, lw=1)[0]
+        else:
+            lines[body] = ax.plot([], [], [], "-o", color="C0", lw=2.5, ms=4, mfc="white", mec="k")[0]
+    sliders = [ax.plot([], [], [], color="C1", lw=3)[0] for _ in range(len(drawn[0]["__segments__"]) // 2)]
+    heading = ax.set_title("", fontsize=9)
+
+    def draw(k: int):
+        d = drawn[k]
+        for body in bodies:
+            p = d[body]
+            ring = np.vstack([p, p[:1]]) if len(p) >= 3 else p
+            lines[body].set_data_3d(ring[:, 0], ring[:, 1], ring[:, 2])
+        seg = d["__segments__"]
+        for line, u, v in zip(sliders, seg[0::2], seg[1::2]):
+            line.set_data_3d([u[0], v[0]], [u[1], v[1]], [u[2], v[2]])
+        heading.set_text(f"{title} (frame {k + 1}/{len(drawn)})")
+        return []
+
+    _save(plt, fig, draw, len(drawn), file, fps)

@@ -13,8 +13,9 @@ the ``--limits``.
 
 Output: a table (or ``--json``: the verdict, the path's configurations by joint, its
 largest loop residual), ``--animate FILE.gif|.html|.mp4`` (the mechanism moving along
-the path, :mod:`mechanisms.animate`). Exit status 0 with a path, 1 when no path is
-proved, 3 when undecided or cut short (a timeout), 2 on bad input.
+the path, :mod:`mechanisms.animate`: a planar mechanism, or a spatial linkage in 3-D).
+Exit status 0 with a path, 1 when no path is proved, 3 when undecided or cut short (a
+timeout), 2 on bad input.
 """
 
 from __future__ import annotations
@@ -205,7 +206,7 @@ def run(args) -> int:
     from cuik.app.loading import load_model
     from cuik.core.solver import Solver
 
-    from .animate import animate, check_animation_path
+    from .animate import animate, check_animation_path, drawable
     from .plan import plan
     from .trace import MIN_STEP, StepError, check_step, trace
 
@@ -232,8 +233,9 @@ def run(args) -> int:
     inputs = [] if not args.inputs else [c for c, _ in parse_values(
         ",".join(f"{p.strip()}=0" for p in args.inputs.split(",")), names, "--inputs")]
     mech = model.extra.get("mechanism")
-    if args.animate and (mech is None or not mech.planar):
-        raise CuikInputError("--animate draws planar mechanisms (a linkage model)", field="--animate")
+    if args.animate and not drawable(mech):
+        raise CuikInputError("--animate draws planar mechanisms and spatial linkages (a linkage model)",
+                             field="--animate")
     opts = solver_options(args, model)
     start = configuration(store, start_values, "--from", opts)
     goal = configuration(store, goal_values, "--to", opts)
@@ -271,7 +273,7 @@ def _run_surface(args, model, d: int) -> int:
     from cuik.app.exit_codes import EXIT_INFEASIBLE, EXIT_LIMIT, EXIT_OK
     from cuik.core.solver import Solver
 
-    from .animate import animate
+    from .animate import animate, drawable
     from .surface import plan_surface
 
     store = model.store
@@ -287,8 +289,9 @@ def _run_surface(args, model, d: int) -> int:
         raise CuikInputError(f"a mechanism with {d} degrees of freedom has {d} inputs, got {len(inputs)}",
                              field="--inputs")
     mech = model.extra.get("mechanism")
-    if args.animate and (mech is None or not mech.planar):
-        raise CuikInputError("--animate draws planar mechanisms (a linkage model)", field="--animate")
+    if args.animate and not drawable(mech):
+        raise CuikInputError("--animate draws planar mechanisms and spatial linkages (a linkage model)",
+                             field="--animate")
     opts = solver_options(args, model)
     start = configuration(store, start_values, "--from", opts, held=d, box=(lo, hi))
     goal = configuration(store, goal_values, "--to", opts, held=d, box=(lo, hi))

@@ -12,9 +12,10 @@ budget, or a branch end where no step could be certified and the Jacobian is not
 singular) exits with status 3, and says what is missing. ``--plot FILE``
 draws the branches in the plane of two unknowns (``--joints A,B``, default the first
 two) and, with ``--point LINK:X,Y``, the curve that the point ``(X, Y)`` of the body
-``LINK`` (in its own frame) draws in the ground frame: the coupler curve.
-``--animate FILE`` writes the mechanism moving along branch ``--branch K``
-(:mod:`mechanisms.animate`), with the ``--point``'s curve drawn when given.
+``LINK`` (in its own frame) draws in the ground frame: the coupler curve (of a spatial
+linkage, ``LINK:X,Y,Z``, the curve in 3-D). ``--animate FILE`` writes the mechanism
+moving along branch ``--branch K`` (:mod:`mechanisms.animate`; a planar mechanism or a
+spatial linkage), with the ``--point``'s curve drawn when given.
 """
 
 from __future__ import annotations
@@ -47,7 +48,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plot", metavar="FILE", help="draw the branches (.png or .svg)")
     parser.add_argument("--joints", metavar="A,B", help="the two unknowns the plot shows (default: the first two)")
     parser.add_argument("--point", metavar="LINK:X,Y",
-                        help="also the curve of the point (X, Y) of the body LINK, in the ground frame")
+                        help="also the curve of the point (X, Y) of the body LINK, in the ground frame "
+                             "(LINK:X,Y,Z in a spatial mechanism)")
     parser.add_argument("--animate", metavar="FILE",
                         help="the mechanism moving along a branch (.gif, .html or .mp4; mechanisms/animate.py)")
     parser.add_argument("--branch", type=int, default=1, metavar="K", help="the branch --animate draws (default 1)")
@@ -94,11 +96,14 @@ def joint_columns(text: str | None, names: list[str]) -> tuple[int, int]:
 
 
 def coupler_curves(mech, curve, link: str, point) -> list:
-    """The point ``point`` of body ``link`` in the ground frame along each branch, ``(K, 2)`` arrays."""
+    """The point ``point`` of body ``link`` in the ground frame along each branch, ``(K, 2)`` arrays
+    (``(K, 3)`` for a spatial mechanism: its curve is not in a plane)."""
     import numpy as np
 
     p = np.append(point, 1.0)
-    return [np.array([(mech.frames(x)[link] @ p)[:2] for x in b.points]) for b in curve.branches]
+    dim = 2 if mech.planar else 3
+    return [np.array([(mech.frames(x)[link] @ p)[:dim] for x in b.points]).reshape(-1, dim)
+            for b in curve.branches]
 
 
 def trace_to_json(model, result, curve, coupler=None) -> dict:
@@ -127,7 +132,8 @@ def trace_to_json(model, result, curve, coupler=None) -> dict:
     }
     if coupler is not None:
         link, point, curves = coupler
-        doc["coupler"] = {"link": link, "point": point[:2].tolist(), "branches": [c.tolist() for c in curves]}
+        dim = curves[0].shape[1] if curves else 2   # a spatial mechanism's point and curve in 3-D
+        doc["coupler"] = {"link": link, "point": point[:dim].tolist(), "branches": [c.tolist() for c in curves]}
     return doc
 
 
@@ -205,8 +211,8 @@ def plot_trace(model, curve, file, joints: tuple[int, int], coupler=None) -> Non
 
     plt = pyplot()
     panels = 2 if coupler is not None else 1
-    fig, axes = plt.subplots(1, panels, figsize=(6 * panels, 5.5), squeeze=False)
-    ax = axes[0, 0]
+    fig = plt.figure(figsize=(6 * panels, 5.5))
+    ax = fig.add_subplot(1, panels, 1)
     i, j = joints
     names = curve.variables
     lo0, hi0 = model.store.initial_box()
@@ -233,16 +239,31 @@ def plot_trace(model, curve, file, joints: tuple[int, int], coupler=None) -> Non
     ax.legend(fontsize=8, loc="best")
     if coupler is not None:
         link, point, curves = coupler
-        cx = axes[0, 1]
-        for k, c in enumerate(curves):
-            cx.plot(c[:, 0], c[:, 1], color=f"C{k % 10}", lw=1.6, label=f"branch {k + 1}")
         mech = model.extra["mechanism"]
+        dim = 2 if mech.planar else 3
+        cx = fig.add_subplot(1, panels, 2, **({} if dim == 2 else {"projection": "3d"}))
+        for k, c in enumerate(curves):
+            cx.plot(*(c[:, d] for d in range(dim)), color=f"C{k % 10}", lw=1.6, label=f"branch {k + 1}")
         for s in curve.singular:
-            q = (mech.frames(s.point)[link] @ np.append(point, 1.0))[:2]
-            cx.plot(q[0], q[1], marker="X", ms=11, color="crimson", ls="none")
-        cx.set_aspect("equal", adjustable="datalim")
-        cx.set_title(f"the curve of the point ({point[0]:g}, {point[1]:g}) of {link}", fontsize=9)
-        cx.grid(True, lw=0.3)
+            q = (mech.frames(s.point)[link] @ np.append(point, 1.0))[:dim]
+            cx.plot(*([v] for v in q), marker="X", ms=11, color="crimson", ls="none")
+        if dim == 2:
+            cx.set_aspect("equal", adjustable="datalim")
+            cx.grid(True, lw=0.3)
+        else:
+            every = np.vstack([c for c in curves if len(c)] or [np.zeros((1, 3))])
+            lo, hi = every.min(axis=0), every.max(axis=0)
+            half, mid = 0.54 * float(max(hi - lo)) + 1e-9, 0.5 * (lo + hi)
+            cx.set_xlim(mid[0] - half, mid[0] + half)
+            cx.set_ylim(mid[1] - half, mid[1] + half)
+            cx.set_zlim(mid[2] - half, mid[2] + half)
+            cx.set_box_aspect((1, 1, 1))
+            cx.tick_params(labelsize=6)
+            cx.set_xlabel("x", fontsize=8)
+            cx.set_ylabel("y", fontsize=8)
+            cx.set_zlabel("z", fontsize=8)
+        where = ", ".join(f"{v:g}" for v in point[:dim])
+        cx.set_title(f"the curve of the point ({where}) of {link}", fontsize=9)
     fig.tight_layout()
     save_figure(fig, file)
 
@@ -289,12 +310,12 @@ def run(args) -> int:
     joints = joint_columns(args.joints, store.names)
     mech = model.extra.get("mechanism")
     if args.animate:
-        from .animate import check_animation_path
+        from .animate import check_animation_path, drawable
 
         check_animation_path(args.animate)
-        if mech is None or not mech.planar:
-            raise CuikInputError("--animate draws planar mechanisms (a linkage model)", file=args.model,
-                                 field="--animate")
+        if not drawable(mech):
+            raise CuikInputError("--animate draws planar mechanisms and spatial linkages (a linkage model)",
+                                 file=args.model, field="--animate")
         if args.branch < 1:
             raise CuikInputError(f"expected a branch number from 1, got {args.branch}", field="--branch")
     point = None
