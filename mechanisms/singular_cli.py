@@ -78,6 +78,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="a planar serial arm (an URDF model or .urdf file): boxes holding the boundary of the "
                              "workspace of the point X,Y of LINK (default the end link's origin), and the critical "
                              "configurations they are the images of; --resolution: image boxes per axis")
+    parser.add_argument("--classify", action="store_true",
+                        help="with --workspace: label each image box boundary (proved: the workspace's complement "
+                             "within delta), interior (reached on both sides) or undecided")
 
 
 def _column(name: str | None, names: list[str], flag: str) -> int | None:
@@ -106,6 +109,9 @@ def run(args) -> int:
         from .workspace import run as run_workspace
 
         return run_workspace(args)
+    if getattr(args, "classify", False):
+        raise CuikInputError("--classify labels the images of --workspace: give --workspace [LINK[:X,Y]]",
+                             field="--classify")
     from cuik.app.loading import load_model
     from cuik.app.plotting import check_image_path
 

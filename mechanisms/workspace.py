@@ -84,6 +84,26 @@ UNFINISHED_DEPTH = 8
 #: faces of the joint box at most (each limited joint: free, at its lower or its upper limit)
 MAX_FACES = 729
 
+# the classification of the critical images (:func:`classify_boundary`)
+#: the labels of an image box
+LABELS = ("boundary", "interior", "undecided")
+#: the probes' distance ``δ`` from a curve, as a fraction of the larger side of the
+#: workspace's bounding box (:func:`bounding_box`)
+DELTA = 1e-3
+#: a probe counts as reached when the interval enclosure of ``p(q)``, at the joints ``q``
+#: found within the limits, lies within this (times the bounding box's side) of it
+IK_TOLERANCE = 1e-9
+#: starting points of the numerical inverse kinematics per probe, and its iterations
+IK_SEEDS = 16
+IK_ITERATIONS = 80
+#: one probe's emptiness proof: its solver boxes and seconds at most, and the width at
+#: which a box that the contractors cannot empty is given up (then: undecided)
+PROBE_MAX_BOXES = 2_000
+PROBE_SECONDS = 5.0
+PROBE_EPSILON = 1e-9
+#: directions probed about a sample whose Jacobian vanishes (its image a point: no normal)
+POINT_DIRECTIONS = 8
+
 
 # -- the arm -----------------------------------------------------------------------
 
@@ -322,6 +342,13 @@ class ImageBox:
     hi: np.ndarray
     image_lo: np.ndarray
     image_hi: np.ndarray
+    #: :func:`classify`'s verdict on the piece: ``"boundary"``, ``"interior"``,
+    #: ``"undecided"``, or None (not classified)
+    label: str | None = None
+    #: the sample ``y = p(q*)`` (``q*`` the box's midpoint) and the probes ``y ± δ·n``
+    #: (:class:`Probe`), when classified
+    sample: np.ndarray | None = None
+    probes: list = field(default_factory=list)
 
 
 @dataclass
@@ -336,6 +363,31 @@ class Workspace:
     complete: bool
     width: float
     stats: dict = field(default_factory=dict)
+    #: the probes' distance from the curves (:func:`classify`), None if not classified
+    delta: float | None = None
+
+    @property
+    def classified(self) -> bool:
+        return self.delta is not None
+
+    def set_label(self, k: int) -> str | None:
+        """Set ``k``'s label: its pieces' common label, ``"mixed"`` when some are boundary
+        and some interior (a curve that bounds ``W`` along part of its length only), else
+        ``"undecided"`` (None if not classified)."""
+        labels = {b.label for b in self.images if b.set == k}
+        if not self.classified:
+            return None
+        if len(labels) == 1:
+            return labels.pop()
+        return "mixed" if {"boundary", "interior"} <= labels else "undecided"
+
+    def set_counts(self, k: int) -> dict[str, int]:
+        """Set ``k``'s pieces per label."""
+        out = dict.fromkeys(LABELS, 0)
+        for b in self.images:
+            if b.set == k and b.label in out:
+                out[b.label] += 1
+        return out
 
 
 def faces(arm: PlanarArm):
@@ -539,7 +591,7 @@ def bounding_box(arm: PlanarArm) -> tuple[np.ndarray, np.ndarray]:
 
 
 def workspace(arm: PlanarArm, options=None, *, resolution: int = 48, width: float | None = None,
-              deadline: float | None = None) -> Workspace:
+              deadline: float | None = None, classify: bool = False) -> Workspace:
     """The critical sets of every face of ``arm``'s joint box and their image boxes.
 
     Parameters
@@ -553,6 +605,9 @@ def workspace(arm: PlanarArm, options=None, *, resolution: int = 48, width: floa
     deadline : float, optional
         A ``time.perf_counter()`` value: the faces not solved by then are kept whole
         (kind ``"unfinished"``), and the result is not ``complete``.
+    classify : bool
+        Also label each image box boundary, interior or undecided
+        (:func:`classify_boundary`, under the same deadline).
 
     Examples
     --------
@@ -594,7 +649,365 @@ def workspace(arm: PlanarArm, options=None, *, resolution: int = 48, width: floa
     stats = {"faces": n_faces, "sets": len(sets), "certified_sets": sum(s.certified for s in sets),
              "image_boxes": len(pieces), "boxes_processed": processed,
              "solve_seconds": round(t1 - t0, 6), "seconds": round(time.perf_counter() - t0, 6)}
-    return Workspace(arm, sets, pieces, complete, width, stats)
+    ws = Workspace(arm, sets, pieces, complete, width, stats)
+    return classify_boundary(ws, deadline=deadline) if classify else ws
+
+
+# -- which critical images bound the workspace ---------------------------------------
+
+@dataclass
+class Probe:
+    """A point ``y ± δ·n`` beside a sample of a critical image, and what is known of it.
+
+    ``verdict``: ``"reachable"`` (joints ``configuration`` within the limits were found
+    whose image, enclosed in interval arithmetic, lies within :data:`IK_TOLERANCE` of
+    ``point``), ``"unreachable"`` (the solver proved that ``p(q) = point`` has no
+    solution in the joint box: every box emptied) or ``"unknown"`` (neither, within the
+    budget). ``boxes``: the solver's boxes spent on it.
+    """
+
+    point: np.ndarray
+    verdict: str = "unknown"
+    configuration: np.ndarray | None = None
+    boxes: int = 0
+
+
+class _Kinematics:
+    """``p`` and its Jacobian ``∂p/∂q`` (``2 × k``) in floats, over rows of configurations."""
+
+    def __init__(self, arm: PlanarArm):
+        syms = arm.symbols
+        pos = [sp.sympify(arm.x), sp.sympify(arm.y)]
+        self._p = sp.lambdify(syms, pos, "numpy")
+        self._j = sp.lambdify(syms, [sp.diff(e, s) for e in pos for s in syms], "numpy")
+        self.k = len(syms)
+
+    def position(self, q: np.ndarray) -> np.ndarray:
+        out = self._p(*q.T)
+        return np.stack([np.broadcast_to(np.asarray(v, dtype=float), len(q)) for v in out], axis=1)
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        out = self._j(*q.T)
+        flat = np.stack([np.broadcast_to(np.asarray(v, dtype=float), len(q)) for v in out], axis=1)
+        return flat.reshape(len(q), 2, self.k)
+
+
+def probe_directions(J: np.ndarray) -> np.ndarray:
+    """The directions to probe about a sample, from ``J_F`` there (``2 × m``): the unit
+    normal ``±n`` of the image curve, ``n`` the left singular vector of ``J_F``'s smaller
+    singular value (the left null vector ``λ`` of a rank-1 ``J_F``, ``λᵀ J_F = 0``);
+    :data:`POINT_DIRECTIONS` directions round the circle when ``J_F`` vanishes (the face's
+    image is a point there).
+
+    Examples
+    --------
+    >>> probe_directions(np.array([[0.0, 0.0], [2.0, 1.0]])).round(12).tolist()   # columns along y
+    [[1.0, 0.0], [-1.0, 0.0]]
+    >>> len(probe_directions(np.zeros((2, 2))))
+    8
+    """
+    J = np.asarray(J, dtype=float).reshape(2, -1)
+    if J.shape[1] == 0 or not np.max(np.abs(J)) > 1e-12:
+        t = 2 * math.pi * np.arange(POINT_DIRECTIONS) / POINT_DIRECTIONS
+        return np.stack([np.cos(t), np.sin(t)], axis=1)
+    u, _, _ = np.linalg.svd(J)
+    n = u[:, 1] * (1.0 if u[0, 1] > 0 or (u[0, 1] == 0 and u[1, 1] > 0) else -1.0)
+    return np.array([n, -n]) + 0.0
+
+
+def reach(arm: PlanarArm, targets, seeds=None, *, tolerance: float, iterations: int = IK_ITERATIONS,
+          rng=None, kin: _Kinematics | None = None):
+    """Joints within the limits that carry the point to each of ``targets`` (``(P, 2)``),
+    by damped least squares from several starting points, and verified.
+
+    The step from ``q`` (residual ``r = p(q) - t``) is ``Δq = -Jᵀ (J Jᵀ + μ I)⁻¹ r`` (the
+    least-norm damped Newton step: the system is underdetermined for ``k > 2``), clipped
+    to the limits of the limited joints; ``μ`` shrinks after a step that lowers ``|r|`` and
+    grows after one that does not (then the step is refused). The starts: ``seeds``
+    (``(P, S0, k)``, e.g. the sample's configuration and perturbations of it) and uniform
+    draws in the joint box, :data:`IK_SEEDS` in all.
+
+    Returns
+    -------
+    found : ndarray of bool, (P,)
+        A verified solution: within the limits, and the interval enclosure of ``p`` at it
+        (every operation rounded outward) within ``tolerance`` of the target in both
+        coordinates. So ``W`` holds a point within ``tolerance`` of the target: a proof.
+    q : ndarray, (P, k)
+        The solutions (rows where ``found`` is False: the best attempt).
+
+    Examples
+    --------
+    >>> arm = serial_arm([1.0, 0.5])
+    >>> found, q = reach(arm, np.array([[1.2, 0.3], [2.0, 0.0]]), tolerance=1e-9)
+    >>> found.tolist(), bool(np.allclose(arm.position(q[:1]), [[1.2, 0.3]], atol=1e-9))
+    ([True, False], True)
+    """
+    kin = kin or _Kinematics(arm)
+    targets = np.atleast_2d(np.asarray(targets, dtype=float))
+    P, k = len(targets), kin.k
+    lo, hi = arm.ranges()
+    limited = np.array([not j.periodic for j in arm.joints])
+    rng = rng if rng is not None else np.random.default_rng(0)
+    given = np.zeros((P, 0, k)) if seeds is None else np.asarray(seeds, dtype=float).reshape(P, -1, k)
+    extra = max(IK_SEEDS - given.shape[1], 1)
+    draws = lo + (hi - lo) * rng.random((P, extra, k))
+    start = np.concatenate([given, draws], axis=1)
+    S = start.shape[1]
+    q = start.reshape(P * S, k).copy()
+    q[:, limited] = np.clip(q[:, limited], lo[limited], hi[limited])
+    t = np.repeat(targets, S, axis=0)
+    r = kin.position(q) - t
+    nr = np.hypot(r[:, 0], r[:, 1])
+    mu = np.full(len(q), 1e-3)
+    eye = np.eye(2)
+    for _ in range(iterations):
+        live = nr > 1e-3 * tolerance
+        if not live.any():
+            break
+        idx = np.nonzero(live)[0]
+        J = kin.jacobian(q[idx])
+        A = J @ J.transpose(0, 2, 1) + mu[idx, None, None] * eye
+        dq = -np.einsum("nij,ni->nj", J, np.linalg.solve(A, r[idx, :, None])[..., 0])
+        qn = q[idx] + dq
+        qn[:, limited] = np.clip(qn[:, limited], lo[limited], hi[limited])
+        rn = kin.position(qn) - t[idx]
+        nrn = np.hypot(rn[:, 0], rn[:, 1])
+        better = nrn < nr[idx]
+        take = idx[better]
+        q[take], r[take], nr[take] = qn[better], rn[better], nrn[better]
+        mu[idx] = np.clip(np.where(better, mu[idx] * 0.2, mu[idx] * 5.0), 1e-14, 1e8)
+    q, nr = q.reshape(P, S, k), nr.reshape(P, S)
+    best = np.argmin(nr, axis=1)
+    qb = q[np.arange(P), best]
+    found = nr[np.arange(P), best] <= tolerance
+    inside = np.all(~limited | ((lo <= qb) & (qb <= hi)), axis=1)
+    found &= inside
+    if found.any():   # the proof: p at the float joints, enclosed in interval arithmetic
+        ilo, ihi = arm.image(qb[found], qb[found])
+        tf = targets[found]
+        found[np.nonzero(found)[0]] = np.all((tf - tolerance <= ilo) & (ihi <= tf + tolerance), axis=1)
+    return found, qb
+
+
+def reach_norm(arm: PlanarArm):
+    """``|p - c|²`` as a sum of cosines of angle sums, free of the first joint, and the
+    centre ``c`` of the first joint's rotation: ``(N, c)``, or None (the first joint is not
+    an angle, or ``c`` is not constant).
+
+    ``p = c + R·Rz(q_1)·r(q')`` makes ``∂p/∂q_1 = J₉₀ (p - c)`` (``J₉₀`` the quarter turn),
+    so ``c = p + J₉₀ ∂p/∂q_1``; writing ``r = Σ_m d_m e^{iφ_m}`` (complex numbers: each
+    translation ``d_m`` turned by the angle sum ``φ_m`` before it),
+
+        |r|² = Σ_m Σ_n Re(d_m d̄_n e^{i(φ_m - φ_n)})
+             = Σ_m |d_m|² + Σ_{m≠n} (Re(d_m d̄_n) cos(φ_m - φ_n) - Im(d_m d̄_n) sin(φ_m - φ_n)).
+
+    Over a box, ``cos`` of an angle sum near 0 is enclosed to second order (``[cos w, 1]``),
+    where the products of ``x² + y²`` lose to dependency: the straight arm's circle is
+    the workspace's edge in this form, the extra constraint that makes the probes'
+    emptiness proofs short (:class:`_EmptinessProver`).
+
+    Examples
+    --------
+    >>> n, c = reach_norm(serial_arm([1.0, 0.5]))
+    >>> sp.nsimplify(n, tolerance=1e-12), c
+    (cos(q2) + 5/4, (0, 0))
+    """
+    syms = arm.symbols
+    if not arm.joints or arm.joints[0].kind != "angle":
+        return None
+    real = {s: sp.Symbol(s.name, real=True) for s in syms}
+    back = {v: k for k, v in real.items()}
+    q1 = real[syms[0]]
+    x, y = sp.sympify(arm.x).subs(real), sp.sympify(arm.y).subs(real)
+    cx, cy = sp.expand(x - sp.diff(y, q1)), sp.expand(y + sp.diff(x, q1))
+    if cx.free_symbols or cy.free_symbols:
+        return None
+    rx, ry = (x - cx).subs(q1, 0), (y - cy).subs(q1, 0)
+    z, zc = (sp.expand((rx + s * sp.I * ry).rewrite(sp.exp)) for s in (1, -1))
+    out = sp.Integer(0)
+    for term in sp.Add.make_args(sp.expand(z * zc)):
+        fs = sp.Mul.make_args(sp.powsimp(term, combine="exp"))
+        angle = sp.expand(sum((f.args[0] for f in fs if isinstance(f, sp.exp)), sp.Integer(0)) / sp.I)
+        coeff = sp.Mul(*[f for f in fs if not isinstance(f, sp.exp)])
+        out += sp.re(coeff) * sp.cos(angle) - sp.im(coeff) * sp.sin(angle)
+    if out.has(sp.I, sp.exp, sp.re, sp.im) or q1 in out.free_symbols:
+        return None
+    return out.subs(back), (cx, cy)
+
+
+#: the slack of the redundant constraint ``|N(q') - |probe - c|²| <= NORM_SLACK·(1 + Σ|coefficients|)``:
+#: ``N``'s coefficients come from products in 40-digit arithmetic (the model's constants'
+#: precision), so ``N`` and ``|p - c|²`` may differ in the 40th digit; the slack keeps the
+#: constraint true of every solution
+NORM_SLACK = 1e-30
+
+
+class _EmptinessProver:
+    """Proofs that a point is outside ``W``: the system ``p(q) = (u, v)`` has no solution
+    with the joints ``q`` in their ranges and ``(u, v)`` the probe (two equations in
+    ``k + 2`` unknowns, the probe's two of zero width: the double's exact value), by branch
+    and prune (:class:`cuik.Solver`, bisection down to :data:`PROBE_EPSILON`): the status is
+    ``infeasible`` only when the contractors emptied every box.
+
+    With a revolute first joint, the redundant constraint ``|N(q') - |(u, v) - c|²| <= η``
+    (:func:`reach_norm`; :data:`NORM_SLACK`) joins them: true of every solution, it
+    prunes the boxes next to a straight or folded arm, where the coordinates' enclosures
+    are loose (the 4R arm's outer circle took 4,000 boxes a probe without it). One store
+    and one solver for every probe (its contractors compiled once: a store per probe
+    cost 8 ms each)."""
+
+    def __init__(self, arm: PlanarArm, max_boxes: int = PROBE_MAX_BOXES, seconds: float = PROBE_SECONDS,
+                 norm: bool = True):
+        from cuik.core.solver import Solver, SolverOptions
+
+        self.seconds = seconds
+        store = ConstraintStore(name=f"{arm.name}-probe")
+        names = {sp.Symbol(j.name): store.add_variable(j.name, j.lo, j.hi, periodic=j.periodic) for j in arm.joints}
+        probe = [store.add_variable(f"probe_{c}", -1.0, 1.0) for c in "xy"]
+        for e, v, c in ((arm.x, probe[0], "x"), (arm.y, probe[1], "y")):
+            store.add_equation(sp.sympify(e).subs(names) - v, name=f"p_{c} = probe_{c}", source="workspace")
+        rn = reach_norm(arm) if norm else None
+        if rn is not None:
+            n, (cx, cy) = rn
+            eta = NORM_SLACK * (1 + sum(abs(float(a)) for a in n.atoms(sp.Float)))
+            gap = n.subs(names) - ((probe[0] - cx) ** 2 + (probe[1] - cy) ** 2)
+            store.add_equation(gap - eta, name="|p - c|^2 <= N + eta", source="workspace", relation="<=")
+            store.add_equation(-gap - eta, name="|p - c|^2 >= N - eta", source="workspace", relation="<=")
+        self.lo, self.hi = store.initial_box()
+        self.solver = Solver(store, SolverOptions(epsilon=PROBE_EPSILON, max_boxes=max_boxes, manifold=False))
+
+    def unreachable(self, point, deadline: float | None = None) -> tuple[bool | None, int]:
+        """``(True, boxes)``: proved outside ``W``; ``(False, boxes)``: not proved (a
+        solution box, or the budget ran out); ``(None, 0)``: the deadline has passed."""
+        from cuik.core.result import Status
+
+        seconds = self.seconds
+        if deadline is not None:
+            seconds = min(seconds, deadline - time.perf_counter())
+            if seconds <= 0:
+                return None, 0
+        lo, hi = self.lo.copy(), self.hi.copy()
+        lo[-2:] = hi[-2:] = np.asarray(point, dtype=float)
+        result = self.solver.with_options(timeout=seconds).solve(initial=(lo, hi))
+        return result.status == Status.INFEASIBLE, int(result.stats.get("boxes_processed", 0))
+
+
+def classify_boundary(ws: Workspace, *, delta: float | None = None, deadline: float | None = None,
+                      max_boxes: int = PROBE_MAX_BOXES, seed: int = 0) -> Workspace:
+    """Label each image box of ``ws`` ``"boundary"``, ``"interior"`` or ``"undecided"`` (in place).
+
+    For each image box, the sample ``y = p(q*)``, ``q*`` the midpoint of its configuration
+    box (a critical configuration, up to the set's box width: ``q* ∈ Q``, so ``y ∈ W``),
+    and the probes ``y ± δ·n``, ``n`` the unit normal of the critical image at ``y``: the
+    left null vector of the face's Jacobian, ``nᵀ J_F(q*) = 0`` (:func:`probe_directions`;
+    :data:`POINT_DIRECTIONS` probes round ``y`` where ``J_F`` vanishes). Each probe is
+    *reachable* (:func:`reach`: joints within the limits found, ``p`` at them enclosed
+    within :data:`IK_TOLERANCE` of the probe) or *unreachable* (the solver proves ``p(q) =
+    probe`` has no solution in ``Q``; tried only where :func:`reach` found none), or
+    neither.
+
+    - **boundary**: some probe is proved unreachable. ``W`` is closed, ``y ∈ W`` and the
+      probe is not, so the segment between them crosses ``∂W``: a point of the boundary
+      lies within ``δ`` of ``y`` (``W``'s complement comes within ``δ`` of the curve).
+      This is a proof. It says nothing of the curve's points away from ``y``, and a
+      critical curve inside ``W`` but within ``δ`` of ``∂W`` is labelled boundary too.
+    - **interior**: every probe is reachable (and ``y`` is). ``W`` holds points on both
+      sides of the curve at distance ``δ``: evidence that ``y`` is interior, not a proof
+      (a hole or a crack of ``W`` narrower than ``δ`` could still touch ``y``).
+    - **undecided**: neither (a probe neither reached nor proved out within
+      ``max_boxes`` boxes or :data:`PROBE_SECONDS`; the deadline passed; or the set is
+      ``unfinished``, whose box the solver did not narrow to critical configurations).
+
+    Parameters
+    ----------
+    ws : Workspace
+    delta : float, optional
+        The probes' distance; default :data:`DELTA` times the larger side of the
+        workspace's bounding box.
+    deadline : float, optional
+        A ``time.perf_counter()`` value: the probes not decided by then are undecided
+        (``stats["classification"]["cut_short"]``).
+    max_boxes : int
+        Solver boxes per emptiness proof, at most.
+
+    Examples
+    --------
+    The 3R arm with links 1, 0.8, 0.5: its workspace is the disc of radius 2.3; of the
+    collinear circles (radii 2.3, 1.3, 0.7, 0.3) only the first bounds it:
+
+    >>> ws = classify_boundary(workspace(serial_arm([1.0, 0.8, 0.5]), resolution=4))
+    >>> sorted((round(float(np.hypot(*ws.images[[b.set for b in ws.images].index(k)].sample)), 6),
+    ...         ws.set_label(k)) for k in range(len(ws.sets)))
+    [(0.3, 'interior'), (0.7, 'interior'), (1.3, 'interior'), (2.3, 'boundary')]
+    """
+    t0 = time.perf_counter()
+    arm = ws.arm
+    blo, bhi = bounding_box(arm)
+    side = float(max(np.max(bhi - blo), 1e-12))
+    delta = DELTA * side if delta is None else float(delta)
+    if not (math.isfinite(delta) and delta > 0):
+        raise CuikInputError(f"the probes' distance must be positive, got {delta!r}", file=arm.file,
+                             field="delta")
+    tolerance = IK_TOLERANCE * max(side, 1.0)
+    kin = _Kinematics(arm)
+    rng = np.random.default_rng(seed)
+    pieces = [b for b in ws.images if ws.sets[b.set].kind != "unfinished"]
+    for b in ws.images:
+        b.label, b.sample, b.probes = "undecided", None, []
+    st = {"delta": delta, "probes": 0, "reached": 0, "proved_unreachable": 0, "solves": 0, "solver_boxes": 0,
+          "cut_short": False}
+    if pieces:
+        qs = np.array([0.5 * (b.lo + b.hi) for b in pieces])
+        ys = kin.position(qs)
+        Js = kin.jacobian(qs)
+        owners, points, seeds = [], [], []
+        for i, b in enumerate(pieces):
+            free = [c for c, j in enumerate(arm.joints) if j.name not in ws.sets[b.set].face]
+            b.sample = ys[i]
+            for n in probe_directions(Js[i][:, free]):
+                pr = Probe(ys[i] + delta * n)
+                b.probes.append(pr)
+                owners.append(i)
+                points.append(pr.point)
+                # near the sample's joints first (a probe next to the curve is often reached
+                # from them), then away from the critical configuration, where J_F has rank 2
+                near = qs[i] + rng.normal(0.0, 1.0, (4, len(qs[i]))) * np.array([[0], [0.02], [0.2], [0.6]])
+                seeds.append(near)
+        found, qf = reach(arm, np.array(points), np.array(seeds), tolerance=tolerance, rng=rng, kin=kin)
+        flat = [pr for b in pieces for pr in b.probes]
+        for pr, ok, q in zip(flat, found, qf):
+            if ok:
+                pr.verdict, pr.configuration = "reachable", q
+        st["probes"], st["reached"] = len(flat), int(found.sum())
+        prover = _EmptinessProver(arm, max_boxes=max_boxes)
+        for b in pieces:
+            if all(pr.verdict == "reachable" for pr in b.probes):
+                b.label = "interior"
+                continue
+            for pr in b.probes:
+                if pr.verdict == "reachable":
+                    continue
+                out, boxes = prover.unreachable(pr.point, deadline)
+                if out is None:
+                    st["cut_short"] = True
+                    break
+                st["solves"] += 1
+                st["solver_boxes"] += boxes
+                pr.boxes = boxes
+                if out:
+                    pr.verdict = "unreachable"
+                    st["proved_unreachable"] += 1
+                    b.label = "boundary"
+                    break   # one proof is enough
+    ws.delta = delta
+    counts = {lab: sum(b.label == lab for b in ws.images) for lab in LABELS}
+    st.update(counts)
+    st["sets"] = {lab: sum(ws.set_label(k) == lab for k in range(len(ws.sets)))
+                  for lab in (*LABELS[:2], "mixed", LABELS[2])}
+    st["seconds"] = round(time.perf_counter() - t0, 6)
+    ws.stats["classification"] = st
+    return ws
 
 
 # -- the command line --------------------------------------------------------------
@@ -624,7 +1037,8 @@ def run(args) -> int:
     arm = load_arm(args.model, args.workspace)
     opts = solver_options(args, SimpleNamespace(solve_options=arm.solve_options))
     deadline = None if opts.timeout is None else time.perf_counter() + remaining(opts.timeout, args)
-    ws = workspace(arm, opts, resolution=args.resolution, deadline=deadline)
+    ws = workspace(arm, opts, resolution=args.resolution, deadline=deadline,
+                   classify=bool(getattr(args, "classify", False)))
     import json
     import sys
 
@@ -635,7 +1049,8 @@ def run(args) -> int:
         plot_workspace(ws, args.plot)
         if not args.json:
             print(f"plot written to {args.plot}")
-    return exit_code(Status.SOLVED if ws.complete else Status.TIME_LIMIT)
+    cut = ws.classified and ws.stats["classification"]["cut_short"]
+    return exit_code(Status.SOLVED if ws.complete and not cut else Status.TIME_LIMIT)
 
 
 def _face_text(s: CriticalSet, arm: PlanarArm) -> str:
@@ -673,11 +1088,25 @@ def workspace_table(ws: Workspace) -> str:
         r0, r1 = _radii(ws, k - 1)
         flag = {"singular": "certified" if s.certified else "not certified", "edge": "the whole arc",
                 "whole": "rank < 2 throughout", "unfinished": "unfinished"}.get(s.kind, s.kind)
+        label = ""
+        if ws.classified:
+            c = ws.set_counts(k - 1)
+            label = (f"; {ws.set_label(k - 1)} ({c['boundary']} boundary, {c['interior']} interior, "
+                     f"{c['undecided']} undecided)")
         out.append(f"set {k} ({s.kind}, {_face_text(s, arm)}): {at}"
                    + (f", {whole} over its range" if whole else "")
-                   + f" ({flag}); images at distance [{r0:.6g}, {r1:.6g}] from the root")
+                   + f" ({flag}); images at distance [{r0:.6g}, {r1:.6g}] from the root" + label)
     out.append(f"{plural(len(ws.images), 'image box', 'image boxes')} at most {ws.width:.3g} wide; "
                f"{ws.stats['seconds']:.3g} s")
+    if ws.classified:
+        c = ws.stats["classification"]
+        out.append(f"classified with probes at delta = {c['delta']:.3g}: {c['boundary']} boundary (proved: the "
+                   f"complement of the workspace within delta), {c['interior']} interior (reached on both sides), "
+                   f"{c['undecided']} undecided image boxes; sets: {c['sets']['boundary']} boundary, "
+                   f"{c['sets']['interior']} interior, {c['sets']['mixed']} mixed, {c['sets']['undecided']} "
+                   f"undecided; {plural(c['solves'], 'emptiness proof')} tried, {c['seconds']:.3g} s")
+        if c["cut_short"]:
+            out.append("classification cut short by the time limit: the probes left are undecided")
     if not ws.complete:
         out.append("incomplete search (a limit cut it short): the unfinished boxes are kept whole, "
                    "the boundary may lie in them")
@@ -689,15 +1118,26 @@ def workspace_json(ws: Workspace) -> dict:
     from cuik.app.jsonio import box_to_lists
 
     arm = ws.arm
-    return {"model": arm.name, "kind": "workspace", "point": {"link": arm.link, "offset": list(arm.offset)},
-            "joints": arm.names, "ranges": [[j.lo, j.hi] for j in arm.joints], "complete": ws.complete,
-            "width": ws.width,
-            "sets": [{"face": s.face, "free": s.free, "kind": s.kind, "certified": s.certified,
-                      "box": box_to_lists(s.lo, s.hi), "spread": [arm.names[c] for c in s.spread]}
-                     for s in ws.sets],
-            "images": [{"set": b.set, "configuration": box_to_lists(b.lo, b.hi),
-                        "image": box_to_lists(b.image_lo, b.image_hi)} for b in ws.images],
-            "stats": ws.stats}
+    doc = {"model": arm.name, "kind": "workspace", "point": {"link": arm.link, "offset": list(arm.offset)},
+           "joints": arm.names, "ranges": [[j.lo, j.hi] for j in arm.joints], "complete": ws.complete,
+           "width": ws.width,
+           "sets": [{"face": s.face, "free": s.free, "kind": s.kind, "certified": s.certified,
+                     "box": box_to_lists(s.lo, s.hi), "spread": [arm.names[c] for c in s.spread]}
+                    for s in ws.sets],
+           "images": [{"set": b.set, "configuration": box_to_lists(b.lo, b.hi),
+                       "image": box_to_lists(b.image_lo, b.image_hi)} for b in ws.images],
+           "stats": ws.stats, "classified": ws.classified}
+    if ws.classified:   # added fields only: the document without --classify is unchanged
+        doc["delta"] = ws.delta
+        for k, d in enumerate(doc["sets"]):
+            d["label"], d["labels"] = ws.set_label(k), ws.set_counts(k)
+        for b, d in zip(ws.images, doc["images"]):
+            d["label"] = b.label
+            d["sample"] = None if b.sample is None else [float(v) for v in b.sample]
+            d["probes"] = [{"point": [float(v) for v in pr.point], "verdict": pr.verdict,
+                            "configuration": None if pr.configuration is None else [float(v) for v in pr.configuration]}
+                           for pr in b.probes]
+    return doc
 
 
 def _legend(s: CriticalSet) -> tuple[str, str]:
@@ -721,12 +1161,25 @@ def plot_workspace(ws: Workspace, file, samples: int = 4000) -> None:
     pts = arm.position(q)
     ax.plot(pts[:, 0], pts[:, 1], ".", ms=1.5, color="0.75", label="sampled configurations (not certified)")
     shown = set()
+    # classified: a boundary piece solid, an interior one faint and dashed, an undecided one hatched
+    style = {None: {"alpha": 0.6}, "boundary": {"alpha": 0.7},
+             "interior": {"alpha": 0.5, "ls": ":", "fill": False, "lw": 0.6},
+             "undecided": {"alpha": 0.4, "hatch": "xxx"}}
     for b in ws.images:
         s = ws.sets[b.set]
         key, c = _legend(s)
-        ax.add_patch(plt.Rectangle(b.image_lo, *(b.image_hi - b.image_lo), fc=c, ec=c, alpha=0.6, lw=0.4,
-                                   label=None if key in shown else key))
+        st = {"lw": 0.4, **style[b.label]}
+        ax.add_patch(plt.Rectangle(b.image_lo, *(b.image_hi - b.image_lo), fc=c, ec=c,
+                                   label=None if key in shown else key, **st))
         shown.add(key)
+    extra = []
+    if ws.classified:
+        from matplotlib.patches import Patch
+
+        for lab, text in (("boundary", "boundary (proved within delta)"), ("interior", "interior (reached both sides)"),
+                          ("undecided", "undecided")):
+            if any(b.label == lab for b in ws.images):
+                extra.append(Patch(fc="0.3", ec="0.3", label=text, **{"lw": 0.4, **style[lab]}))
     blo, bhi = bounding_box(arm)
     pad = 0.05 * float(np.max(bhi - blo))
     ax.set_xlim(blo[0] - pad, bhi[0] + pad)
@@ -734,10 +1187,15 @@ def plot_workspace(ws: Workspace, file, samples: int = 4000) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("x")
     ax.set_ylabel("y")
-    ax.legend(loc="best", fontsize=7)
+    ax.legend(handles=ax.get_legend_handles_labels()[0] + extra, loc="best", fontsize=7)
+    if ws.classified:
+        c = ws.stats["classification"]
+        what = (f": {c['boundary']} boundary, {c['interior']} interior, {c['undecided']} undecided "
+                f"(probes at delta = {c['delta']:.2g})")
+    else:
+        what = "holding the boundary (and the interior critical curves)"
     ax.set_title(f"{arm.name}: workspace of {arm.link} ({arm.offset[0]:g}, {arm.offset[1]:g})\n"
-                 f"{len(ws.images)} interval boxes holding the boundary (and the interior critical curves)",
-                 fontsize=9)
+                 f"{len(ws.images)} interval boxes {what}", fontsize=9)
     ax.grid(True, lw=0.3)
     fig.tight_layout()
     save_figure(fig, file)

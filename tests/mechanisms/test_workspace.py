@@ -29,7 +29,7 @@ import math
 import numpy as np
 import pytest
 
-from mechanisms.workspace import load_arm, serial_arm, workspace
+from mechanisms.workspace import classify_boundary, load_arm, serial_arm, workspace
 from tests.helpers.paths import MODELS
 
 
@@ -246,3 +246,193 @@ def test_cli_workspace_bad_input(capsys, args, words):
     assert err.count("\n") == 1
     for w in words:
         assert w in err
+
+
+# -- which critical images bound the workspace (--classify) --------------------------
+#
+# The truth is the closed form of each workspace (the annulus, or the inverse kinematics
+# within the limits), never the code under test. Every arm has sets that must come out
+# interior and sets that must come out boundary, so neither "all boundary" nor "all
+# interior" passes.
+
+def _set_radius(ws, k) -> float:
+    """The distance from the root of set ``k``'s samples (one value for a circle)."""
+    r = [float(np.hypot(*b.sample)) for b in ws.images if b.set == k]
+    assert np.ptp(r) < 1e-9
+    return r[0]
+
+
+def _labels_by_radius(ws) -> dict[float, str]:
+    return {round(_set_radius(ws, k), 9): ws.set_label(k) for k in range(len(ws.sets))}
+
+
+def _check_certificates(ws, member):
+    """Each label against the closed-form membership ``member(x, y)``: a boundary piece's
+    proved-unreachable probe is outside W, its sample inside; an interior piece's probes
+    and sample are all inside, and each reached configuration maps onto its probe."""
+    arm = ws.arm
+    for b in ws.images:
+        pts = np.array([pr.point for pr in b.probes])
+        assert member(*b.sample) and np.all(np.hypot(*(pts - b.sample).T) <= ws.delta * (1 + 1e-12))
+        verdicts = [pr.verdict for pr in b.probes]
+        if b.label == "boundary":
+            out = [pr.point for pr in b.probes if pr.verdict == "unreachable"]
+            assert len(out) == 1 and not member(*out[0])
+        elif b.label == "interior":
+            assert set(verdicts) == {"reachable"} and all(member(*p) for p in pts)
+        for pr in b.probes:
+            if pr.verdict == "reachable":
+                assert np.allclose(arm.position(pr.configuration)[0], pr.point, atol=1e-8)
+
+
+def _annulus(r_in, r_out):
+    return lambda x, y: r_in - 1e-12 <= math.hypot(x, y) <= r_out + 1e-12
+
+
+@pytest.mark.parametrize("l1, l2", [(1.0, 0.6), (0.5, 1.25)])
+def test_classify_2r_both_circles_are_boundary(l1, l2):
+    ws = workspace(serial_arm([l1, l2]), resolution=12, classify=True)
+    assert _labels_by_radius(ws) == {round(l1 + l2, 9): "boundary", round(abs(l1 - l2), 9): "boundary"}
+    assert all(b.label == "boundary" for b in ws.images)
+    _check_certificates(ws, _annulus(abs(l1 - l2), l1 + l2))
+    # the outward probe of the outer circle, the inward one of the inner circle, proved out
+    for b in ws.images:
+        (out,) = [pr.point for pr in b.probes if pr.verdict == "unreachable"]
+        r, r_out = np.hypot(*b.sample), np.hypot(*out)
+        assert (r_out > r) == (r > abs(l1 - l2) + 1e-9)
+
+
+def test_classify_2r_equal_links_the_centre_is_interior():
+    """l1 = l2: the folded arm maps to the centre of the disc of radius 2, an interior point."""
+    ws = workspace(serial_arm([1.0, 1.0]), resolution=12, classify=True)
+    assert _labels_by_radius(ws) == {2.0: "boundary", 0.0: "interior"}
+    _check_certificates(ws, _annulus(0.0, 2.0))
+
+
+def test_classify_3r_interior_circles():
+    """Links 1, 0.8, 0.5: the disc of radius 2.3 (inner radius max(0, 1 - 1.3) = 0); the
+    collinear circles of radii 0.3, 0.7, 1.3 lie inside it."""
+    lengths = (1.0, 0.8, 0.5)
+    assert inner_radius(lengths) == 0
+    ws = workspace(serial_arm(lengths), resolution=12, classify=True)
+    assert _labels_by_radius(ws) == {2.3: "boundary", 1.3: "interior", 0.7: "interior", 0.3: "interior"}
+    assert ws.stats["classification"]["sets"] == {"boundary": 1, "interior": 3, "mixed": 0, "undecided": 0}
+    _check_certificates(ws, _annulus(0.0, 2.3))
+
+
+def test_classify_3r_inner_boundary():
+    """Links 2, 0.6, 0.5 (l1 > l2 + l3): the annulus 0.9 <= r <= 3.1; the circles 1.9, 2.1 inside."""
+    lengths = (2.0, 0.6, 0.5)
+    assert inner_radius(lengths) == pytest.approx(0.9)
+    ws = workspace(serial_arm(lengths), resolution=12, classify=True)
+    assert _labels_by_radius(ws) == {3.1: "boundary", 0.9: "boundary", 2.1: "interior", 1.9: "interior"}
+    _check_certificates(ws, _annulus(0.9, 3.1))
+
+
+def test_classify_2r_elbow_limits():
+    """Shoulder a whole turn, elbow in [-0.5, 2]: r(θ2) = sqrt(l1² + l2² + 2 l1 l2 cos θ2) is
+    largest at θ2 = 0 and smallest at θ2 = 2 (|2| > |-0.5|), so W is the annulus r(2) <= r <=
+    l1 + l2. The limit θ2 = -0.5 gives the circle r(0.5) inside it, reached from both sides
+    by θ2 near +0.5: interior. The limit θ2 = 2: the inner boundary."""
+    l1, l2 = 1.0, 0.6
+    r = lambda t: math.sqrt(l1 * l1 + l2 * l2 + 2 * l1 * l2 * math.cos(t))
+    ws = workspace(serial_arm([l1, l2], limits=[None, (-0.5, 2.0)]), resolution=12, classify=True)
+    kinds = {round(_set_radius(ws, k), 9): (s.kind, tuple(s.face.items()), ws.set_label(k))
+             for k, s in enumerate(ws.sets)}
+    assert kinds == {round(l1 + l2, 9): ("singular", (), "boundary"),
+                     round(r(0.5), 9): ("edge", (("q2", "lower"),), "interior"),
+                     round(r(2.0), 9): ("edge", (("q2", "upper"),), "boundary")}
+    _check_certificates(ws, _annulus(r(2.0), l1 + l2))
+
+
+def test_classify_2r_shoulder_and_elbow_limits():
+    """planar-2r-limits.urdf (shoulder in [-0.5, 2], elbow in [-2, 1.5], links 1, 0.6): the
+    elbow-up limit arc (elbow = 1.5, polar angle φ = θ1 + β, β = atan2(l2 sin 1.5, l1 + l2 cos 1.5))
+    has W outside it (elbow just below 1.5), and W inside it exactly where the elbow-down
+    configuration of the same point, shoulder φ + β = θ1 + 2β, is within the shoulder's
+    limit: the piece is interior for θ1 < 2 - 2β, boundary beyond. The straight arm
+    (outer circle) and the elbow-down limit arc (the smallest radius) bound W all along."""
+    arm = load_arm(MODELS / "robots" / "planar-2r-limits.urdf")
+    l1, l2 = 1.0, 0.6
+    (s_lo, e_lo), (s_hi, e_hi) = arm.ranges()[0], arm.ranges()[1]
+    ws = workspace(arm, resolution=24, classify=True)
+    labels = {(s.kind, tuple(s.face.items())): ws.set_label(k) for k, s in enumerate(ws.sets)}
+    assert labels == {("singular", ()): "boundary", ("edge", (("elbow", "lower"),)): "boundary",
+                      ("edge", (("elbow", "upper"),)): "mixed", ("edge", (("shoulder", "lower"),)): "mixed",
+                      ("edge", (("shoulder", "upper"),)): "mixed"}
+    beta = math.atan2(l2 * math.sin(e_hi), l1 + l2 * math.cos(e_hi))
+    switch = s_hi - 2 * beta
+    (k,) = [k for k, s in enumerate(ws.sets) if s.face == {"elbow": "upper"}]
+    checked = 0
+    for b in ws.images:
+        if b.set != k or b.lo[0] - 1e-3 < switch < b.hi[0] + 1e-3:
+            continue
+        assert b.label == ("interior" if b.hi[0] < switch else "boundary"), (b.lo, b.hi)
+        checked += 1
+    assert checked > 20
+
+    def member(x, y):
+        c = (x * x + y * y - l1 * l1 - l2 * l2) / (2 * l1 * l2)
+        if abs(c) > 1 + 1e-12:
+            return False
+        for sign in (1, -1):
+            t2 = sign * math.acos(max(-1.0, min(1.0, c)))
+            t1 = math.atan2(y, x) - math.atan2(l2 * math.sin(t2), l1 + l2 * math.cos(t2))
+            t1 = s_lo + (t1 - s_lo + 1e-12) % (2 * math.pi) - 1e-12
+            if t1 <= s_hi + 1e-12 and e_lo - 1e-12 <= t2 <= e_hi + 1e-12:
+                return True
+        return False
+
+    _check_certificates(ws, member)
+
+
+def test_classify_cut_short_never_claims_boundary():
+    """A deadline already passed: no emptiness proof runs, so no piece is boundary (the probes
+    reached still make interior pieces), the classification says it was cut short, and the
+    command exits 3."""
+    import time
+
+    ws = workspace(serial_arm([1.0, 0.8, 0.5]), resolution=8)
+    classify_boundary(ws, deadline=time.perf_counter())
+    st = ws.stats["classification"]
+    assert st["cut_short"] and st["boundary"] == 0 and st["solves"] == 0
+    assert {ws.set_label(k) for k in range(4)} == {"interior", "undecided"}
+    assert st["undecided"] == sum(b.set == 1 for b in ws.images)   # the outer circle's pieces
+
+
+def test_cli_classify_json_table_plot(capsys, tmp_path):
+    from cuik.__main__ import main
+
+    png = tmp_path / "ws.png"
+    assert main(["singular", str(MODELS / "robots/planar3r.urdf"), "--workspace", "--classify", "--json",
+                 "--resolution", "8", "--plot", str(png)]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["classified"] and doc["delta"] == pytest.approx(1e-3 * 4.6, rel=0.05)
+    # the fields of the unclassified document are all there
+    assert {"model", "kind", "point", "joints", "ranges", "complete", "width", "sets", "images", "stats"} <= set(doc)
+    assert sorted(s["label"] for s in doc["sets"]) == ["boundary", "interior", "interior", "interior"]
+    st = doc["stats"]["classification"]
+    assert st["boundary"] + st["interior"] + st["undecided"] == len(doc["images"])
+    for b in doc["images"]:
+        assert b["label"] == doc["sets"][b["set"]]["label"] and len(b["probes"]) == 2
+        if b["label"] == "boundary":
+            (out,) = [p["point"] for p in b["probes"] if p["verdict"] == "unreachable"]
+            assert math.hypot(*out) > 2.3
+    assert png.stat().st_size > 10_000
+    # unclassified: no label fields
+    assert main(["singular", str(MODELS / "robots/planar-2r.urdf"), "--workspace", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["classified"] is False and "label" not in doc["images"][0] and "delta" not in doc
+    # the table: each set's label, and the counts
+    assert main(["singular", str(MODELS / "robots/planar-2r.urdf"), "--workspace", "--classify",
+                 "--resolution", "8"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("; boundary (") == 2 and "sets: 2 boundary, 0 interior, 0 mixed, 0 undecided" in out
+
+
+def test_cli_classify_without_workspace(capsys):
+    from cuik.__main__ import main
+
+    assert main(["singular", str(MODELS / "robots/planar3r.urdf"), "--classify"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--classify" in err and "--workspace" in err
