@@ -37,8 +37,20 @@ the forward kinematics evaluated in interval arithmetic over sub-boxes of the
 configuration boxes (every operation rounded outward, the model's constants enclosed):
 interval boxes whose union holds ``∂W``. They also hold the images of critical
 configurations that map *inside* ``W`` (a 3R arm with links 1, 0.8, 0.5 has critical
-circles of radii 0.3, 0.7 and 1.3 inside its disc of radius 2.3); telling those apart
-from the boundary is not done here.
+circles of radii 0.3, 0.7 and 1.3 inside its disc of radius 2.3).
+
+**Boundary or interior** (:func:`classify_boundary`, ``--classify``). A point ``y`` of a
+critical image is on ``∂W`` iff each of its neighbourhoods holds points outside ``W``.
+Each image box is sampled at ``y = p(q*)``, ``q*`` the midpoint of its configuration box
+(so ``y ∈ W``), and probed at ``y ± δ·n``, ``n`` the curve's unit normal (``nᵀ J_F(q*) =
+0``) and ``δ`` small (:data:`DELTA` of the workspace's size). A probe is *reachable* when
+joints within the limits are found whose image, enclosed in interval arithmetic, is
+within :data:`IK_TOLERANCE` of it; *unreachable* when the solver proves ``p(q) = probe``
+has no solution in ``Q`` (every box emptied). One probe proved unreachable makes the box
+**boundary**: ``W`` is closed and holds ``y``, so the segment from ``y`` to the probe
+crosses ``∂W``, within ``δ`` of ``y`` (a proof). Both probes reached make it **interior**:
+``W`` holds points on both sides at ``δ`` (evidence, not a proof: a crack of ``W``
+narrower than ``δ`` could still touch ``y``). Otherwise **undecided**.
 
 A 2R arm with lengths ``l1, l2`` and no limits: ``S = {q2 = 0, q2 = π}``, the images
 the circles of radii ``l1 + l2`` and ``|l1 - l2|``, the whole boundary of the annulus.
@@ -855,7 +867,7 @@ class _EmptinessProver:
     prunes the boxes next to a straight or folded arm, where the coordinates' enclosures
     are loose (the 4R arm's outer circle took 4,000 boxes a probe without it). One store
     and one solver for every probe (its contractors compiled once: a store per probe
-    cost 8 ms each)."""
+    cost about 6 ms more a probe)."""
 
     def __init__(self, arm: PlanarArm, max_boxes: int = PROBE_MAX_BOXES, seconds: float = PROBE_SECONDS,
                  norm: bool = True):
