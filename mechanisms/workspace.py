@@ -1175,7 +1175,7 @@ def plot_workspace(ws: Workspace, file, samples: int = 4000) -> None:
     shown = set()
     # classified: a boundary piece solid, an interior one faint and dashed, an undecided one hatched
     style = {None: {"alpha": 0.6}, "boundary": {"alpha": 0.7},
-             "interior": {"alpha": 0.5, "ls": ":", "fill": False, "lw": 0.6},
+             "interior": {"alpha": 0.8, "ls": ":", "fill": False, "lw": 0.8},
              "undecided": {"alpha": 0.4, "hatch": "xxx"}}
     for b in ws.images:
         s = ws.sets[b.set]
@@ -1202,12 +1202,12 @@ def plot_workspace(ws: Workspace, file, samples: int = 4000) -> None:
     ax.legend(handles=ax.get_legend_handles_labels()[0] + extra, loc="best", fontsize=7)
     if ws.classified:
         c = ws.stats["classification"]
-        what = (f": {c['boundary']} boundary, {c['interior']} interior, {c['undecided']} undecided "
+        what = (f"{c['boundary']} boundary, {c['interior']} interior, {c['undecided']} undecided "
                 f"(probes at delta = {c['delta']:.2g})")
     else:
         what = "holding the boundary (and the interior critical curves)"
     ax.set_title(f"{arm.name}: workspace of {arm.link} ({arm.offset[0]:g}, {arm.offset[1]:g})\n"
-                 f"{len(ws.images)} interval boxes {what}", fontsize=9)
+                 f"{len(ws.images)} interval boxes{':' if ws.classified else ''} {what}", fontsize=9)
     ax.grid(True, lw=0.3)
     fig.tight_layout()
     save_figure(fig, file)
