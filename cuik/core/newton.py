@@ -54,7 +54,71 @@ def _write_back(lo, hi, idx, nlo, nhi):
     return lo, hi, empty
 
 
-class Krawczyk:
+class Linearization:
+    """A system ``F(x) = 0`` of ``m`` equations in ``n`` unknowns as tapes: ``F`` and
+    its interval Jacobian ``J = ∂F/∂x`` (only its structurally non-zero entries).
+
+    What interval Newton (:class:`Krawczyk`, square systems) and the X-Taylor polytope
+    (:class:`cuik.core.xtaylor.XTaylor`, any ``m``) evaluate: for every ``x`` of a box
+    ``X`` and a point ``c`` of it, ``F(x) ∈ F(c) + J(X)·(x - c)`` (the mean-value theorem).
+
+    Parameters
+    ----------
+    exprs : sequence of expressions (sympy's or :mod:`cuik.core.expr`'s)
+        ``F``, ``m`` of them.
+    symbols : sequence of symbols (of the same kind)
+        The variables, in box order.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x, y = sp.symbols("x y")
+    >>> lin = Linearization([x + y - 1, x - y, x * y], [x, y])     # 3 equations, 2 unknowns
+    >>> jl, jh = lin.jacobian(np.array([[0.0, 2.0]]), np.array([[1.0, 3.0]]))
+    >>> jl.shape, jl[0, 2].tolist(), jh[0, 2].tolist()              # ∂(xy) = (y, x)
+    ((1, 3, 2), [2.0, 0.0], [3.0, 1.0])
+    """
+
+    def __init__(self, exprs: Sequence, symbols: Sequence):
+        self.m, self.n = len(exprs), len(symbols)
+        self.f_tape = Tape(list(exprs), symbols)
+        # only the structurally non-zero entries: an equation is differentiated by the
+        # unknowns it reads (n·k derivatives for k unknowns an equation, not n²)
+        index = {s.name: j for j, s in enumerate(symbols)}
+        entries = []
+        for i, e in enumerate(exprs):
+            for s in sorted((s for s in e.free_symbols if s.name in index), key=lambda s: index[s.name]):
+                d = derivative(e, s)
+                if d != 0:
+                    entries.append((i, index[s.name], d))
+        self.rows = np.array([i for i, _, _ in entries], dtype=np.int64)
+        self.cols = np.array([j for _, j, _ in entries], dtype=np.int64)
+        self.j_tape = Tape([d for _, _, d in entries] or [num(0)], symbols)
+
+    def jacobian(self, lo, hi):
+        """The interval Jacobian ``J(X)`` as two arrays ``(B, m, n)`` (exact zeros
+        outside the structure)."""
+        B = lo.shape[0]
+        jl = np.zeros((B, self.m, self.n))
+        jh = np.zeros((B, self.m, self.n))
+        if len(self.rows):
+            L, H = self.j_tape.forward(lo, hi)
+            for k, o in enumerate(self.j_tape.outputs):
+                jl[:, self.rows[k], self.cols[k]], jh[:, self.rows[k], self.cols[k]] = L[o], H[o]
+        return jl, jh
+
+    def values(self, lo, hi):
+        """The interval values ``F(X)`` as two arrays ``(B, m)``."""
+        L, H = self.f_tape.forward(lo, hi)
+        B = lo.shape[0]
+        fl = np.empty((B, self.m))
+        fh = np.empty((B, self.m))
+        for k, o in enumerate(self.f_tape.outputs):
+            fl[:, k], fh[:, k] = L[o], H[o]
+        return fl, fh
+
+
+class Krawczyk(Linearization):
     """The interval Krawczyk operator on a square system ``F(x) = 0``.
 
     For a box ``X`` with midpoint ``m`` and ``C ≈ mid(J(X))⁻¹``::
@@ -77,35 +141,9 @@ class Krawczyk:
     GAUSS_SEIDEL = False
 
     def __init__(self, exprs: Sequence, symbols: Sequence):
-        n = len(symbols)
-        if len(exprs) != n:
-            raise ValueError(f"Krawczyk needs a square system, got {len(exprs)} equations in {n} unknowns")
-        self.n = n
-        self.f_tape = Tape(list(exprs), symbols)
-        # only the structurally non-zero entries: an equation is differentiated by the
-        # unknowns it reads (n·k derivatives for k unknowns an equation, not n²)
-        index = {s.name: j for j, s in enumerate(symbols)}
-        entries = []
-        for i, e in enumerate(exprs):
-            for s in sorted((s for s in e.free_symbols if s.name in index), key=lambda s: index[s.name]):
-                d = derivative(e, s)
-                if d != 0:
-                    entries.append((i, index[s.name], d))
-        self.rows = np.array([i for i, _, _ in entries], dtype=np.int64)
-        self.cols = np.array([j for _, j, _ in entries], dtype=np.int64)
-        self.j_tape = Tape([d for _, _, d in entries] or [num(0)], symbols)
-
-    def jacobian(self, lo, hi):
-        """The interval Jacobian ``J(X)`` as two arrays ``(B, n, n)`` (exact zeros
-        outside the structure)."""
-        B, n = lo.shape[0], self.n
-        jl = np.zeros((B, n, n))
-        jh = np.zeros((B, n, n))
-        if len(self.rows):
-            L, H = self.j_tape.forward(lo, hi)
-            for k, o in enumerate(self.j_tape.outputs):
-                jl[:, self.rows[k], self.cols[k]], jh[:, self.rows[k], self.cols[k]] = L[o], H[o]
-        return jl, jh
+        if len(exprs) != len(symbols):
+            raise ValueError(f"Krawczyk needs a square system, got {len(exprs)} equations in {len(symbols)} unknowns")
+        super().__init__(exprs, symbols)
 
     def _programs(self):
         """The compiled programs of ``J`` and ``F`` (None on the numpy path)."""
@@ -117,16 +155,6 @@ class Krawczyk:
         loop's), or None where a tape has an instruction the engine does not run."""
         j, f = kernel.compiled_program(self.j_tape), kernel.compiled_program(self.f_tape)
         return None if j is None or f is None else (j, f)
-
-    def values(self, lo, hi):
-        """The interval values ``F(X)`` as two arrays ``(B, n)``."""
-        L, H = self.f_tape.forward(lo, hi)
-        B = lo.shape[0]
-        fl = np.empty((B, self.n))
-        fh = np.empty((B, self.n))
-        for k, o in enumerate(self.f_tape.outputs):
-            fl[:, k], fh[:, k] = L[o], H[o]
-        return fl, fh
 
     def _prepare(self, lo, hi):
         """What every Newton operator needs: for the boxes where ``J(X)`` and

@@ -31,7 +31,7 @@ from .clusters import group_boxes, make_clusters, ungrouped
 from .errors import Deadline, caused_by_interrupt
 from .inequality import InequalityCheck
 from .manifold import ManifoldCover, ParametricKrawczyk
-from .newton import MAX_CONDITION, NEWTON, Krawczyk
+from .newton import MAX_CONDITION, NEWTON, Krawczyk, Linearization
 from .polish import polish
 from .propagate import Propagator
 from .result import SolveResult, Status
@@ -309,6 +309,33 @@ class Solver:
         return self._compile(("newton", method), lambda: NEWTON[method](
             [e.expr for e in self.store.primary_equations()], self.store.symbols))
 
+    def linearization(self) -> Linearization | None:
+        """``F`` and ``J`` of the primary equations where there are more of them than
+        unknowns (at most :data:`NEWTON_MAX_UNKNOWNS`), for the X-Taylor LP: such a
+        system has no interval Newton, but its polytope (four rows an equation) can
+        still prove a box empty, as a linear subsystem with no solution does, which
+        propagation and shaving alone may never see (IBEX's ``Prolog``: 283 boxes
+        without it, 1 with it). None otherwise (a square system has Newton's tapes;
+        an underdetermined one's boxes hold pieces of a manifold, which no LP narrows
+        across its whole width).
+
+        Examples
+        --------
+        >>> from cuik import ConstraintStore
+        >>> store = ConstraintStore()
+        >>> x, y = store.add_variable("x", 0, 10), store.add_variable("y", 0, 10)
+        >>> for e in ("x + y = 1", "x - y = 0", "x + 2*y = 2"): store.add_equation(e)
+        >>> lin = Solver(store).linearization()
+        >>> lin.m, lin.n
+        (3, 2)
+        """
+        equations = self.store.primary_equations()
+        n = len(self.store.variables)
+        if not len(equations) > n > 0 or n > NEWTON_MAX_UNKNOWNS:
+            return None
+        return self._compile(("linearization",), lambda: Linearization([e.expr for e in equations],
+                                                                       self.store.symbols))
+
     def manifold_test(self) -> ParametricKrawczyk | None:
         """The parametric Krawczyk test of the primary equations (fewer than the unknowns only)."""
         return self._compile(("manifold",), lambda: ParametricKrawczyk.from_store(self.store))
@@ -455,6 +482,11 @@ LP_ROUND_GAIN = 0.2
 #: by default (SolverOptions.lp None) the LP is first tried when the search has taken
 #: LP_START_SECONDS of CPU time (a search that ends sooner never pays for it) ...
 LP_START_SECONDS = 0.5
+#: ... but at once on an overdetermined system (no Newton: :meth:`Solver.linearization`),
+#: where the polytope is what combines the equations, as a linear subsystem with no
+#: solution needs (Prolog: proved infeasible on its first box in 0.13 s, 91 boxes and
+#: 1.3 s with the LP first tried at 0.5 s, 283 boxes and 4.2 s without it)
+LP_START_SECONDS_OVERDETERMINED = 0.0
 #: ... on LP_WINDOW boxes; it stays on, LP_WINDOW boxes at a time, while it empties or
 #: narrows by a bisection's worth at least (its widths' product halved) LP_MIN_YIELD of
 #: them; else it is off until the search's time has grown LP_BACKOFF times, then tried again
@@ -496,19 +528,25 @@ class LPPlan:
     round_gain: float
 
 
-def lp_plan(options: SolverOptions, *, newton: bool) -> LPPlan:
+def lp_plan(options: SolverOptions, *, newton: bool, linearized: bool = False) -> LPPlan:
     """The X-Taylor LP's rule for a solve, resolved once (:class:`LPPlan`).
 
-    Off without interval Newton (not a square system, or one the engine cannot run);
-    else ``options.lp``: True on every box, False never, None (the default) adaptive.
+    Off without the equations' ``F`` and ``J`` tapes: interval Newton's (``newton``: a
+    square system the engine runs) or an overdetermined system's (``linearized``,
+    :meth:`Solver.linearization`); else ``options.lp``: True on every box, False never,
+    None (the default) adaptive.
 
     Examples
     --------
     >>> lp_plan(SolverOptions(), newton=True).mode, lp_plan(SolverOptions(lp=True), newton=False).mode
     ('adaptive', 'off')
+    >>> over = lp_plan(SolverOptions(), newton=False, linearized=True)   # an overdetermined system
+    >>> over.mode, over.start_seconds
+    ('adaptive', 0.0)
     """
-    mode = "off" if not newton or options.lp is False else "every box" if options.lp else "adaptive"
-    return LPPlan(mode, start_seconds=LP_START_SECONDS, window=LP_WINDOW, min_yield=LP_MIN_YIELD,
+    mode = "off" if not (newton or linearized) or options.lp is False else "every box" if options.lp else "adaptive"
+    start = LP_START_SECONDS if newton else LP_START_SECONDS_OVERDETERMINED
+    return LPPlan(mode, start_seconds=start, window=LP_WINDOW, min_yield=LP_MIN_YIELD,
                   backoff=LP_BACKOFF, rounds=LP_ROUNDS, round_gain=LP_ROUND_GAIN)
 
 
@@ -567,9 +605,11 @@ class _Run:
                                 gauss_seidel=self.newton is not None and self.newton.GAUSS_SEIDEL,
                                 ratio=self.prop.ratio, budget=self.budget)
         self.slices = self.plan.slices
-        self.lp_plan = lp_plan(opts, newton=self.newton is not None)
+        # an overdetermined system has no Newton, but its polytope still prunes
+        linearization = self.newton if self.newton is not None else solver.linearization()
+        self.lp_plan = lp_plan(opts, newton=self.newton is not None, linearized=linearization is not None)
         self.lp = _LPSwitch(self.lp_plan)
-        self.xtaylor = XTaylor(self.newton) if self.lp_plan.mode != "off" else None
+        self.xtaylor = XTaylor(linearization) if self.lp_plan.mode != "off" else None
         self.relax = solver.relaxation() if opts.relax else None
         read = set()
         for c in self.prop.contractors:

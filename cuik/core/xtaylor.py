@@ -48,7 +48,7 @@ import numpy as np
 
 from . import interval as iv
 from . import safe_lp
-from .newton import Krawczyk
+from .newton import Linearization
 from .safe_lp import _lp
 
 #: a bound moves only when it gains more than this fraction of the width
@@ -63,12 +63,16 @@ SLOPES = "hansen"
 
 
 class XTaylor:
-    """The X-Taylor polytope-hull contractor of a square system.
+    """The X-Taylor polytope-hull contractor of a system of ``m`` equations in ``n`` unknowns.
+
+    The polytope needs no square system (four rows an equation): an overdetermined one,
+    which has no interval Newton, gets it too (:meth:`cuik.core.solver.Solver.linearization`).
 
     Parameters
     ----------
-    newton : Krawczyk
-        Its tapes evaluate ``F`` at the corners and ``J`` on the box.
+    newton : Linearization
+        Its tapes evaluate ``F`` at the corners and ``J`` on the box (interval Newton's
+        :class:`~cuik.core.newton.Krawczyk`, or a :class:`~cuik.core.newton.Linearization`).
     backend : {"highs", "linprog"}
         ``highs``: scipy's HiGHS bindings, one model a box re-solved from its last
         basis (falls back to ``linprog`` where scipy lacks them); ``linprog``:
@@ -85,20 +89,29 @@ class XTaylor:
     Examples
     --------
     >>> import sympy as sp
+    >>> from cuik.core.newton import Krawczyk
     >>> x, y = sp.symbols("x y")
     >>> lp = XTaylor(Krawczyk([x + y - 1, x - y], [x, y]))
     >>> lo, hi = lp.contract(np.array([[-2.0, -2.0]]), np.array([[2.0, 2.0]]))
     >>> bool(np.all(lo <= 0.5) and np.all(0.5 <= hi) and np.all(hi - lo < 1e-9))
     True
+
+    Three lines through no common point (no Newton: not square): the box is emptied.
+
+    >>> lp = XTaylor(Linearization([x + y - 1, x - y, x + 2 * y - 2], [x, y]))
+    >>> lo, hi = lp.contract(np.array([[-2.0, -2.0]]), np.array([[2.0, 2.0]]))
+    >>> bool(lo[0, 0] > hi[0, 0]), lp.emptied
+    (True, 1)
     """
 
-    def __init__(self, newton: Krawczyk, *, backend: str = "highs", slopes: str | None = None):
+    def __init__(self, newton: Linearization, *, backend: str = "highs", slopes: str | None = None):
         slopes = SLOPES if slopes is None else slopes
         if slopes not in ("hansen", "taylor"):
             raise ValueError(f"slopes must be 'hansen' or 'taylor', got {slopes!r}")
         self.slopes = slopes
         self.newton = newton
         self.n = newton.n
+        self.m = newton.m   # equations: four rows each
         self.variables = np.arange(newton.n)
         self.backend = backend
         self.lps = 0  # LPs solved over the contractor's life
@@ -138,12 +151,12 @@ class XTaylor:
         box whose first ``j`` unknowns are fixed at the corner (``c_1..c_{j-1}, X_j..X_n``),
         so that ``F(x) ∈ F(c) + H (x - c)`` for every ``x`` of the box (each step of
         ``F(c_1..c_{j-1}, x_j..x_n) - F(c_1..c_j, x_{j+1}..x_n)`` a mean value in
-        ``x_j``): narrower than the Jacobian on the whole box. Two arrays ``(n, n)``."""
+        ``x_j``): narrower than the Jacobian on the whole box. Two arrays ``(m, n)``."""
         n, N = self.n, self.newton
         fixed = np.tri(n, n, -1, dtype=bool)          # fixed[j, k]: k < j
         blo = np.where(fixed, corner[None], lo[None])
         bhi = np.where(fixed, corner[None], hi[None])
-        hl, hh = np.zeros((n, n)), np.zeros((n, n))
+        hl, hh = np.zeros((self.m, n)), np.zeros((self.m, n))
         if len(N.rows):
             L, H = N.j_tape.forward(blo, bhi)
             k = np.arange(len(N.rows))
@@ -220,8 +233,8 @@ class XTaylor:
         _, ph = iv.mul(kh, kh, d_lo[None], d_hi[None])
         _, pl = iv.mul(-kl, -kl, d_lo[None], d_hi[None])
         up_h, up_l = safe_lp.sum_up(ph, axis=1), safe_lp.sum_up(pl, axis=1)
-        A = np.empty((4 * self.n, self.n))
-        b = np.empty(4 * self.n)
+        A = np.empty((4 * self.m, self.n))
+        b = np.empty(4 * self.m)
         A[0::4], b[0::4] = jl, -fl_lo
         A[1::4], b[1::4] = -jh, fh_lo
         A[2::4], b[2::4] = kh, iv.up(-fl_hi + up_h)

@@ -313,6 +313,9 @@ def _compare_forward(e, box):
 @settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(e=EXPRS, box=batches())
 def test_forward_contains_numpy(e, box):
+    # a negative power of a literal 0 is sympy's zoo, and zoo·0 its nan: no model's
+    # expression (the parser refuses a division by zero), and no tape compiles it
+    assume(not e.has(sp.nan, sp.zoo, sp.oo, -sp.oo))
     _compare_forward(e, box)
 
 

@@ -181,3 +181,74 @@ def test_the_cleaned_rows_keep_every_point_the_rows_held(data):
     assert np.all(np.isfinite(A2))
     for i in range(len(b2)):
         assert b2[i] == np.inf or sum(Fraction(A2[i, j]) * Fraction(y[j]) for j in range(n)) <= Fraction(b2[i])
+
+
+# -- overdetermined systems (more equations than unknowns: no Newton, the LP still) --------
+
+def _exact_rank(rows):
+    """The rank of a matrix of Fractions, by exact Gaussian elimination."""
+    from fractions import Fraction
+
+    rows = [[Fraction(v) for v in r] for r in rows]
+    rank, cols = 0, len(rows[0])
+    for c in range(cols):
+        pivot = next((r for r in range(rank, len(rows)) if rows[r][c] != 0), None)
+        if pivot is None:
+            continue
+        rows[rank], rows[pivot] = rows[pivot], rows[rank]
+        for r in range(len(rows)):
+            if r != rank and rows[r][c] != 0:
+                f = rows[r][c] / rows[rank][c]
+                rows[r] = [a - f * b for a, b in zip(rows[r], rows[rank])]
+        rank += 1
+    return rank
+
+
+#: the linear block of IBEX's Prolog.bch: nine equations ``A (a, b, c, u, v) = 0`` in five
+#: unknowns, with a, b, c >= 0.2 and u, v >= 0
+PROLOG_BLOCK = [("0.94", "-0.064", "-0.048", "-1", "-2"), ("0.94", "-0.064", "-0.048", "-1.2", "-1.8"),
+                ("0.94", "-0.064", "-0.048", "-0.8", "-2.2"), ("0", "0.58", "-0.247", "-2", "-3"),
+                ("0", "0.58", "-0.247", "-1.8", "-3.5"), ("0", "0.58", "-0.247", "-2.4", "-2.3"),
+                ("-0.244", "-0.172", "0.916", "-3", "-3"), ("-0.244", "-0.172", "0.916", "-2.7", "-3.2"),
+                ("-0.244", "-0.172", "0.916", "-3.2", "-2.7")]
+
+
+def test_an_inconsistent_overdetermined_system_is_emptied_on_its_first_box():
+    # A has full column rank (exactly, in rationals): A x = 0 only at x = 0, which
+    # a >= 0.2 excludes, so the system has no solution. The polytope of the first box
+    # is empty; without the LP, propagation and shaving bisect (Prolog's 283 boxes)
+    from cuik import ConstraintStore, Solver, SolverOptions
+    from cuik.core.solver import Status
+
+    assert _exact_rank(PROLOG_BLOCK) == 5
+    names = ["a", "b", "c", "u", "v"]
+    store = ConstraintStore()
+    for name in names:
+        store.add_variable(name, 0.2 if name in "abc" else 0.0, 1e8)
+    for row in PROLOG_BLOCK:
+        store.add_equation(" + ".join(f"({c})*{name}" for c, name in zip(row, names)) + " = 0")
+    with_lp = Solver(store, SolverOptions()).solve()   # the default: the LP at once, no Newton here
+    assert with_lp.status == Status.INFEASIBLE and not with_lp.solutions
+    assert with_lp.stats["boxes_processed"] == 1 and with_lp.stats.get("lp_emptied") == 1
+    without = Solver(store, SolverOptions(lp=False)).solve()
+    assert without.status == Status.INFEASIBLE and without.stats["boxes_processed"] > 1
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.data())
+def test_an_overdetermined_planted_zero_is_kept(data):
+    # three equations in two unknowns, all vanishing at p (exactly: p is a float, the
+    # constants its exact rational powers): the solve with the LP on every box keeps p
+    from cuik import ConstraintStore, Solver, SolverOptions
+
+    p = [data.draw(st.integers(-16, 16)) / 8, data.draw(st.integers(-16, 16)) / 8]
+    store = ConstraintStore()
+    store.add_variable("x", -3, 3), store.add_variable("y", -3, 3)
+    for _ in range(3):
+        a, b, c = (data.draw(st.integers(-3, 3)) for _ in range(3))
+        a = a or 1
+        # a x + b y + c x y = a p0 + b p1 + c p0 p1 (exact in binary: p has 4 bits)
+        store.add_equation(f"{a}*x + {b}*y + {c}*x*y = {a * p[0] + b * p[1] + c * p[0] * p[1]!r}")
+    result = Solver(store, SolverOptions(lp=True, epsilon=1e-6)).solve()
+    boxes = [(np.asarray(c.lo), np.asarray(c.hi)) for c in result.solutions]
+    assert any(np.all(lo <= p) and np.all(np.asarray(p) <= hi) for lo, hi in boxes), (p, boxes)
