@@ -59,7 +59,7 @@ TEXT_SECONDS_PER_CELL = 4e-5
 @dataclass(frozen=True)
 class ReportCost:
     """What the report of a solve costs, by box: with a timeout, the loop stops this
-    long before it (:attr:`SolverOptions.report`; half the timeout at most).
+    long before it (:attr:`SolverOptions.report`; REPORT_RESERVE_CAP of the timeout at most).
 
     The cost is counted on the boxes the run holds when the loop checks its limits:
     the solution boxes found (each one taken as a cluster of its own, as the report
@@ -150,6 +150,14 @@ POLISH_CLUSTER = 3
 #: half of the command's promise, T + max(1 s, 5 %), the other half for the output
 FINISH_GRACE = 0.5
 FINISH_GRACE_RATIO = 0.025
+#: the report's reserve (:class:`ReportCost`) is at most this fraction of the timeout:
+#: the loop keeps a tenth of it whatever it holds. Not a half: a 1,000-unknown file's
+#: 2,600 to 4,000 unfinished boxes at T/2 are 5 to 8 million JSON numbers, which took
+#: the command to 13.9 and 14.4 s with --timeout 10 (BroydenTri-1000, ExtendedFreud-1000);
+#: and 350,000 to 530,000 solution boxes of a sphere at T/2 left their grouping no time
+#: (each box then a cluster of its own in the report: 41 to 56 s). A longer limit still
+#: never stops the loop sooner: T - min(c·T, r) grows with T for any c < 1
+REPORT_RESERVE_CAP = 0.9
 
 
 @dataclass(frozen=True)
@@ -216,7 +224,7 @@ class SolverOptions:
         the boxes it cannot prove. False: every box is held to epsilon.
     report : ReportCost
         With a timeout, what writing the result will cost per box: the loop stops
-        that long before the timeout (half of it at most), so that the report ends
+        that long before the timeout (REPORT_RESERVE_CAP of it at most), so that the report ends
         within it. Default :data:`JSON_REPORT` (every box as JSON numbers);
         ``cuik solve`` sets :data:`TEXT_REPORT` for its text output, whose
         unfinished boxes cost only their count.
@@ -658,7 +666,7 @@ class _Run:
             return Status.BOX_LIMIT
         # every box found or left is reported, which takes time too (JSON: about 1.5 µs
         # a number; text: a cell of each solution box, the unfinished ones only counted,
-        # SolverOptions.report): the loop leaves that time, up to half the timeout
+        # SolverOptions.report): the loop leaves that time, up to REPORT_RESERVE_CAP of the timeout
         deadline = self._search_deadline()
         if deadline is not None and time.perf_counter() >= deadline:
             return Status.TIME_LIMIT
@@ -666,7 +674,8 @@ class _Run:
 
     def _search_deadline(self) -> float | None:
         """When the loop must stop (:meth:`_limit_reached`'s time, its reserve for the
-        report taken as half the timeout at most); None without a timeout."""
+        report taken as :data:`REPORT_RESERVE_CAP` of the timeout at most); None without
+        a timeout."""
         timeout = self.options.timeout
         if timeout is None:
             return None
@@ -674,10 +683,11 @@ class _Run:
 
     def _report_reserve(self, timeout: float) -> float:
         """The seconds left at the end for the report of the boxes held now, in the
-        format the options say (:attr:`SolverOptions.report`), half the timeout at
-        most: the loop always has the other half, so a longer limit never stops sooner."""
+        format the options say (:attr:`SolverOptions.report`), :data:`REPORT_RESERVE_CAP`
+        of the timeout at most: the loop always has the rest, and a longer limit never
+        stops it sooner."""
         cost = self.options.report.seconds(len(self.w0), solutions=len(self.sol_lo), unfinished=self.stack.count)
-        return min(0.5 * timeout, cost)
+        return min(REPORT_RESERVE_CAP * timeout, cost)
 
     def _branch_and_prune(self) -> Status | None:
         """The loop, compiled: :func:`cuik.core.kernel.search` on the stack, in calls of

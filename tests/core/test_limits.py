@@ -163,8 +163,8 @@ def test_the_text_reserve_is_smaller_than_the_json_one_for_the_same_state():
 
     text = _run_holding(1000, 2, 3110, timeout=10.0, report=TEXT_REPORT)
     json_ = _run_holding(1000, 2, 3110, timeout=10.0, report=JSON_REPORT)
-    assert text._report_reserve(10.0) < 0.2 < 5.0 == json_._report_reserve(10.0)   # JSON: the half cap
-    assert text._search_deadline() - text.t0 > json_._search_deadline() - json_.t0 + 4.8
+    assert text._report_reserve(10.0) < 0.2 < 9.0 == json_._report_reserve(10.0)   # JSON: the cap, 0.9 T
+    assert text._search_deadline() - text.t0 > json_._search_deadline() - json_.t0 + 8.8
     # a smaller JSON state is reserved in full: 2n numbers a box
     small = _run_holding(1000, 0, 300, timeout=10.0, report=JSON_REPORT)
     assert small._report_reserve(10.0) == pytest.approx(300 * (2000 * 1.5e-6 + 1e-5))
@@ -212,8 +212,8 @@ def test_the_command_reserves_for_the_format_it_writes(tmp_path):
        st.sampled_from(["text", "json"]))
 def test_a_longer_timeout_never_stops_the_loop_sooner(solutions, unfinished, t1, t2, kind):
     # the same state, two limits: the longer one's deadline is never earlier (the
-    # reserve is capped at half the timeout), and the loop always keeps half of it
-    from cuik.core.solver import JSON_REPORT, TEXT_REPORT
+    # reserve is capped at REPORT_RESERVE_CAP of the timeout), and the loop always keeps the rest
+    from cuik.core.solver import JSON_REPORT, REPORT_RESERVE_CAP, TEXT_REPORT
 
     report = TEXT_REPORT if kind == "text" else JSON_REPORT
     short, long = sorted((t1, t2))
@@ -223,7 +223,8 @@ def test_a_longer_timeout_never_stops_the_loop_sooner(solutions, unfinished, t1,
     second = run._search_deadline() - run.t0
     tol = 1e-9   # the clock's floats: t0 + T - reserve - t0
     assert first <= second + tol
-    assert short / 2 - tol <= first <= short + tol and long / 2 - tol <= second <= long + tol
+    keep = 1 - REPORT_RESERVE_CAP
+    assert short * keep - tol <= first <= short + tol and long * keep - tol <= second <= long + tol
 
 
 def test_a_text_report_under_a_short_timeout_loses_no_box():
