@@ -54,6 +54,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import time
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -398,6 +399,12 @@ class ParametricKrawczyk:
         return ok, klo_out, khi_out
 
 
+#: with a deadline, :meth:`ManifoldCover.certify` tests a batch in chunks of about this
+#: many Jacobian entries (boxes × n²), reading the clock between them: a batch of
+#: 200-unknown boxes took 3 to 5 s (DiscreteBoundary-0200), which no limit saw
+CHUNK_ENTRIES = 200_000
+
+
 class ManifoldCover:
     """The certified manifold boxes of one branch-and-prune run, and its final clusters.
 
@@ -427,12 +434,30 @@ class ManifoldCover:
                 if v.periodic and abs((v.hi - v.lo) - 2 * np.pi) <= 1e-12 * (1 + abs(v.hi))]
         return cls(test, lo0, hi0, free, inequalities)
 
-    def certify(self, lo, hi):
+    def certify(self, lo, hi, deadline: float | None = None):
         """The test on a batch of contracted boxes: ``(certified mask, boxes found)``.
 
         The boxes found are not kept yet: :meth:`add` commits them (after the rest of
-        the batch's work, so that an interrupted batch is not half counted).
+        the batch's work, so that an interrupted batch is not half counted). With a
+        ``deadline`` (a :func:`time.perf_counter` time) the batch is tested in chunks of
+        about :data:`CHUNK_ENTRIES` Jacobian entries, the clock read between them; the
+        boxes left untested when it has passed are returned uncertified, which is sound
+        (such a box is bisected, or reported, as any box the test did not prove).
         """
+        B, n = np.shape(lo)
+        step = max(1, CHUNK_ENTRIES // max(n * n, 1))
+        if deadline is None or B <= step:
+            return self._certify(lo, hi)
+        ok, found = np.zeros(B, dtype=bool), []
+        for start in range(0, B, step):
+            if start and time.perf_counter() >= deadline:
+                break
+            chunk_ok, chunk_found = self._certify(lo[start:start + step], hi[start:start + step])
+            ok[start:start + step] = chunk_ok
+            found.extend(chunk_found)
+        return ok, found
+
+    def _certify(self, lo, hi):
         ok, klo, khi, params = self.test.certify(lo, hi, self.domain_lo, self.domain_hi, self.free)
         if ok.any() and self.inequalities is not None:
             rows = np.nonzero(ok)[0]

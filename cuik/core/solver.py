@@ -815,7 +815,7 @@ class _Run:
         found = None
         alive = np.nonzero(~empty)[0]
         if self.cover is not None and len(alive):
-            crossed[alive], found = self.cover.certify(lo[alive], hi[alive])
+            crossed[alive], found = self.cover.certify(lo[alive], hi[alive], deadline=self._search_deadline())
         if self.ineq is not None and len(alive):
             settled[alive] = self.ineq.settled(lo[alive], hi[alive], eps)
         return (lo, hi, cert & ~empty, jac, jl, jh), empty, crossed, settled, found

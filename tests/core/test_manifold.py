@@ -238,3 +238,22 @@ def test_the_solve_table_counts_the_manifold_boxes():
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert "certified manifold box" in run.stdout
+
+
+def test_past_its_deadline_the_cover_leaves_the_rest_of_a_batch_uncertified(monkeypatch):
+    # the test runs in chunks when a deadline is given, reading the clock between them:
+    # boxes it had no time for come back uncertified (sound: they are bisected or
+    # reported as they are), never certified without a proof
+    import cuik.core.manifold as mf
+
+    monkeypatch.setattr(mf, "CHUNK_ENTRIES", 4 * 2)   # two boxes of n = 2 a chunk
+    cover = mf.ManifoldCover(CIRCLE, np.array([-2.0, -2.0]), np.array([2.0, 2.0]))
+    t = np.linspace(0.2, 1.2, 6)   # six boxes around points of the circle's first quadrant
+    mid = np.stack([np.cos(t), np.sin(t)], axis=1)
+    lo, hi = mid - 0.02, mid + 0.02
+    everything, found = cover.certify(lo, hi)
+    assert everything.all() and len(found) == 6
+    late, found = cover.certify(lo, hi, deadline=0.0)   # long past: only the first chunk
+    assert late.tolist() == [True, True, False, False, False, False] and len(found) == 2
+    on_time, found = cover.certify(lo, hi, deadline=float("inf"))
+    assert on_time.all() and len(found) == 6
