@@ -441,3 +441,42 @@ def test_the_curve_of_a_point_of_a_spatial_linkage_is_in_3d(tmp_path):
     assert c.shape == (len(X), 3)
     b = np.array([[1.5, 2 - 1.5 * math.sin(t4), 1 + 1.5 * math.cos(t4)] for t4 in X[:, 6]])
     assert np.abs(c - b).max() < 1e-9
+
+
+def _drawn(segments, u, v) -> bool:
+    """True when one of the drawn ``segments`` joins ``u`` and ``v`` (either way)."""
+    return any(min(np.abs(p - u).max() + np.abs(q - v).max(), np.abs(p - v).max() + np.abs(q - u).max()) < 1e-9
+               for p, q in segments)
+
+
+def test_the_plot_of_the_rssr_draws_the_rocker_to_its_end():
+    """``cuik solve rssr.toml --plot``: in each panel a line from A to B (the coupler, 3 long)
+    and one from B to the rocker's pivot (1.5): the rocker's end B was once not drawn."""
+    from cuik import solve
+    from cuik.app.plotting import pyplot
+    from mechanisms.plot import _modes_figure
+
+    model = load_model(RSSR)
+    mech = model.extra["mechanism"]
+    result = solve(model.store, **model.solve_options)
+    plt = pyplot()
+    fig = _modes_figure(plt, mech, list(result.solutions))
+    try:
+        panels = [ax for ax in fig.axes if ax.lines]
+        assert len(panels) == len(result.solutions) == 4
+        for ax, c in zip(panels, result.solutions):
+            x = 0.5 * (np.asarray(c.lo) + np.asarray(c.hi))
+            t4 = x[5]
+            a = np.array([math.cos(0.7), math.sin(0.7), 0.0])
+            b = np.array([1.5, 2 - 1.5 * math.sin(t4), 1 + 1.5 * math.cos(t4)])
+            pivot = np.array([1.5, 2.0, 1.0])
+            segments = []
+            for line in ax.lines:
+                xs, ys, zs = line.get_data_3d()
+                pts = np.column_stack([xs, ys, zs])
+                segments += [(p, q) for p, q in zip(pts[:-1], pts[1:])]
+            assert _drawn(segments, a, b), "the coupler A-B"
+            assert _drawn(segments, b, pivot), "the rocker B-O4"
+            assert _drawn(segments, np.zeros(3), a), "the crank O2-A"
+    finally:
+        plt.close(fig)
