@@ -47,7 +47,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # this repository's cuik, as in the subprocesses (run from ROOT)
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from ibex_suite import DEFAULT_SUITE, suite_files  # noqa: E402
+from ibex_suite import DEFAULT_SUITE, print_columns, suite_files  # noqa: E402
 
 #: the text report's last line: ``2 solution clusters, 0 certified, 3110 unfinished;
 #: status limit (timeout); 3110 boxes processed, 3109 bisections, 4.93 s``
@@ -134,12 +134,7 @@ def cells(row: dict) -> list[str]:
 
 
 def print_table(rows: list[dict]) -> None:
-    table = [cells(r) for r in rows]
-    widths = [max(len(x) for x in col) for col in zip(HEADER, *table)]
-    print("  ".join(h.ljust(w) for h, w in zip(HEADER, widths)).rstrip())
-    print("  ".join("-" * w for w in widths))
-    for c in table:
-        print("  ".join(x.ljust(w) for x, w in zip(c, widths)).rstrip())
+    print_columns(HEADER, [cells(r) for r in rows])
 
 
 def summary(rows: list[dict]) -> dict:

@@ -191,13 +191,17 @@ def row_cells(r: dict) -> list[str]:
             _fmt(ibex_count(r["ibex"])), _fmt(i.get("cells")), _fmt(i.get("cpu_s")), r["verdict"]]
 
 
-def print_table(rows: list[dict]) -> None:
-    cells = [row_cells(r) for r in rows]
-    widths = [max(len(x) for x in col) for col in zip(HEADER, *cells)]
-    print("  ".join(h.ljust(w) for h, w in zip(HEADER, widths)).rstrip())
+def print_columns(header: list[str], cells: list[list[str]]) -> None:
+    """A table of text cells, each column as wide as its widest cell, under a rule."""
+    widths = [max(len(x) for x in col) for col in zip(header, *cells)]
+    print("  ".join(h.ljust(w) for h, w in zip(header, widths)).rstrip())
     print("  ".join("-" * w for w in widths))
     for c in cells:
         print("  ".join(x.ljust(w) for x, w in zip(c, widths)).rstrip())
+
+
+def print_table(rows: list[dict]) -> None:
+    print_columns(HEADER, [row_cells(r) for r in rows])
 
 
 def print_summary(s: dict, limit: float) -> None:
