@@ -178,7 +178,10 @@ def test_killed_worker_loses_nothing(client):
 
 def test_timeout_reports_unfinished(client):
     """A timeout on the cluster: back in time, every root in a solution or unfinished box."""
-    n = 10
+    # 13 unknowns, 8,192 roots: about 9 s of serial solving on an idle machine, so that
+    # 1.5 s stops it on two workers (10 unknowns took 1.2 s serial, and an idle CI
+    # machine's two workers solved them all within the limit)
+    n = 13
     store, roots = grid_store(n), grid_roots(n)
     limit = 1.5
     t = time.perf_counter()
