@@ -39,7 +39,7 @@ import numpy as np
 from .bisection import bisect
 from .errors import CuikError, CuikInputError
 from .result import SolveResult, Status
-from .solver import FINISH_GRACE, FINISH_GRACE_RATIO, Solver, SolverOptions, branch, finish
+from .solver import FINISH_GRACE, FINISH_GRACE_RATIO, REPORT_RESERVE_CAP, Solver, SolverOptions, branch, finish
 from .store import ConstraintStore
 
 #: how to get the optional dependency, in the message when it is missing
@@ -48,7 +48,9 @@ INSTALL_HINT = "pip install 'cuik[distributed]'"
 MAX_ATTEMPTS = 4
 #: with a timeout, the driver stops taking the tasks' boxes in this long before it (the
 #: polish, the clusters and closing a local cluster come after, within the command's
-#: limit), and the tasks end COLLECT_GRACE before that, to hand their boxes back in time
+#: limit), plus the report's time for the boxes it holds (``SolverOptions.report``, as
+#: the serial run reserves it), and the tasks end COLLECT_GRACE before that, to hand
+#: their boxes back in time
 FINISH_RESERVE = 0.5
 COLLECT_GRACE = 0.5
 #: while the pool has fewer boxes than there are workers, a task's time budget is
@@ -402,8 +404,22 @@ class _Drive:
 
     def _tasks_left(self) -> float:
         """Time left for the tasks: they end :data:`COLLECT_GRACE` before the driver
-        stops taking their boxes in, :data:`FINISH_RESERVE` before the solve's deadline."""
-        return self._time_left() - COLLECT_GRACE - FINISH_RESERVE
+        stops taking their boxes in, :data:`FINISH_RESERVE` and the report's reserve
+        (:meth:`_report_reserve`) before the solve's deadline."""
+        return self._time_left() - COLLECT_GRACE - FINISH_RESERVE - self._report_reserve()
+
+    def _report_reserve(self) -> float:
+        """The report's time for the boxes held now (``SolverOptions.report``: the
+        solution boxes, the pool's and those out in tasks, counted as handed out), at
+        most :data:`~cuik.core.solver.REPORT_RESERVE_CAP` of the timeout, as in the
+        serial run. Without it, ``cuik solve BroydenTri-1000.bch --workers 2 --json
+        --timeout 10`` ended after 23 s, writing 6,522 unfinished boxes of 1,000 unknowns."""
+        if self.opts.timeout is None:
+            return 0.0
+        solutions = sum(len(s) for s in self.sol_lo)
+        held = self.pool.count + sum(len(t.lo) for t in self.running.values())
+        cost = self.opts.report.seconds(self.n, solutions=solutions, unfinished=held)
+        return min(REPORT_RESERVE_CAP * self.opts.timeout, cost)
 
     def _merge(self, sol_lo, sol_hi, sol_cert, stats, manifold=()) -> None:
         self.manifold.extend(manifold)
@@ -632,7 +648,7 @@ class _Drive:
         """At the tasks' deadline (:data:`COLLECT_GRACE` before the solve's): the running
         tasks end by their own timeouts; what they hand back until the solve's deadline
         is taken in (the others are cancelled)."""
-        end = max(self._now(), self.opts.timeout - FINISH_RESERVE) + 0.05
+        end = max(self._now(), self.opts.timeout - FINISH_RESERVE - self._report_reserve()) + 0.05
         while self.running and self._now() < end:
             self.wake.wait(max(0.01, end - self._now()))
             self.wake.clear()

@@ -296,3 +296,25 @@ def test_cli_timeout_with_workers(tmp_path):
     hi = np.array([[b_ for _, b_ in b] for b in [s["box"] for s in doc["solutions"]] + doc["unfinished"]])
     roots = grid_roots(n)
     assert all(in_box(roots[k:k + 1], lo, hi).any() for k in range(len(roots)))
+
+
+def test_the_driver_leaves_time_for_the_report_it_will_write():
+    # 3,000 pooled boxes of 1,000 unknowns, written as JSON (2 numbers an unknown, 1.5 µs
+    # each: 9 s): the tasks get 0.9 T less (the cap); counted only, as text, nearly nothing
+    from cuik.core.distributed import COLLECT_GRACE, FINISH_RESERVE, _Drive
+    from cuik.core.solver import JSON_REPORT, REPORT_RESERVE_CAP, TEXT_REPORT
+
+    n, boxes, limit = 1000, 3000, 10.0
+    store = ConstraintStore()
+    for i in range(n):
+        store.add_variable(f"x{i}", -1, 1)
+    store.add_equation("x0 = 0")
+    left = {}
+    for name, report in (("json", JSON_REPORT), ("text", TEXT_REPORT)):
+        solver = DistributedSolver(store, workers=1, timeout=limit, report=report)   # no cluster is started
+        drive = _Drive(solver, None, None)
+        drive.pool.take(drive.pool.count)
+        drive.pool.put(np.full((boxes, n), -1.0), np.full((boxes, n), 1.0), None)
+        left[name] = drive._tasks_left() - drive._time_left() + COLLECT_GRACE + FINISH_RESERVE
+    assert left["json"] == pytest.approx(-REPORT_RESERVE_CAP * limit, abs=1e-3)   # the clock moves meanwhile
+    assert -0.1 < left["text"] < 0   # 10 µs a box for the grouping only
