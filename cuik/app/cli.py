@@ -186,10 +186,34 @@ def cmd_solve(args) -> int:
             print(solve_table(model, result))
         sys.stdout.flush()
     if args.plot and model.plot is not None:
-        _as_flag(model.plot, result, args.plot)
+        if not _plot_within(args, model, result):
+            return EXIT_LIMIT   # the limit stopped what was asked
         if not args.json:
             print(f"plot written to {args.plot}")
     return exit_code(result.status)
+
+
+def _plot_within(args, model, result) -> bool:
+    """Draw ``--plot`` within the ``--timeout`` (the picture comes after the output, so
+    it is bounded too: :func:`~cuik.app.deadline.hard_limit`). False when the limit came
+    first: a one-line note says so, and a file the drawing had begun is removed (one
+    that was there before is left as it was, or as far as the drawing got)."""
+    from pathlib import Path
+
+    from .deadline import Deadline, alarm, hard_limit
+
+    timeout = _timeout(args, model)
+    path = Path(args.plot)
+    existed = path.exists()
+    try:
+        with alarm(None if timeout is None else args.started + hard_limit(timeout)):
+            _as_flag(model.plot, result, args.plot)
+    except Deadline:
+        if not existed:
+            path.unlink(missing_ok=True)
+        print(f"cuik: note: {args.plot}: the timeout came while it was drawn: not written", file=sys.stderr)
+        return False
+    return True
 
 
 def _timeout(args, model) -> float | None:
