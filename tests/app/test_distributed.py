@@ -281,7 +281,9 @@ def write_grid(path, n) -> str:
 def test_cli_timeout_with_workers(tmp_path):
     """``cuik solve --workers 2 --timeout T`` ends within T plus a few seconds (the
     cluster's start counts), exit 3, with every root in a solution or unfinished box."""
-    n, limit = 12, 10.0
+    # 14 unknowns, 16,384 roots: about 18 s of serial solving on an idle machine, 9 s or
+    # more on two workers; 12 unknowns took two workers 3.4 s, within the old 10 s limit
+    n, limit = 14, 6.0
     model = write_grid(tmp_path / "grid.toml", n)
     t = time.perf_counter()
     p = subprocess.run([sys.executable, "-m", "cuik", "solve", model, "--workers", "2", "--timeout", str(limit),
