@@ -202,11 +202,10 @@ def run(args) -> int:
     """``cuik plan``: solve, trace, plan; table or JSON; the animation; the exit status."""
 
     from cuik.app.cli import remaining, solver_options
-    from cuik.app.exit_codes import EXIT_INFEASIBLE, EXIT_LIMIT, EXIT_OK
     from cuik.app.loading import load_model
     from cuik.core.solver import Solver
 
-    from .animate import animate, check_animation_path, drawable
+    from .animate import check_animation_path
     from .plan import plan
     from .trace import MIN_STEP, StepError, check_step, trace
 
@@ -232,10 +231,7 @@ def run(args) -> int:
     goal_values = parse_values(args.goal, names, "--to")
     inputs = [] if not args.inputs else [c for c, _ in parse_values(
         ",".join(f"{p.strip()}=0" for p in args.inputs.split(",")), names, "--inputs")]
-    mech = model.extra.get("mechanism")
-    if args.animate and not drawable(mech):
-        raise CuikInputError("--animate draws planar mechanisms and spatial linkages (a linkage model)",
-                             field="--animate")
+    mech = _mechanism(args, model)
     opts = solver_options(args, model)
     start = configuration(store, start_values, "--from", opts)
     goal = configuration(store, goal_values, "--to", opts)
@@ -247,22 +243,7 @@ def run(args) -> int:
     timeout = None if opts.timeout is None else max(remaining(args.timeout or opts.timeout, args), 0.5)
     curve = trace(store, result, max_step=args.step, timeout=timeout)
     p = plan(store, result, curve, start, goal, avoid_singular=args.avoid_singular, inputs=inputs)
-    residual = max((mech.loop_residual(x) for x in p.points), default=0.0) if mech is not None else None
-    with sigint_held():
-        if args.json:
-            print(json.dumps(plan_json(model, p, start, goal, residual, result)))
-        else:
-            print(plan_table(model, p, start, goal, residual, result))
-        sys.stdout.flush()
-    if args.animate and p.verdict == "path":
-        animate(mech, p.points, args.animate, title=f"{model.name}: a certified path")
-        if not args.json:
-            print(f"animation written to {args.animate}")
-    if p.verdict == "path":
-        return EXIT_OK
-    if p.verdict == "no-path":
-        return EXIT_INFEASIBLE
-    return EXIT_LIMIT
+    return _report(args, model, mech, p, start, goal, result)
 
 
 def _run_surface(args, model, d: int) -> int:
@@ -270,10 +251,8 @@ def _run_surface(args, model, d: int) -> int:
     import numpy as np
 
     from cuik.app.cli import solver_options
-    from cuik.app.exit_codes import EXIT_INFEASIBLE, EXIT_LIMIT, EXIT_OK
     from cuik.core.solver import Solver
 
-    from .animate import animate, drawable
     from .surface import plan_surface
 
     store = model.store
@@ -288,16 +267,36 @@ def _run_surface(args, model, d: int) -> int:
     if inputs and len(inputs) != d:
         raise CuikInputError(f"a mechanism with {d} degrees of freedom has {d} inputs, got {len(inputs)}",
                              field="--inputs")
-    mech = model.extra.get("mechanism")
-    if args.animate and not drawable(mech):
-        raise CuikInputError("--animate draws planar mechanisms and spatial linkages (a linkage model)",
-                             field="--animate")
+    mech = _mechanism(args, model)
     opts = solver_options(args, model)
     start = configuration(store, start_values, "--from", opts, held=d, box=(lo, hi))
     goal = configuration(store, goal_values, "--to", opts, held=d, box=(lo, hi))
     result = Solver(store, dataclasses.replace(opts, manifold=True)).solve(initial=(lo, hi))
     p = plan_surface(store, result, start, goal, limits=(lo, hi), avoid_singular=args.avoid_singular,
                      inputs=inputs, step=args.step)
+    return _report(args, model, mech, p, start, goal, result)
+
+
+def _mechanism(args, model):
+    """The model's mechanism (None for a model without one), refused at once where
+    ``--animate`` asks for a drawing it cannot make."""
+    from .animate import drawable
+
+    mech = model.extra.get("mechanism")
+    if args.animate and not drawable(mech):
+        raise CuikInputError("--animate draws planar mechanisms and spatial linkages (a linkage model)",
+                             field="--animate")
+    return mech
+
+
+def _report(args, model, mech, p, start, goal, result) -> int:
+    """Write a plan (table or JSON, with the loop residual of its configurations where the
+    model has a mechanism), animate it on request, and return the exit status: 0 a
+    path, 1 a proof that there is none, 3 undecided."""
+    from cuik.app.exit_codes import EXIT_INFEASIBLE, EXIT_LIMIT, EXIT_OK
+
+    from .animate import animate
+
     residual = max((mech.loop_residual(x) for x in p.points), default=0.0) if mech is not None else None
     with sigint_held():
         if args.json:

@@ -244,15 +244,7 @@ def curve_table(model, s) -> str:
     if not s.points:
         out.append("no singular configuration" + (" (proved: the singular system has no solution)"
                                                  if s.complete else ""))
-    signs = {1: 0, -1: 0, 0: 0}
-    for r in s.regular:
-        signs[r.sign] += 1
-    sign_text = (f" (det > 0 on {signs[1]}, det < 0 on {signs[-1]})" if s.kind != "loop" else "")
-    out.append(f"{plural(len(s.regular), 'certified box', 'certified boxes')} of the curve off the singular set"
-               f"{sign_text}, {len(s.undecided)} undecided; {s.stats['seconds']:.3g} s")
-    if not s.complete:
-        out.append(f"incomplete search ({s.status}): a singular configuration may lie outside the boxes above")
-    return "\n".join(out)
+    return "\n".join(out + _off_the_set(s, "the curve"))
 
 
 def surface_table(model, s) -> str:
@@ -284,15 +276,24 @@ def surface_table(model, s) -> str:
     else:
         out.append("no singular configuration" + (" (proved: the singular system has no solution)"
                                                  if s.complete else ""))
+    return "\n".join(out + _off_the_set(s, "the configurations"))
+
+
+def _off_the_set(s, where: str) -> list[str]:
+    """The closing lines of a table: the certified boxes of ``where`` off the singular
+    set (by the sign of the minor, for input and output singularities), the undecided
+    ones, the time; and, for an incomplete search, what it does not prove."""
+    from cuik.app.report import plural
+
     signs = {1: 0, -1: 0, 0: 0}
     for r in s.regular:
         signs[r.sign] += 1
     sign_text = (f" (det > 0 on {signs[1]}, det < 0 on {signs[-1]})" if s.kind != "loop" else "")
-    out.append(f"{plural(len(s.regular), 'certified box', 'certified boxes')} of the configurations off the singular "
-               f"set{sign_text}, {len(s.undecided)} undecided; {s.stats['seconds']:.3g} s")
+    out = [f"{plural(len(s.regular), 'certified box', 'certified boxes')} of {where} off the singular set"
+           f"{sign_text}, {len(s.undecided)} undecided; {s.stats['seconds']:.3g} s"]
     if not s.complete:
         out.append(f"incomplete search ({s.status}): a singular configuration may lie outside the boxes above")
-    return "\n".join(out)
+    return out
 
 
 def plot_surface(model, s, file, joints, limits=None) -> None:
