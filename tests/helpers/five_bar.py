@@ -23,10 +23,24 @@ import math
 
 import numpy as np
 
+from tests.helpers.paths import MODELS
+
 TWO_PI = 2 * math.pi
 CRANK, DISTAL, GROUND = 2.0, 2.5, 3.0
 #: the inputs where ``P_A = P_B`` (the folded singular circles)
 FOLDED = math.acos(3.0 / 4.0)
+#: the model file, and the two squares of the cranks ``(O1, O5)`` the tests limit it to:
+#: A holds no output singularity (by the closed form), B holds the stretched one
+FIVE_BAR = MODELS / "linkages" / "five-bar.toml"
+REGION_A = (1.2, 1.6)
+REGION_B = (2.0, 2.2)
+
+
+def limits(store, region):
+    """The store's initial box with both cranks (unknowns 0 and 4) in ``region``."""
+    lo, hi = (np.array(a, dtype=float) for a in store.initial_box())
+    lo[[0, 4]], hi[[0, 4]] = region
+    return lo, hi
 
 
 def wrap(a):

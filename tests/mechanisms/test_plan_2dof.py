@@ -35,17 +35,8 @@ from cuik.app.loading import load_model
 from mechanisms.singular import jacobian
 from mechanisms.surface import candidate_pairs, plan_surface
 from tests.helpers import five_bar as fb
-from tests.helpers.paths import MODELS
 
-FIVE_BAR = MODELS / "linkages" / "five-bar.toml"
-REGION_A = (1.2, 1.6)
-REGION_B = (2.0, 2.2)
-
-
-def _limits(store, region):
-    lo, hi = (np.array(a, dtype=float) for a in store.initial_box())
-    lo[[0, 4]], hi[[0, 4]] = region
-    return lo, hi
+FIVE_BAR, REGION_A, REGION_B = fb.FIVE_BAR, fb.REGION_A, fb.REGION_B
 
 
 @pytest.fixture(scope="module")
@@ -55,13 +46,13 @@ def model():
 
 @pytest.fixture(scope="module")
 def region_a(model):
-    limits = _limits(model.store, REGION_A)
+    limits = fb.limits(model.store, REGION_A)
     return limits, Solver(model.store).solve(initial=limits)
 
 
 @pytest.fixture(scope="module")
 def region_b(model):
-    limits = _limits(model.store, REGION_B)
+    limits = fb.limits(model.store, REGION_B)
     return limits, Solver(model.store).solve(initial=limits)
 
 
@@ -195,7 +186,7 @@ def test_the_modes_meet_at_the_folded_circle(model):
     # about them, a circle of configurations joining the two modes (about 20 s CPU)
     region = (0.55, 0.9)
     assert region[0] < fb.FOLDED < region[1]
-    limits = _limits(model.store, region)
+    limits = fb.limits(model.store, region)
     result = Solver(model.store).solve(initial=limits)
     a, b = fb.configuration(0.6, 0.62, 1), fb.configuration(0.85, 0.8, -1)
     p = plan_surface(model.store, result, a, b, limits=limits)

@@ -33,17 +33,8 @@ from cuik import SolverOptions
 from cuik.app.loading import load_model
 from mechanisms.singular import jacobian, singular, singular_points
 from tests.helpers import five_bar as fb
-from tests.helpers.paths import MODELS
 
-FIVE_BAR = MODELS / "linkages" / "five-bar.toml"
-REGION_A = (1.2, 1.6)
-REGION_B = (2.0, 2.2)
-
-
-def _limits(store, region):
-    lo, hi = (np.array(a, dtype=float) for a in store.initial_box())
-    lo[[0, 4]], hi[[0, 4]] = region
-    return lo, hi
+FIVE_BAR, REGION_A, REGION_B = fb.FIVE_BAR, fb.REGION_A, fb.REGION_B
 
 
 def _in(x, lo, hi, tol=0.0):
@@ -64,7 +55,7 @@ def minor(model):
 
 @pytest.fixture(scope="module")
 def region_b(model):
-    return singular(model.store, "output", (0, 4), SolverOptions(), initial=_limits(model.store, REGION_B))
+    return singular(model.store, "output", (0, 4), SolverOptions(), initial=fb.limits(model.store, REGION_B))
 
 
 def _curve_samples(region, count=80):
@@ -114,7 +105,7 @@ def test_boxes_off_the_set_have_the_minor_of_their_sign(region_b, minor):
 
 
 def test_clean_region_has_none_proved(model, minor):
-    limits = _limits(model.store, REGION_A)
+    limits = fb.limits(model.store, REGION_A)
     t = np.linspace(*REGION_A, 401)
     d = fb.distance(*np.meshgrid(t, t))
     assert d.min() - 2 * (t[1] - t[0]) > 0 and d.max() + 2 * (t[1] - t[0]) < 5     # 0 < d < 5 (Lipschitz 4)
@@ -131,7 +122,8 @@ def test_clean_region_has_none_proved(model, minor):
     # loop singularities: the five joints on one line; P_A = 2 (cos O1, sin O1) is off the ground
     # line for O1 in [2.0, 2.2], so there is none, and the solve proves it
     assert 2 * math.sin(REGION_B[1]) > 0 and 2 * math.sin(REGION_B[0]) > 0
-    points, result = singular_points(model.store, "loop", None, SolverOptions(), initial=_limits(model.store, REGION_B))
+    points, result = singular_points(model.store, "loop", None, SolverOptions(),
+                                     initial=fb.limits(model.store, REGION_B))
     assert result.status.value == "infeasible" and not points
 
 
