@@ -10,7 +10,10 @@ the file infeasible); then a summary: files solved by both with equal counts, fi
 where the counts differ (each one a defect to explain: fewer clusters than
 ibexsolve's solutions when cuik finished is the worst), files only cuik solved,
 files only ibexsolve solved, and the geometric mean of the time ratio
-cuik / ibexsolve on the files both solved.
+cuik / ibexsolve on the files both solved. ibexsolve's reference seconds are what it
+reported, its solve alone; the summary ends with the start floor measured in the same
+run (a Python process that only imports numpy) and the whole-command ratio a command
+costing only that would have: no numpy-based Python command can go below it.
 
     python benchmarks/ibex_suite.py                          # every file, 10 s each
     python benchmarks/ibex_suite.py --limit 30 --filter Bratu
@@ -137,8 +140,30 @@ def geometric_mean(values: list[float]) -> float | None:
     return math.exp(sum(math.log(v) for v in values) / len(values))
 
 
-def summarize(rows: list[dict]) -> dict:
-    """The counts of the summary, and the time ratios on the files both solved."""
+def start_floor(repeats: int = 5) -> dict:
+    """The least wall seconds of a Python process that only starts, and of one that only
+    imports numpy (best of ``repeats`` each, measured now, on this machine's load): what
+    any whole command of a numpy-based Python tool costs before it reads a file."""
+    def best(code: str) -> float:
+        times = []
+        for _ in range(repeats):
+            t = time.perf_counter()
+            subprocess.run([sys.executable, "-c", code], check=True)
+            times.append(time.perf_counter() - t)
+        return min(times)
+
+    return {"python_s": best("pass"), "numpy_s": best("import numpy")}
+
+
+def summarize(rows: list[dict], floor: dict | None = None) -> dict:
+    """The counts of the summary, and the time ratios on the files both solved.
+
+    With ``floor`` (:func:`start_floor`), also the whole-command ratio a command would
+    have that took only the start of a Python process importing numpy:
+    ``exp(mean(log(numpy_s / ibex cpu_s)))`` over the same files, the least ratio any
+    numpy-based Python command can reach against ibexsolve's reported times (which
+    count its solve, not its process start or its parsing).
+    """
     by = {}
     for r in rows:
         by.setdefault(r["verdict"], []).append(r["file"])
@@ -147,6 +172,10 @@ def summarize(rows: list[dict]) -> dict:
     wall_ratio = geometric_mean([r["cuik"]["wall_s"] / r["ibex"]["cpu_s"] for r in both if r["ibex"].get("cpu_s")])
     cpu_ratio = geometric_mean([r["cuik"]["cpu_s"] / r["ibex"]["cpu_s"] for r in both
                                 if r["ibex"].get("cpu_s") and r["cuik"].get("cpu_s")])
+    ibex_geomean = geometric_mean([r["ibex"]["cpu_s"] for r in both if r["ibex"].get("cpu_s")])
+    floor_ratio = None
+    if floor and ibex_geomean:
+        floor_ratio = floor["numpy_s"] / ibex_geomean
     statuses = {}
     for r in rows:
         statuses[r["cuik"]["status"]] = statuses.get(r["cuik"]["status"], 0) + 1
@@ -165,6 +194,9 @@ def summarize(rows: list[dict]) -> dict:
         "geomean_time_ratio_solve": solve_ratio,
         "geomean_time_ratio_wall": wall_ratio,
         "geomean_time_ratio_cpu": cpu_ratio,
+        "ibex_geomean_cpu_s": ibex_geomean,
+        "start_floor": floor,
+        "geomean_time_ratio_floor": floor_ratio,
         "cpu_s": round(sum(r["cuik"].get("cpu_s") or 0.0 for r in rows), 3),
         "wall_s": round(sum(r["cuik"].get("wall_s") or 0.0 for r in rows), 3),
     }
@@ -224,6 +256,14 @@ def print_summary(s: dict, limit: float) -> None:
         v = s[key]
         print(f"geometric mean of the time ratio cuik / ibexsolve ({what}) on the files both solved: "
               + ("-" if v is None else f"{v:.3g}"))
+    if s.get("ibex_geomean_cpu_s"):
+        print(f"geometric mean of ibexsolve's reported seconds on those files: {s['ibex_geomean_cpu_s']:.3g} s "
+              "(its solve: not its process start or its parsing)")
+    if s.get("start_floor"):
+        f = s["start_floor"]
+        print(f"start floor here, best of 5: python -c pass {f['python_s']:.3f} s, python -c 'import numpy' "
+              f"{f['numpy_s']:.3f} s; a command taking only the latter would have a whole-command ratio of "
+              f"{s['geomean_time_ratio_floor']:.3g}")
     print(f"cuik's commands: {s['wall_s']:.1f} s wall, {s['cpu_s']:.1f} s CPU in all")
 
 
@@ -264,7 +304,7 @@ def main(argv=None) -> int:
         print("  ".join(row_cells(row)) + (f"  [{cuik['message']}]" if cuik.get("message") else ""), flush=True)
     print()
     print_table(rows)
-    summary = summarize(rows)
+    summary = summarize(rows, start_floor())
     print_summary(summary, args.limit)
     if args.json:
         doc = {"suite": args.suite, "limit": args.limit, "epsilon": args.epsilon, "lp": args.lp,
