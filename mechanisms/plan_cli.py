@@ -292,7 +292,10 @@ def _mechanism(args, model):
 def _report(args, model, mech, p, start, goal, result) -> int:
     """Write a plan (table or JSON, with the loop residual of its configurations where the
     model has a mechanism), animate it on request, and return the exit status: 0 a
-    path, 1 a proof that there is none, 3 undecided."""
+    path, 1 a proof that there is none, 3 undecided (or the animation stopped by the limit:
+    :func:`cuik.app.deadline.draw_within`)."""
+    from cuik.app.cli import command_timeout
+    from cuik.app.deadline import draw_within
     from cuik.app.exit_codes import EXIT_INFEASIBLE, EXIT_LIMIT, EXIT_OK
 
     from .animate import animate
@@ -304,8 +307,11 @@ def _report(args, model, mech, p, start, goal, result) -> int:
         else:
             print(plan_table(model, p, start, goal, residual, result))
         sys.stdout.flush()
-    if args.animate and p.verdict == "path":
-        animate(mech, p.points, args.animate, title=f"{model.name}: a certified path")
+    if args.animate and p.verdict == "path":   # after the output, within the --timeout too
+        title = f"{model.name}: a certified path"
+        if not draw_within(args.animate, lambda: animate(mech, p.points, args.animate, title=title),
+                           args.started, command_timeout(args, model)):
+            return EXIT_LIMIT
         if not args.json:
             print(f"animation written to {args.animate}")
     if p.verdict == "path":

@@ -152,8 +152,9 @@ def _run_curve(args, model) -> int:
 
     import numpy as np
 
-    from cuik.app.cli import remaining, solver_options
-    from cuik.app.exit_codes import exit_code
+    from cuik.app.cli import command_timeout, remaining, solver_options
+    from cuik.app.deadline import draw_within
+    from cuik.app.exit_codes import EXIT_LIMIT, exit_code
     from cuik.core.result import Status
 
     from .singular import singular
@@ -190,13 +191,18 @@ def _run_curve(args, model) -> int:
         else:
             print(curve_table(model, s))
         sys.stdout.flush()
-    if args.plot:
-        if dof == 1:
-            plot_curve(model, s, args.plot, joint_columns(args.joints, names))
-        else:
-            joints = (joint_columns(args.joints, names) if args.joints or kind == "loop" or dof != 2
-                      else tuple(drive))
-            plot_surface(model, s, args.plot, joints, initial)
+    if args.plot:   # after the output, within the --timeout too
+        joints = (joint_columns(args.joints, names) if args.joints or kind == "loop" or dof != 2
+                  else tuple(drive))
+
+        def draw():
+            if dof == 1:
+                plot_curve(model, s, args.plot, joints)
+            else:
+                plot_surface(model, s, args.plot, joints, initial)
+
+        if not draw_within(args.plot, draw, args.started, command_timeout(args, model)):
+            return EXIT_LIMIT
         if not args.json:
             print(f"plot written to {args.plot}")
     return exit_code(Status.SOLVED if s.complete else Status.TIME_LIMIT)
@@ -419,8 +425,9 @@ def analyse_parallel(model, par, legs=None, resolution=DEFAULT_RESOLUTION, optio
 
 
 def _run_parallel(args, model, par, legs) -> int:
-    from cuik.app.cli import solver_options
-    from cuik.app.exit_codes import exit_code
+    from cuik.app.cli import command_timeout, solver_options
+    from cuik.app.deadline import draw_within
+    from cuik.app.exit_codes import EXIT_LIMIT, exit_code
     from cuik.core.result import Status
 
     if args.inputs or args.outputs:
@@ -453,14 +460,19 @@ def _run_parallel(args, model, par, legs) -> int:
         else:
             print(parallel_table(model, par, info))
         sys.stdout.flush()
+    limit = command_timeout(args, model)   # the drawings come after the output, within the --timeout too
     if args.plot:
-        plot_parallel(model, par, info, args.plot, args.orientation, info["point"])
+        if not draw_within(args.plot, lambda: plot_parallel(model, par, info, args.plot, args.orientation,
+                                                            info["point"]), args.started, limit):
+            return EXIT_LIMIT
         if not args.json:
             print(f"plot written to {args.plot}")
     if args.animate:
         paths = [(a, b, cn) for a, b, cn in info["links"] if cn.path is not None]
         if paths:
-            animate_change(par, *paths[0], args.animate, model.name)
+            if not draw_within(args.animate, lambda: animate_change(par, *paths[0], args.animate, model.name),
+                               args.started, limit):
+                return EXIT_LIMIT
             if not args.json:
                 print(f"animation written to {args.animate}")
         elif not args.json:

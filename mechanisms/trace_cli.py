@@ -283,8 +283,9 @@ def _pieces(xy, periodic_axes) -> list:
 
 def run(args) -> int:
     """``cuik trace``: solve, trace, print (or JSON), draw; the exit status."""
-    from cuik.app.cli import remaining, solver_options
-    from cuik.app.exit_codes import exit_code
+    from cuik.app.cli import command_timeout, remaining, solver_options
+    from cuik.app.deadline import draw_within
+    from cuik.app.exit_codes import EXIT_LIMIT, exit_code
     from cuik.app.loading import load_model
     from cuik.app.plotting import check_image_path
     from cuik.core.result import Status
@@ -342,8 +343,12 @@ def run(args) -> int:
         else:
             print(trace_table(model, result, curve))
         sys.stdout.flush()
+    # the picture and the animation come after the output, within the --timeout too
+    limit = command_timeout(args, model)
     if args.plot:
-        plot_trace(model, curve, args.plot, joints, coupler)
+        if not draw_within(args.plot, lambda: plot_trace(model, curve, args.plot, joints, coupler),
+                           args.started, limit):
+            return EXIT_LIMIT
         if not args.json:
             print(f"plot written to {args.plot}")
     if args.animate:
@@ -352,8 +357,11 @@ def run(args) -> int:
                                  field="--branch")
         from .animate import animate
 
-        animate(mech, curve.branches[args.branch - 1].points, args.animate,
-                title=f"{model.name}: branch {args.branch}", trail=point)
+        points = curve.branches[args.branch - 1].points
+        title = f"{model.name}: branch {args.branch}"
+        if not draw_within(args.animate, lambda: animate(mech, points, args.animate, title=title, trail=point),
+                           args.started, limit):
+            return EXIT_LIMIT
         if not args.json:
             print(f"animation written to {args.animate}")
     if result.status is Status.SOLVED and not curve.finished:  # unfinished: the exit status of a limit

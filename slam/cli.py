@@ -327,8 +327,8 @@ def run_slam(args) -> int:
         print("cuik: interrupted", file=sys.stderr)
         return EXIT_LIMIT
     status = write_output(args, scenario, outcome, time.perf_counter() - t0)
-    if args.plot:
-        draw_plot(args, scenario, outcome, status)
+    if args.plot and not draw_plot(args, scenario, outcome, status, t0):
+        return EXIT_LIMIT   # not drawn: the run, or the drawing, was stopped
     return status
 
 
@@ -485,13 +485,16 @@ def table_lines(args, scenario, outcome: Outcome, seconds: float) -> list[str]:
                      head=f"{outcome.head}, {seconds:.3f} s", assumes=outcome.assumes) + outcome.notes
 
 
-def draw_plot(args, scenario, outcome: Outcome, status: int) -> None:
+def draw_plot(args, scenario, outcome: Outcome, status: int, t0: float) -> bool:
     """``--plot FILE``: the boxes of ``outcome`` (and the truth of the steps done, if
-    known) drawn to ``FILE``; not drawn after a stopped run (the limit bounds the
-    whole command)."""
+    known) drawn to ``FILE``, within the ``--timeout`` counted from ``t0``
+    (:func:`cuik.app.deadline.draw_within`); not drawn after a stopped run (the limit
+    bounds the whole command). False when not drawn (a one-line note says why)."""
     if status == EXIT_LIMIT:
         print(f"cuik: note: --plot {args.plot} not drawn: the run was stopped", file=sys.stderr)
-        return
+        return False
+    from cuik.app.deadline import draw_within
+
     from .plot import draw
     truth, done = scenario.truth, outcome.done
     if truth is not None:
@@ -499,8 +502,10 @@ def draw_plot(args, scenario, outcome: Outcome, status: int) -> None:
         seen = {n for n, _ in outcome.landmarks}
         truth = Truth(truth.poses[:done], {k: v for k, v in truth.landmarks.items() if k in seen})
     mode = f" (--outliers {outcome.mode})" if outcome.mode.startswith("q=") else ""
-    _on_flag("--plot", draw, [(outcome.poses, outcome.landmarks)], args.plot, truth=truth,
-             title=f"{scenario.name}: {'1 step' if done == 1 else f'{done} steps'}{mode}")
+    title = f"{scenario.name}: {'1 step' if done == 1 else f'{done} steps'}{mode}"
+    return draw_within(args.plot, lambda: _on_flag("--plot", draw, [(outcome.poses, outcome.landmarks)], args.plot,
+                                                   truth=truth, title=title),
+                       t0, getattr(args, "timeout", None))
 
 
 def _stopped_reading(args, stopped, t0: float) -> int:

@@ -164,6 +164,7 @@ def cmd_solve(args) -> int:
     from cuik.core.sigint import sigint_held
     from cuik.core.solver import Solver
 
+    from .deadline import draw_within
     from .fixed import with_fixed
     from .jsonio import result_to_json
     from .plotting import check_image_path
@@ -185,38 +186,16 @@ def cmd_solve(args) -> int:
         else:
             print(solve_table(model, result))
         sys.stdout.flush()
-    if args.plot and model.plot is not None:
-        if not _plot_within(args, model, result):
+    if args.plot and model.plot is not None:   # within the --timeout too (deadline.draw_within)
+        if not draw_within(args.plot, lambda: _as_flag(model.plot, result, args.plot), args.started,
+                           command_timeout(args, model)):
             return EXIT_LIMIT   # the limit stopped what was asked
         if not args.json:
             print(f"plot written to {args.plot}")
     return exit_code(result.status)
 
 
-def _plot_within(args, model, result) -> bool:
-    """Draw ``--plot`` within the ``--timeout`` (the picture comes after the output, so
-    it is bounded too: :func:`~cuik.app.deadline.hard_limit`). False when the limit came
-    first: a one-line note says so, and a file the drawing had begun is removed (one
-    that was there before is left as it was, or as far as the drawing got)."""
-    from pathlib import Path
-
-    from .deadline import Deadline, alarm, hard_limit
-
-    timeout = _timeout(args, model)
-    path = Path(args.plot)
-    existed = path.exists()
-    try:
-        with alarm(None if timeout is None else args.started + hard_limit(timeout)):
-            _as_flag(model.plot, result, args.plot)
-    except Deadline:
-        if not existed:
-            path.unlink(missing_ok=True)
-        print(f"cuik: note: {args.plot}: the timeout came while it was drawn: not written", file=sys.stderr)
-        return False
-    return True
-
-
-def _timeout(args, model) -> float | None:
+def command_timeout(args, model) -> float | None:
     """The command's timeout: the flag's, else the model's ``[solve]`` one (None: none)."""
     return args.timeout if args.timeout is not None else model.solve_options.get("timeout")
 
@@ -249,7 +228,7 @@ def _solve_within(args, model, solver, read: bool = True):
     from .advice import model_warnings
     from .deadline import Deadline, alarm, hard_limit, stopped_result
 
-    timeout = _timeout(args, model)
+    timeout = command_timeout(args, model)
     if not read or (timeout is not None and remaining(timeout, args) <= 0):
         return stopped_result(model.store, solver.options, time.perf_counter() - args.started)
     try:
@@ -281,7 +260,7 @@ def cmd_compare(args) -> int:
 
     model, read = _load_within(args)
     solver = Solver(model.store, solver_options(args, model))
-    total = _timeout(args, model)
+    total = command_timeout(args, model)
     runs = []
     for bisect in (False, True):  # compiled once; one timeout over both runs
         timeout = None if total is None else remaining(total, args)

@@ -7,6 +7,11 @@ thread when the time is up, so that ``cuik solve --timeout T`` stops there too,
 with the limit status (exit 3) and the initial box reported as unfinished
 (:func:`stopped_result`): nothing is dropped, and nothing was solved.
 
+A picture or an animation drawn after a command's output (``--plot``, ``--animate``)
+is bounded the same way, by :func:`draw_within`, the one place every command draws
+through: a drawing the limit (or Ctrl-C) stops leaves no new file, a one-line note,
+and the command ends with the limit status, what it printed before kept.
+
 The timer is ``SIGALRM`` (POSIX, main thread only); elsewhere :func:`alarm` does nothing
 and the command keeps going to the solver's own checks.
 """
@@ -87,6 +92,50 @@ def alarm(at: float | None):
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
         sys.unraisablehook = previous_hook
+
+
+def draw_within(file, draw, started: float, timeout: float | None) -> bool:
+    """Call ``draw()``, which writes ``file``, within the command's limit: the alarm
+    ends it at ``started + hard_limit(timeout)`` (``started`` the command's
+    :func:`time.perf_counter` start, ``timeout`` its timeout in seconds, None: no limit).
+
+    Returns False when the limit came first (or Ctrl-C): a one-line note on stderr
+    names the file, and a file the drawing had begun is removed (one that was there
+    before is left as it was, or as far as the drawing got); the caller then ends
+    with the limit status (exit 3), what it printed before staying printed. A drawing
+    the time is already up for is not begun. True when ``draw()`` returned.
+
+    Examples
+    --------
+    >>> import os, tempfile, time
+    >>> def slow():
+    ...     with open(path, "w") as f:
+    ...         print("half a picture", file=f, flush=True)
+    ...         time.sleep(5)
+    >>> path = os.path.join(tempfile.mkdtemp(), "p.png")
+    >>> draw_within(path, slow, time.perf_counter(), 0.01)
+    False
+    >>> os.path.exists(path)
+    False
+    """
+    from pathlib import Path
+
+    at = None if timeout is None else started + hard_limit(timeout)
+    if at is not None and time.perf_counter() >= at:
+        print(f"cuik: note: {file}: the timeout came before it was drawn: not written", file=sys.stderr)
+        return False
+    path = Path(file)
+    existed = path.exists()
+    try:
+        with alarm(at):
+            draw()
+    except (Deadline, KeyboardInterrupt) as exc:
+        if not existed:
+            path.unlink(missing_ok=True)
+        why = "the timeout came" if isinstance(exc, Deadline) else "interrupted"
+        print(f"cuik: note: {file}: {why} while it was drawn: not written", file=sys.stderr)
+        return False
+    return True
 
 
 def stopped_result(store, options, seconds: float = 0.0, status=None):
