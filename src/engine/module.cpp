@@ -18,6 +18,7 @@
 #include "search.hpp"
 #include "se2.hpp"
 #include "tape.hpp"
+#include "vector_ops.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -311,6 +312,38 @@ NB_MODULE(_engine, m) {
     m.def("bwd_sin", [](D z0, D z1, D a, D b) { return P2(cuik::bwd_sin(z0, z1, a, b)); });
     m.def("bwd_cos", [](D z0, D z1, D a, D b) { return P2(cuik::bwd_cos(z0, z1, a, b)); });
     m.def("bwd_tan", [](D z0, D z1, D a, D b) { return P2(cuik::bwd_tan(z0, z1, a, b)); });
+    // the same operations over arrays (vector_ops.hpp), for cuik/core/interval.py
+    using cuik::vec::Vectorised;
+    m.def("vec_add", &Vectorised<cuik::add>::call);
+    m.def("vec_sub", &Vectorised<cuik::sub>::call);
+    m.def("vec_mul", &Vectorised<cuik::mul>::call);
+    m.def("vec_div", &Vectorised<cuik::div>::call);
+    m.def("vec_neg", &Vectorised<cuik::neg>::call);
+    m.def("vec_scale", &Vectorised<cuik::scale>::call);
+    m.def("vec_sqr", &Vectorised<cuik::sqr>::call);
+    m.def("vec_pow_int", &Vectorised<cuik::pow_int>::call);
+    m.def("vec_sqrt", &Vectorised<cuik::sqrt_>::call);
+    m.def("vec_exp", &Vectorised<cuik::exp_>::call);
+    m.def("vec_log", &Vectorised<cuik::log_>::call);
+    m.def("vec_abs_", &Vectorised<cuik::abs_>::call);
+    m.def("vec_sin", &Vectorised<cuik::sin_>::call);
+    m.def("vec_cos", &Vectorised<cuik::cos_>::call);
+    m.def("vec_tan", &Vectorised<cuik::tan_>::call);
+    m.def("vec_bwd_add", &Vectorised<cuik::bwd_add>::call);
+    m.def("vec_bwd_sub", &Vectorised<cuik::bwd_sub>::call);
+    m.def("vec_bwd_mul", &Vectorised<cuik::bwd_mul>::call);
+    m.def("vec_bwd_div", &Vectorised<cuik::bwd_div>::call);
+    m.def("vec_bwd_neg", &Vectorised<cuik::bwd_neg>::call);
+    m.def("vec_bwd_scale", &Vectorised<cuik::bwd_scale>::call);
+    m.def("vec_bwd_sqr", &Vectorised<cuik::bwd_sqr>::call);
+    m.def("vec_bwd_pow_int", &Vectorised<cuik::bwd_pow_int>::call);
+    m.def("vec_bwd_sqrt", &Vectorised<cuik::bwd_sqrt>::call);
+    m.def("vec_bwd_exp", &Vectorised<cuik::bwd_exp>::call);
+    m.def("vec_bwd_log", &Vectorised<cuik::bwd_log>::call);
+    m.def("vec_bwd_abs", &Vectorised<cuik::bwd_abs>::call);
+    m.def("vec_bwd_sin", &Vectorised<cuik::bwd_sin>::call);
+    m.def("vec_bwd_cos", &Vectorised<cuik::bwd_cos>::call);
+    m.def("vec_bwd_tan", &Vectorised<cuik::bwd_tan>::call);
     m.def("down", [](D x) { return cuik::dn(x); });
     m.def("up", [](D x) { return cuik::up(x); });
 
