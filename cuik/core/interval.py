@@ -3,10 +3,19 @@
 An interval is a pair of float arrays ``(lo, hi)``; every function works
 element-wise on arrays of any (broadcastable) shape, so one call processes a
 whole batch of boxes. Every result is rounded *outward*: the computed interval
-contains the exact real range of the operation over its arguments. Rounding
-lives in two helpers, :func:`down` and :func:`up` (one ulp outward with
-``np.nextafter``); the transcendental functions, which numpy evaluates to within
-a few ulps but not correctly rounded, get the documented margin :data:`TRANS_ULPS`.
+contains the exact real range of the operation over its arguments.
+
+The operations (``add sub mul div neg scale sqr pow_int sqrt exp log abs_ sin cos
+tan`` and the projections ``bwd_*``) exist once, in C++: each function here
+broadcasts its arguments and calls the compiled loop (``src/engine/vector_ops.hpp``)
+over the scalar operation of ``src/engine/interval.hpp`` that the tape, the
+propagation and the search use too. ``+ - · /`` and ``√`` are correctly rounded and
+stepped one ulp outward (``nextafter``); the transcendental functions, which the C
+library evaluates to within an ulp or so, get the margin ``KERNEL_ULPS = 2·TRANS_ULPS + 1``
+ulps (see :mod:`cuik.core.kernel_ops`). The set helpers (:func:`intersect`,
+:func:`hull`, :func:`width`, …) and the roundings :func:`down` and :func:`up` are numpy.
+The numpy implementations the operations had before are the tests' reference
+(``tests/helpers/reference_interval.py``).
 
 Backward operators ``bwd_*`` are the projections used by forward-backward (HC4)
 contraction: for ``z = f(x, y)`` they return the narrowed ``x`` (and ``y``)::
@@ -27,11 +36,20 @@ import math
 
 import numpy as np
 
+from .kernel_ops import IMPORT_ERROR as _IMPORT_ERROR
+from .kernel_ops import _engine as _E
+
+if _E is None or not hasattr(_E, "vec_add"):
+    raise ImportError(f"cuik's compiled engine (cuik.core._engine) is missing or out of date"
+                      f"{': ' + _IMPORT_ERROR if _IMPORT_ERROR else ''}; reinstall cuik with `pip install .`")
+
+
 INF = np.inf
 #: the largest finite float
 MAX = float(np.finfo(float).max)
 
-#: margin, in ulps, added outward to numpy's sin, cos, tan, exp, log, sqrt, power
+#: the margin, in ulps, of numpy's sin, cos, tan, exp, log, power (the reference's); the
+#: compiled operations add ``KERNEL_ULPS = 2·TRANS_ULPS + 1`` (:mod:`cuik.core.kernel_ops`)
 TRANS_ULPS = 4
 #: absolute margin added to sin/cos results (guards results near 0, whose ulp is tiny)
 TRIG_ABS = 2.0 ** -60
@@ -51,8 +69,8 @@ _REL_PERIOD = 2.0 ** -44
 _ABS_PERIOD = 2.0 ** -40
 
 _nextafter = np.nextafter
-_minimum, _maximum, _fmin, _fmax = np.minimum, np.maximum, np.fmin, np.fmax
-_where = np.where
+_ndarray, _F8 = np.ndarray, np.dtype(np.float64)
+_fmin, _fmax = np.fmin, np.fmax
 
 
 class quiet:
@@ -96,21 +114,6 @@ def down(x):
 def up(x):
     """The next float above ``x`` (one ulp outward); ``+inf`` stays ``+inf``."""
     return _nextafter(x, INF)
-
-
-def _down_k(x, k=TRANS_ULPS):
-    """``x`` lowered by at least ``k`` ulps: ``x - (|x|·(k+1)·2^-52 + k·2^-1074)``.
-
-    ``+inf`` (an overflow) becomes ``(1 - ε)·MAX``, ``-inf`` stays; NaN stays NaN.
-    """
-    x = _minimum(x, MAX)
-    return x - (np.abs(x) * ((k + 1) * 2.0 ** -52) + k * 2.0 ** -1074)
-
-
-def _up_k(x, k=TRANS_ULPS):
-    """``x`` raised by at least ``k`` ulps (mirror of :func:`_down_k`)."""
-    x = _maximum(x, -MAX)
-    return x + (np.abs(x) * ((k + 1) * 2.0 ** -52) + k * 2.0 ** -1074)
 
 
 def _enclose_const(value: float) -> tuple[float, float]:
@@ -184,48 +187,82 @@ def is_subset_interior(alo, ahi, blo, bhi):
     return (blo < alo) & (ahi < bhi)
 
 
-# -- arithmetic -------------------------------------------------------------------
-# The private helpers ``_add``, ``_sub``, ``_mul``… expect the caller to have
-# silenced the floating-point warnings (one ``np.errstate`` per public call).
-
-def _add(alo, ahi, blo, bhi):
-    return (_fmax(_nextafter(np.add(alo, blo), -INF), -INF),
-            _fmin(_nextafter(np.add(ahi, bhi), INF), INF))
+# -- the compiled operations ---------------------------------------------------------
+# Each operation below broadcasts its arguments and runs the engine's loop over the
+# scalar function of src/engine/interval.hpp (vector_ops.hpp); see the module text.
 
 
-def _sub(alo, ahi, blo, bhi):
-    return (_fmax(_nextafter(np.subtract(alo, bhi), -INF), -INF),
-            _fmin(_nextafter(np.subtract(ahi, blo), INF), INF))
+def _arrays(args):
+    """The arguments as C-contiguous float64 arrays, each of their broadcast shape or of
+    size 1 (which the engine reads as a scalar)."""
+    out, shape, same, ndim1 = [], None, True, 0
+    for a in args:
+        if not (type(a) is _ndarray and a.dtype == _F8 and a.flags.c_contiguous):
+            a = np.asarray(a, dtype=_F8)
+            if not a.flags.c_contiguous:
+                a = np.ascontiguousarray(a)
+        if a.size == 1:
+            ndim1 = max(ndim1, a.ndim)
+        elif shape is None:
+            shape = a.shape
+        elif a.shape != shape:
+            same = False
+        out.append(a)
+    if not same or (shape is not None and ndim1 > len(shape)):
+        shape = np.broadcast_shapes(*(a.shape for a in out))
+        out = [a if a.size == 1 or a.shape == shape else np.ascontiguousarray(np.broadcast_to(a, shape))
+               for a in out]
+    return out
 
 
-def _mul(alo, ahi, blo, bhi):
-    p1, p2 = np.multiply(alo, blo), np.multiply(alo, bhi)
-    p3, p4 = np.multiply(ahi, blo), np.multiply(ahi, bhi)
-    # fmin/fmax skip the NaN of a corner 0·∞, which the other corner on the same
-    # edge (0·finite = 0, or ±∞) dominates; all four NaN only for [0,0]·[-∞,∞]
-    lo = _fmin(_fmin(p1, p2), _fmin(p3, p4))
-    hi = _fmax(_fmax(p1, p2), _fmax(p3, p4))
-    return _fmax(_nextafter(lo, -INF), -INF), _fmin(_nextafter(hi, INF), INF)
+def _run(fn, *args):
+    """``fn`` (an engine loop) on the broadcast arguments; scalars (0-d) for 0-d results."""
+    r = fn(*_arrays(args))
+    return r if r[0].ndim else tuple(v[()] for v in r)
 
+
+def _run_n(fn, n, *args):
+    """As :func:`_run`, for a loop whose last argument is the integer ``n``."""
+    r = fn(*_arrays(args), n)
+    return r if r[0].ndim else tuple(v[()] for v in r)
+
+
+# -- arithmetic -------------------------------------------------------------------------
 
 def neg(lo, hi):
-    """``-[x] = [-x_hi, -x_lo]`` (exact)."""
-    return -np.asarray(hi), -np.asarray(lo)
+    """``-[x] = [-x_hi, -x_lo]`` (exact).
+
+    Examples
+    --------
+    >>> [float(v) for v in neg(1.0, 2.0)]
+    [-2.0, -1.0]
+    """
+    return _run(_E.vec_neg, lo, hi)
 
 
 def add(alo, ahi, blo, bhi):
     """``[a] + [b] = [a_lo + b_lo, a_hi + b_hi]``, rounded outward.
 
     A NaN bound (``∞ - ∞``, only with an empty or infinite-point operand) becomes ±∞.
+
+    Examples
+    --------
+    >>> lo, hi = add(np.array([0.1, 1.0]), np.array([0.2, 2.0]), 0.2, 0.3)
+    >>> bool(lo[0] <= 0.1 + 0.2 <= hi[0]), hi[1] > 2.3
+    (True, np.True_)
     """
-    with quiet():
-        return _add(alo, ahi, blo, bhi)
+    return _run(_E.vec_add, alo, ahi, blo, bhi)
 
 
 def sub(alo, ahi, blo, bhi):
-    """``[a] - [b] = [a_lo - b_hi, a_hi - b_lo]``, rounded outward."""
-    with quiet():
-        return _sub(alo, ahi, blo, bhi)
+    """``[a] - [b] = [a_lo - b_hi, a_hi - b_lo]``, rounded outward.
+
+    Examples
+    --------
+    >>> [float(v) for v in sub(1.0, 2.0, 1.0, 1.0)]   # [0, 1], one ulp out
+    [-5e-324, 1.0000000000000002]
+    """
+    return _run(_E.vec_sub, alo, ahi, blo, bhi)
 
 
 def mul(alo, ahi, blo, bhi):
@@ -233,38 +270,26 @@ def mul(alo, ahi, blo, bhi):
 
     The convention ``0 · ∞ = 0`` holds: a NaN corner product is dropped (the other
     corner on its edge bounds it), and a result with no finite corner is the whole line.
+
+    Examples
+    --------
+    >>> [float(v) for v in mul(-1.0, 2.0, 3.0, 4.0)]
+    [-4.000000000000001, 8.000000000000002]
+    >>> [float(v) for v in mul(0.0, 0.0, 1.0, np.inf)]   # 0 · [1, ∞] = 0
+    [-5e-324, 5e-324]
     """
-    with quiet():
-        return _mul(alo, ahi, blo, bhi)
+    return _run(_E.vec_mul, alo, ahi, blo, bhi)
 
 
 def scale(c: float, lo, hi):
-    """``c·[x]`` for a float constant ``c`` (exact in ``c``), rounded outward."""
-    c = float(c)
-    if c == 0.0:  # 0 · x = 0, also for x = ±inf
-        z = np.zeros(np.broadcast(lo, hi).shape)
-        return z, z.copy()
-    with quiet():
-        a, b = np.multiply(c, lo), np.multiply(c, hi)
-    if c < 0:
-        a, b = b, a
-    return _nextafter(a, -INF), _nextafter(b, INF)
+    """``c·[x]`` for a float constant ``c`` (exact in ``c``), rounded outward.
 
-
-def _div(alo, ahi, blo, bhi):
-    # a zero lower bound of [b] is +0 (b tends to 0 from above), a zero upper bound
-    # is -0, so that a/0 gets the sign of the one-sided limit
-    bl = np.add(blo, 0.0)
-    bh = np.negative(np.subtract(0.0, bhi))
-    q1, q2, q3, q4 = alo / bl, alo / bh, ahi / bl, ahi / bh
-    # NaN corners (0/0, ∞/∞) are dominated by the other corner on their edge
-    lo = _nextafter(_fmin(_fmin(q1, q2), _fmin(q3, q4)), -INF)
-    hi = _nextafter(_fmax(_fmax(q1, q2), _fmax(q3, q4)), INF)
-    straddle = (blo < 0) & (bhi > 0)
-    point_zero = (blo == 0) & (bhi == 0)
-    lo = _where(straddle, -INF, _where(point_zero, INF, _fmax(lo, -INF)))
-    hi = _where(straddle, INF, _where(point_zero, -INF, _fmin(hi, INF)))
-    return lo, hi
+    Examples
+    --------
+    >>> [float(v) for v in scale(-2.0, 1.0, 3.0)]
+    [-6.000000000000001, -1.9999999999999998]
+    """
+    return _run(_E.vec_scale, float(c), lo, hi)
 
 
 def div(alo, ahi, blo, bhi):
@@ -274,76 +299,135 @@ def div(alo, ahi, blo, bhi):
     touches 0 only at an endpoint it is the hull of the endpoint quotients with the
     one-sided limits ``a/0⁺ = ±∞``, ``a/0⁻ = ∓∞`` (a half-line when ``0 ∉ [a]``, and
     ``[0, 0]`` when ``[a] = [0, 0]``); where ``[b] = [0, 0]`` the set is empty.
+
+    Examples
+    --------
+    >>> [float(v) for v in div(1.0, 1.0, 0.0, 2.0)]   # 1/[0, 2] = [1/2, ∞)
+    [0.49999999999999994, inf]
+    >>> [float(v) for v in div(1.0, 1.0, -1.0, 2.0)]
+    [-inf, inf]
     """
-    with quiet():
-        return _div(alo, ahi, blo, bhi)
+    return _run(_E.vec_div, alo, ahi, blo, bhi)
 
 
 def sqr(lo, hi):
-    """``[x]² = [min x², max x²]`` (0 when ``0 ∈ [x]``), rounded outward."""
-    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    with quiet():
-        # distance of [x] to 0, and the largest magnitude (both exact)
-        d = _maximum(lo, 0.0) - _minimum(hi, 0.0)
-        m = _maximum(-lo, hi)
-        return _maximum(_nextafter(d * d, -INF), 0.0), _nextafter(m * m, INF)
+    """``[x]² = [min x², max x²]`` (0 when ``0 ∈ [x]``), rounded outward.
+
+    Examples
+    --------
+    >>> [float(v) for v in sqr(-1.0, 3.0)]
+    [0.0, 9.000000000000002]
+    """
+    return _run(_E.vec_sqr, lo, hi)
 
 
 def pow_int(lo, hi, n: int):
-    """``[x]^n`` for an integer ``n`` (negative: ``1 / [x]^|n|``), rounded outward."""
-    n = int(n)
-    if n == 0:
-        return np.ones_like(np.asarray(lo, dtype=float)), np.ones_like(np.asarray(hi, dtype=float))
-    if n < 0:
-        plo, phi = pow_int(lo, hi, -n)
-        return div(1.0, 1.0, plo, phi)
-    if n == 1:
-        return np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    if n == 2:
-        return sqr(lo, hi)
-    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    with quiet():
-        if n % 2:  # odd: increasing
-            return _down_k(np.power(lo, n)), _up_k(np.power(hi, n))
-        d = _maximum(lo, 0.0) - _minimum(hi, 0.0)
-        m = _maximum(-lo, hi)
-        return _maximum(_down_k(np.power(d, n)), 0.0), _up_k(np.power(m, n))
+    """``[x]^n`` for an integer ``n`` (negative: ``1 / [x]^|n|``), rounded outward.
+
+    ``n = 2`` is :func:`sqr`; other powers ``|n| ≥ 3`` use ``pow`` of the C library,
+    with the margin ``KERNEL_ULPS``.
+
+    Examples
+    --------
+    >>> lo, hi = pow_int(-2.0, 1.0, 3)
+    >>> bool(lo <= -8.0 < 1.0 <= hi), float(hi) < 1.0 + 1e-14
+    (True, True)
+    >>> [float(v) for v in pow_int(2.0, 4.0, 0)]
+    [1.0, 1.0]
+    """
+    return _run_n(_E.vec_pow_int, int(n), lo, hi)
 
 
 def sqrt(lo, hi):
-    """``√[x]`` over ``[x] ∩ [0, ∞)``; empty where ``x_hi < 0``."""
-    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    with quiet():
-        a, b = np.sqrt(_maximum(lo, 0.0)), np.sqrt(hi)
-    rlo = _maximum(down(a), 0.0)
-    rhi = up(b)
-    empty = hi < 0
-    return _where(empty, INF, rlo), _where(empty, -INF, rhi)
+    """``√[x]`` over ``[x] ∩ [0, ∞)``; empty where ``x_hi < 0``.
+
+    Examples
+    --------
+    >>> [float(v) for v in sqrt(-1.0, 4.0)]
+    [0.0, 2.0000000000000004]
+    >>> [float(v) for v in sqrt(-2.0, -1.0)]   # empty
+    [inf, -inf]
+    """
+    return _run(_E.vec_sqrt, lo, hi)
 
 
 def exp(lo, hi):
-    """``exp[x]`` (increasing), with the margin :data:`TRANS_ULPS`."""
-    with quiet():
-        a, b = np.exp(lo), np.exp(hi)
-        return _maximum(_down_k(a), 0.0), _up_k(b)
+    """``exp[x]`` (increasing), with the margin ``KERNEL_ULPS``.
+
+    Examples
+    --------
+    >>> lo, hi = exp(0.0, 1.0)
+    >>> bool(lo <= 1.0 and float(np.e) <= hi < float(np.e) + 1e-14)
+    True
+    """
+    return _run(_E.vec_exp, lo, hi)
 
 
 def log(lo, hi):
-    """``log[x]`` over ``[x] ∩ (0, ∞)``; empty where ``x_hi <= 0``."""
-    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    with quiet():
-        a = np.log(_maximum(lo, 0.0))  # log 0 = -inf
-        b = np.log(hi)
-        rlo, rhi = _down_k(a), _up_k(b)
-    empty = ~(hi > 0)
-    return _where(empty, INF, rlo), _where(empty, -INF, rhi)
+    """``log[x]`` over ``[x] ∩ (0, ∞)``; empty where ``x_hi <= 0``.
+
+    Examples
+    --------
+    >>> lo, hi = log(0.0, 1.0)
+    >>> float(lo), bool(0.0 <= hi < 1e-300)
+    (-inf, True)
+    >>> [float(v) for v in log(-2.0, 0.0)]   # empty
+    [inf, -inf]
+    """
+    return _run(_E.vec_log, lo, hi)
 
 
 def abs_(lo, hi):
-    """``|[x]|`` (exact)."""
-    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    with quiet():  # (an empty [x] may overflow)
-        return _maximum(lo, 0.0) - _minimum(hi, 0.0), _maximum(-lo, hi)
+    """``|[x]|`` (exact).
+
+    Examples
+    --------
+    >>> [float(v) for v in abs_(-3.0, 2.0)]
+    [0.0, 3.0]
+    """
+    return _run(_E.vec_abs_, lo, hi)
+
+
+def cos(lo, hi):
+    """``cos[x]``: the endpoint values widened by the margin, and ±1 where the
+    interval may hold a multiple of 2π (max) or an odd multiple of π (min).
+
+    Examples
+    --------
+    >>> [float(v) for v in cos(-0.5, 4.0)]   # holds 0 and π
+    [-1.0, 1.0]
+    >>> lo, hi = cos(1.0, 2.0)
+    >>> bool(lo <= np.cos(2.0) < np.cos(1.0) <= hi)
+    True
+    """
+    return _run(_E.vec_cos, lo, hi)
+
+
+def sin(lo, hi):
+    """``sin[x]``: as :func:`cos`, with maxima at ``π/2 + 2kπ`` and minima at ``-π/2 + 2kπ``.
+
+    Examples
+    --------
+    >>> lo, hi = sin(0.0, 2.0)
+    >>> bool(lo <= 0.0), float(hi)
+    (True, 1.0)
+    """
+    return _run(_E.vec_sin, lo, hi)
+
+
+def tan(lo, hi):
+    """``tan[x]``: the whole line where ``[x]`` may hold a pole ``π/2 + kπ``,
+    else the (increasing) endpoint values with the margin.
+
+    Examples
+    --------
+    >>> [float(v) for v in tan(1.0, 2.0)]   # holds π/2
+    [-inf, inf]
+    >>> lo, hi = tan(0.0, 0.5)
+    >>> bool(lo <= 0.0 and np.tan(0.5) <= hi)
+    True
+    """
+    return _run(_E.vec_tan, lo, hi)
 
 
 def _may_hold(ulo, uhi, shift):
@@ -381,289 +465,186 @@ def may_hold_angle(lo, hi, offset):
     return out | ~(np.isfinite(lo) & np.isfinite(hi))
 
 
-def _trig_round(a, b):
-    """``[min(a, b), max(a, b)]`` of two sin/cos values widened by the margin
-    (relative :data:`TRANS_ULPS` and absolute :data:`TRIG_ABS`)."""
-    rlo, rhi = _minimum(a, b), _maximum(a, b)
-    return (rlo - (np.abs(rlo) * _REL_K + TRIG_ABS),
-            rhi + (np.abs(rhi) * _REL_K + TRIG_ABS))
-
-
-def cos(lo, hi):
-    """``cos[x]``: the endpoint values widened by the margin, and ±1 where the
-    interval may hold a multiple of 2π (max) or an odd multiple of π (min)."""
-    with quiet():
-        rlo, rhi = _trig_round(np.cos(lo), np.cos(hi))
-        # x/(2π) an integer: maximum; an integer + 1/2: minimum
-        ulo, uhi = np.multiply(lo, _INV_TWO_PI), np.multiply(hi, _INV_TWO_PI)
-        has_max = _may_hold(ulo, uhi, 0.0)
-        has_min = _may_hold(ulo, uhi, 0.5)
-    rhi = _where(has_max, 1.0, _minimum(rhi, 1.0))
-    rlo = _where(has_min, -1.0, _maximum(rlo, -1.0))
-    return rlo, rhi
-
-
-def sin(lo, hi):
-    """``sin[x]``: as :func:`cos`, with maxima at ``π/2 + 2kπ`` and minima at ``-π/2 + 2kπ``."""
-    with quiet():
-        rlo, rhi = _trig_round(np.sin(lo), np.sin(hi))
-        ulo, uhi = np.multiply(lo, _INV_TWO_PI), np.multiply(hi, _INV_TWO_PI)
-        has_max = _may_hold(ulo, uhi, 0.25)
-        has_min = _may_hold(ulo, uhi, -0.25)
-    rhi = _where(has_max, 1.0, _minimum(rhi, 1.0))
-    rlo = _where(has_min, -1.0, _maximum(rlo, -1.0))
-    return rlo, rhi
-
-
-def _tan_pole(lo, hi):
-    """True where ``[lo, hi]`` may hold a pole ``π/2 + kπ`` of tan (conservative)."""
-    return _may_hold(np.multiply(lo, _INV_PI), np.multiply(hi, _INV_PI), 0.5)
-
-
-def tan(lo, hi):
-    """``tan[x]``: the whole line where ``[x]`` may hold a pole ``π/2 + kπ``,
-    else the (increasing) endpoint values with the margin."""
-    with quiet():
-        a, b = np.tan(lo), np.tan(hi)
-        pole = _tan_pole(lo, hi)
-        return _where(pole, -INF, _down_k(a) - TRIG_ABS), _where(pole, INF, _up_k(b) + TRIG_ABS)
-
-
-# -- backward (projection) operators ---------------------------------------------
-# Each returns the narrowed arguments of z = f(x[, y]); the caller intersects.
-
-def bwd_add(zlo, zhi, xlo, xhi, ylo, yhi):
-    """z = x + y: ``x ← x ∩ (z - y)``, ``y ← y ∩ (z - x)``."""
-    with quiet():
-        a, b = _sub(zlo, zhi, ylo, yhi)
-        nxlo, nxhi = _maximum(xlo, a), _minimum(xhi, b)
-        a, b = _sub(zlo, zhi, nxlo, nxhi)
-    return nxlo, nxhi, _maximum(ylo, a), _minimum(yhi, b)
-
-
-def bwd_sub(zlo, zhi, xlo, xhi, ylo, yhi):
-    """z = x - y: ``x ← x ∩ (z + y)``, ``y ← y ∩ (x - z)``."""
-    with quiet():
-        a, b = _add(zlo, zhi, ylo, yhi)
-        nxlo, nxhi = _maximum(xlo, a), _minimum(xhi, b)
-        a, b = _sub(nxlo, nxhi, zlo, zhi)
-    return nxlo, nxhi, _maximum(ylo, a), _minimum(yhi, b)
-
-
-def _rel_div(zlo, zhi, ylo, yhi):
-    """``{x | ∃ y ∈ [y], x·y ∈ [z]}`` as an interval (hull), warnings silenced.
-
-    The whole line where ``0 ∈ [z]`` and ``0 ∈ [y]`` (y = 0 satisfies any x), and
-    where ``0`` is interior to ``[y]``; elsewhere the hull of the endpoint quotients,
-    with the one-sided limits ``z/0⁺``, ``z/0⁻`` where ``[y]`` touches 0. A 0/0
-    corner (0 an endpoint of both) and an ∞/∞ corner make the result the whole
-    line (sound; the latter only loses tightness on unbounded operands).
-    """
-    straddle = (ylo < 0) & (yhi > 0)
-    yl = _where(straddle, np.nan, np.add(ylo, 0.0))  # NaN: the whole line below
-    yh = np.negative(np.subtract(0.0, yhi))           # a zero upper bound is -0
-    q1, q2, q3, q4 = zlo / yl, zlo / yh, zhi / yl, zhi / yh
-    lo = _minimum(_minimum(q1, q2), _minimum(q3, q4))  # NaN propagates
-    hi = _maximum(_maximum(q1, q2), _maximum(q3, q4))
-    return _fmax(_nextafter(lo, -INF), -INF), _fmin(_nextafter(hi, INF), INF)
-
-
-def bwd_mul(zlo, zhi, xlo, xhi, ylo, yhi):
-    """z = x·y: ``x ← x ∩ z/y``, ``y ← y ∩ z/x`` (relational division)."""
-    with quiet():
-        qlo, qhi = _rel_div(zlo, zhi, ylo, yhi)
-        nxlo, nxhi = _maximum(xlo, qlo), _minimum(xhi, qhi)
-        qlo, qhi = _rel_div(zlo, zhi, nxlo, nxhi)
-    return nxlo, nxhi, _maximum(ylo, qlo), _minimum(yhi, qhi)
-
-
-def bwd_scale(c: float, zlo, zhi, xlo, xhi):
-    """z = c·x (c a float): ``x ← x ∩ z/c``; no contraction for c = 0."""
-    c = float(c)
-    if c == 0:
-        return xlo, xhi
-    with quiet():
-        a, b = np.divide(zlo, c), np.divide(zhi, c)
-    if c < 0:
-        a, b = b, a
-    return _maximum(xlo, _nextafter(a, -INF)), _minimum(xhi, _nextafter(b, INF))
-
-
-def bwd_div(zlo, zhi, xlo, xhi, ylo, yhi):
-    """z = x/y: ``x ← x ∩ z·y``, ``y ← y ∩ x/z`` (relational)."""
-    with quiet():
-        a, b = _mul(zlo, zhi, ylo, yhi)
-        nxlo, nxhi = _maximum(xlo, a), _minimum(xhi, b)
-        qlo, qhi = _rel_div(nxlo, nxhi, zlo, zhi)
-    return nxlo, nxhi, _maximum(ylo, qlo), _minimum(yhi, qhi)
-
-
-def bwd_neg(zlo, zhi, xlo, xhi):
-    """z = -x: ``x ← x ∩ -z``."""
-    return intersect(xlo, xhi, -np.asarray(zhi), -np.asarray(zlo))
-
-
-def _root_hull_even(zlo, zhi, xlo, xhi, n):
-    """x ∩ {x | x^n ∈ [z]} for even n: x ∈ ±[z_lo^(1/n), z_hi^(1/n)], hull of both sides."""
-    zlo = np.maximum(zlo, 0.0)
-    with quiet():
-        if n == 2:
-            rlo, rhi = np.sqrt(zlo), np.sqrt(zhi)
-            rlo, rhi = np.maximum(down(rlo), 0.0), up(rhi)
-        else:
-            rlo = np.maximum(_root_down(zlo, n), 0.0)
-            rhi = _root_up(zhi, n)
-    rhi = np.where(np.isnan(rhi), INF, rhi)
-    plo, phi = intersect(xlo, xhi, rlo, rhi)
-    mlo, mhi = intersect(xlo, xhi, -rhi, -rlo)
-    lo, hi = hull(mlo, mhi, plo, phi)
-    empty = zhi < 0
-    return np.where(empty, INF, lo), np.where(empty, -INF, hi)
-
-
-def _root(z, n):
-    """The real n-th root of ``z`` (odd n: signed), in floats."""
-    if n == 3:
-        return np.cbrt(z)
-    return np.sign(z) * np.power(np.abs(z), 1.0 / n)
-
-
-def _root_down(z, n):
-    """A lower bound of the real n-th root of ``z``, with the margin :data:`_REL_ROOT`."""
-    r = _minimum(_root(z, n), MAX)
-    return r - (np.abs(r) * _REL_ROOT + _TINY_K)
-
-
-def _root_up(z, n):
-    r = _maximum(_root(z, n), -MAX)
-    return r + (np.abs(r) * _REL_ROOT + _TINY_K)
-
-
-def bwd_sqr(zlo, zhi, xlo, xhi):
-    """z = x²: ``x ← x ∩ (±√z)`` (hull of the two branches)."""
-    return _root_hull_even(zlo, zhi, xlo, xhi, 2)
-
-
-def bwd_pow_int(zlo, zhi, xlo, xhi, n: int):
-    """z = x^n, n an integer: ``x`` narrowed to the real n-th roots of ``z``."""
-    n = int(n)
-    if n == 0:
-        return xlo, xhi
-    if n < 0:  # z = 1/x^|n|  =>  x^|n| = 1/z
-        wlo, whi = div(1.0, 1.0, zlo, zhi)
-        return bwd_pow_int(wlo, whi, xlo, xhi, -n)
-    if n == 1:
-        return intersect(xlo, xhi, zlo, zhi)
-    if n % 2 == 0:
-        return _root_hull_even(zlo, zhi, xlo, xhi, n)
-    with quiet():
-        return intersect(xlo, xhi, _root_down(zlo, n), _root_up(zhi, n))
-
-
-def bwd_sqrt(zlo, zhi, xlo, xhi):
-    """z = √x: ``x ← x ∩ [z_lo², z_hi²]`` over ``z ≥ 0``."""
-    zlo = np.maximum(zlo, 0.0)
-    slo, shi = sqr(zlo, zhi)
-    lo, hi = intersect(xlo, xhi, slo, shi)
-    empty = np.asarray(zhi) < 0
-    return np.where(empty, INF, lo), np.where(empty, -INF, hi)
-
-
-def bwd_exp(zlo, zhi, xlo, xhi):
-    """z = exp x: ``x ← x ∩ log z``."""
-    return intersect(xlo, xhi, *log(zlo, zhi))
-
-
-def bwd_log(zlo, zhi, xlo, xhi):
-    """z = log x: ``x ← x ∩ exp z``."""
-    return intersect(xlo, xhi, *exp(zlo, zhi))
-
-
-def bwd_abs(zlo, zhi, xlo, xhi):
-    """z = |x|: ``x ← x ∩ ([z] ∪ -[z])``."""
-    zlo = np.maximum(zlo, 0.0)
-    plo, phi = intersect(xlo, xhi, zlo, zhi)
-    mlo, mhi = intersect(xlo, xhi, -np.asarray(zhi), -np.asarray(zlo))
-    return hull(mlo, mhi, plo, phi)
-
-
-def _acos_enclosure(zlo, zhi):
-    """``[acos z_hi, acos z_lo]`` over ``[z] ∩ [-1, 1]``, with the margin.
-
-    A bound is NaN where ``[z] ∩ [-1, 1]`` is empty (``z_hi < -1`` or ``z_lo > 1``).
-    """
-    a = np.arccos(_minimum(zhi, 1.0))   # NaN where z_hi < -1
-    b = np.arccos(_maximum(zlo, -1.0))  # NaN where z_lo > 1
-    # both are ≥ 0: the relative margin is a product
-    return (_maximum(a * (1.0 - _REL_K) - TRIG_ABS, 0.0),
-            _minimum(b * (1.0 + _REL_K) + TRIG_ABS, PI[1]))
-
-
 #: bounds of the reduced argument ``y = x - 2kπ`` within which :func:`_bwd_cos_shifted`
 #: contracts: the five pieces it looks at cover every solution in ``[-π, 4π]``
 _Y_MIN, _Y_MAX = -3.0, 12.5
 
 
-def _bwd_cos_shifted(zlo, zhi, xlo, xhi, olo, ohi):
-    """``x ← x ∩ {x | cos(x - o) ∈ [z]}`` for an offset ``o ∈ [olo, ohi]``.
+# -- backward (projection) operators ---------------------------------------------
+# Each returns the narrowed arguments of z = f(x[, y]) (already intersected with them).
 
-    With ``k = ⌊(x_lo - o)/2π⌋`` and ``S = o + 2kπ`` (an interval), the reduced
-    argument ``[y] = [x] - S`` lies near ``[0, 2π + w)``; the solutions of
-    ``cos y ∈ [z]`` in ``[-π, 4π]`` lie in the five pieces ``-[a]``, ``[a]``,
-    ``2π - [a]``, ``2π + [a]``, ``4π - [a]`` with ``[a] = acos([z] ∩ [-1, 1])``.
-    The result is ``[x] ∩ (hull_i([y] ∩ piece_i) + S)``, all in outward-rounded
-    interval arithmetic. Where ``[y]`` leaves ``[-3, 12.5] ⊂ [-π, 4π]`` (a wide or
-    unbounded ``[x]``) there is no contraction.
+def bwd_add(zlo, zhi, xlo, xhi, ylo, yhi):
+    """z = x + y: ``x ← x ∩ (z - y)``, ``y ← y ∩ (z - x)``.
+
+    Examples
+    --------
+    >>> [float(v) for v in bwd_add(1.0, 1.0, 0.0, 5.0, 0.0, 0.5)]   # x ∈ 1 - [0, 0.5]
+    [0.49999999999999994, 1.0000000000000002, 0.0, 0.5]
     """
-    alo, ahi = _acos_enclosure(zlo, zhi)
-    if olo == 0.0 and ohi == 0.0:
-        k = np.floor(np.multiply(xlo, _INV_TWO_PI))
-        p0, p1 = k * TWO_PI[0], k * TWO_PI[1]
-        slo = _nextafter(_minimum(p0, p1), -INF)
-        shi = _nextafter(_maximum(p0, p1), INF)
-    else:
-        k = np.floor(np.multiply(np.subtract(xlo, olo), _INV_TWO_PI))
-        p0, p1 = k * TWO_PI[0], k * TWO_PI[1]
-        slo = _nextafter(_nextafter(_minimum(p0, p1), -INF) + olo, -INF)
-        shi = _nextafter(_nextafter(_maximum(p0, p1), INF) + ohi, INF)
-    ylo = _nextafter(xlo - shi, -INF)
-    yhi = _nextafter(xhi - slo, INF)
-    pieces = (
-        (-ahi, -alo),
-        (alo, ahi),
-        (_nextafter(TWO_PI[0] - ahi, -INF), _nextafter(TWO_PI[1] - alo, INF)),
-        (_nextafter(alo + TWO_PI[0], -INF), _nextafter(ahi + TWO_PI[1], INF)),
-        (_nextafter(_FOUR_PI[0] - ahi, -INF), _nextafter(_FOUR_PI[1] - alo, INF)),
-    )
-    nlo = nhi = None
-    for plo, phi in pieces:
-        meets = (phi >= ylo) & (plo <= yhi)  # False where a bound is NaN (no piece)
-        clo, chi = _where(meets, plo, INF), _where(meets, phi, -INF)
-        if nlo is None:
-            nlo, nhi = clo, chi
-        else:
-            nlo, nhi = _minimum(nlo, clo), _maximum(nhi, chi)
-    nlo, nhi = _maximum(nlo, ylo), _minimum(nhi, yhi)
-    blo = _nextafter(nlo + slo, -INF)
-    bhi = _nextafter(nhi + shi, INF)
-    ok = (ylo >= _Y_MIN) & (yhi <= _Y_MAX)  # False for NaN (unbounded [x])
-    return _where(ok, _maximum(xlo, blo), xlo), _where(ok, _minimum(xhi, bhi), xhi)
+    return _run(_E.vec_bwd_add, zlo, zhi, xlo, xhi, ylo, yhi)
+
+
+def bwd_sub(zlo, zhi, xlo, xhi, ylo, yhi):
+    """z = x - y: ``x ← x ∩ (z + y)``, ``y ← y ∩ (x - z)``.
+
+    Examples
+    --------
+    >>> [float(v) for v in bwd_sub(1.0, 1.0, 0.0, 5.0, 0.0, 0.5)]   # x ∈ 1 + [0, 0.5]
+    [0.9999999999999999, 1.5000000000000002, 0.0, 0.5]
+    """
+    return _run(_E.vec_bwd_sub, zlo, zhi, xlo, xhi, ylo, yhi)
+
+
+def bwd_mul(zlo, zhi, xlo, xhi, ylo, yhi):
+    """z = x·y: ``x ← x ∩ z/y``, ``y ← y ∩ z/x`` (relational division).
+
+    The whole line where ``0 ∈ [z]`` and ``0 ∈ [y]`` (y = 0 satisfies any x), and where
+    ``0`` is interior to ``[y]``; elsewhere the hull of the endpoint quotients, with the
+    one-sided limits ``z/0⁺``, ``z/0⁻`` where ``[y]`` touches 0.
+
+    Examples
+    --------
+    >>> [float(v) for v in bwd_mul(6.0, 6.0, 2.0, 3.0, 0.0, 10.0)]   # y ∈ 6/[2, 3]
+    [2.0, 3.0, 1.9999999999999998, 3.0000000000000004]
+    """
+    return _run(_E.vec_bwd_mul, zlo, zhi, xlo, xhi, ylo, yhi)
+
+
+def bwd_scale(c: float, zlo, zhi, xlo, xhi):
+    """z = c·x (c a float): ``x ← x ∩ z/c``; no contraction for c = 0.
+
+    Examples
+    --------
+    >>> [float(v) for v in bwd_scale(2.0, 2.0, 4.0, 0.0, 10.0)]
+    [0.9999999999999999, 2.0000000000000004]
+    """
+    return _run(_E.vec_bwd_scale, float(c), zlo, zhi, xlo, xhi)
+
+
+def bwd_div(zlo, zhi, xlo, xhi, ylo, yhi):
+    """z = x/y: ``x ← x ∩ z·y``, ``y ← y ∩ x/z`` (relational).
+
+    Examples
+    --------
+    >>> [float(v) for v in bwd_div(2.0, 2.0, 0.0, 10.0, 1.0, 2.0)]   # x ∈ 2·[1, 2]
+    [1.9999999999999998, 4.000000000000001, 1.0, 2.0]
+    """
+    return _run(_E.vec_bwd_div, zlo, zhi, xlo, xhi, ylo, yhi)
+
+
+def bwd_neg(zlo, zhi, xlo, xhi):
+    """z = -x: ``x ← x ∩ -z``.
+
+    Examples
+    --------
+    >>> [float(v) for v in bwd_neg(1.0, 2.0, -5.0, -1.5)]
+    [-2.0, -1.5]
+    """
+    return _run(_E.vec_bwd_neg, zlo, zhi, xlo, xhi)
+
+
+def bwd_sqr(zlo, zhi, xlo, xhi):
+    """z = x²: ``x ← x ∩ (±√z)`` (hull of the two branches); empty where ``z_hi < 0``.
+
+    Examples
+    --------
+    >>> [float(v) for v in bwd_sqr(4.0, 9.0, -10.0, 2.5)]   # [-3, -2] ∪ [2, 2.5]
+    [-3.0000000000000004, 2.5]
+    """
+    return _run(_E.vec_bwd_sqr, zlo, zhi, xlo, xhi)
+
+
+def bwd_pow_int(zlo, zhi, xlo, xhi, n: int):
+    """z = x^n, n an integer: ``x`` narrowed to the real n-th roots of ``z``.
+
+    Odd ``n``: one branch; even ``n``: the hull of both; negative ``n``: the roots of
+    ``1/z``; ``n = 0``: no contraction. The roots ``n ≥ 3`` carry the relative margin
+    ``REL_ROOT``.
+
+    Examples
+    --------
+    >>> lo, hi = bwd_pow_int(8.0, 27.0, -10.0, 10.0, 3)
+    >>> bool(lo <= 2.0 and 3.0 <= hi < 3.0 + 1e-10)
+    True
+    """
+    return _run_n(_E.vec_bwd_pow_int, int(n), zlo, zhi, xlo, xhi)
+
+
+def bwd_sqrt(zlo, zhi, xlo, xhi):
+    """z = √x: ``x ← x ∩ [z_lo², z_hi²]`` over ``z ≥ 0``.
+
+    Examples
+    --------
+    >>> [float(v) for v in bwd_sqrt(2.0, 3.0, 0.0, 100.0)]
+    [3.9999999999999996, 9.000000000000002]
+    """
+    return _run(_E.vec_bwd_sqrt, zlo, zhi, xlo, xhi)
+
+
+def bwd_exp(zlo, zhi, xlo, xhi):
+    """z = exp x: ``x ← x ∩ log z``.
+
+    Examples
+    --------
+    >>> lo, hi = bwd_exp(1.0, np.e, -5.0, 5.0)
+    >>> bool(lo <= 0.0 and 1.0 <= hi < 1.0 + 1e-14)
+    True
+    """
+    return _run(_E.vec_bwd_exp, zlo, zhi, xlo, xhi)
+
+
+def bwd_log(zlo, zhi, xlo, xhi):
+    """z = log x: ``x ← x ∩ exp z``.
+
+    Examples
+    --------
+    >>> lo, hi = bwd_log(0.0, 1.0, -5.0, 5.0)
+    >>> bool(lo <= 1.0 and float(np.e) <= hi < float(np.e) + 1e-14)
+    True
+    """
+    return _run(_E.vec_bwd_log, zlo, zhi, xlo, xhi)
+
+
+def bwd_abs(zlo, zhi, xlo, xhi):
+    """z = |x|: ``x ← x ∩ ([z] ∪ -[z])``.
+
+    Examples
+    --------
+    >>> [float(v) for v in bwd_abs(1.0, 2.0, -5.0, 1.5)]   # [-2, -1] ∪ [1, 1.5]
+    [-2.0, 1.5]
+    """
+    return _run(_E.vec_bwd_abs, zlo, zhi, xlo, xhi)
 
 
 def bwd_cos(zlo, zhi, xlo, xhi):
     """z = cos x: ``x ← x ∩ ⋃_k (±acos[z] + 2kπ)``, as the hull of the pieces in [x].
 
-    Where ``[x]`` is too wide (about 3π, or unbounded) it is left as it is.
+    With ``k = ⌊x_lo/2π⌋`` and ``S = 2kπ`` (an interval), the reduced argument
+    ``[y] = [x] - S`` lies near ``[0, 2π + w)``; the solutions of ``cos y ∈ [z]`` in
+    ``[-π, 4π]`` lie in the five pieces ``-[a]``, ``[a]``, ``2π - [a]``, ``2π + [a]``,
+    ``4π - [a]`` with ``[a] = acos([z] ∩ [-1, 1])``. Where ``[y]`` leaves
+    ``[-3, 12.5]`` (an ``[x]`` about 3π wide, or unbounded) ``[x]`` is left as it is.
     The shift by ``2kπ`` is done in interval arithmetic, so it never loses a point.
+
+    Examples
+    --------
+    >>> lo, hi = bwd_cos(1.0, 1.0, -1.0, 1.0)   # cos x = 1 on [-1, 1]: x = 0
+    >>> bool(lo <= 0.0 <= hi and hi - lo < 1e-8)
+    True
     """
-    with quiet():
-        return _bwd_cos_shifted(zlo, zhi, xlo, xhi, 0.0, 0.0)
+    return _run(_E.vec_bwd_cos, zlo, zhi, xlo, xhi)
 
 
 def bwd_sin(zlo, zhi, xlo, xhi):
-    """z = sin x = cos(x - π/2): as :func:`bwd_cos`, on ``x - π/2`` (in interval arithmetic)."""
-    with quiet():
-        return _bwd_cos_shifted(zlo, zhi, xlo, xhi, HALF_PI[0], HALF_PI[1])
+    """z = sin x = cos(x - π/2): as :func:`bwd_cos`, on ``x - π/2`` (in interval arithmetic).
+
+    Examples
+    --------
+    >>> lo, hi = bwd_sin(1.0, 1.0, 0.0, 3.0)   # sin x = 1 on [0, 3]: x = π/2
+    >>> bool(lo <= np.pi / 2 <= hi and hi - lo < 1e-7)
+    True
+    """
+    return _run(_E.vec_bwd_sin, zlo, zhi, xlo, xhi)
 
 
 def bwd_tan(zlo, zhi, xlo, xhi):
@@ -673,29 +654,11 @@ def bwd_tan(zlo, zhi, xlo, xhi):
     meets at most two branches: the hull of its parts on the four branches around
     its middle (the pole itself is no solution: a box around a pole whose values
     near the pole miss ``z`` is proved empty). Wider boxes are left as they are.
+
+    Examples
+    --------
+    >>> lo, hi = bwd_tan(1.0, 1.0, 3.0, 4.0)   # tan x = 1 on [3, 4]: x = 5π/4
+    >>> bool(lo <= 5 * np.pi / 4 <= hi and hi - lo < 1e-14)
+    True
     """
-    xlo, xhi, zlo, zhi = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (xlo, xhi, zlo, zhi)))
-    with quiet():
-        pole = _tan_pole(xlo, xhi)
-        alo = _down_k(np.arctan(zlo)) - TRIG_ABS
-        ahi = _up_k(np.arctan(zhi)) + TRIG_ABS
-        k = np.round(np.where(pole, 0.0, 0.5 * (xlo + xhi)) / PI[0])
-        slo, shi = _mul(k, k, PI[0], PI[1])
-        clo, chi = _add(alo, ahi, slo, shi)
-        lo, hi = intersect(xlo, xhi, clo, chi)
-        # around a pole: the branches kc - 1 … kc + 2, kc the branch left of the middle's pole
-        narrow = pole & (xhi - xlo < 3.0) & np.isfinite(xlo) & np.isfinite(xhi)
-        plo, phi = np.full(xlo.shape, INF), np.full(xlo.shape, -INF)
-        if np.any(narrow):
-            kc = np.floor(np.where(narrow, 0.5 * (xlo + xhi), 0.0) / PI[0] - 0.5) + 1.0
-            for j in (-1.0, 0.0, 1.0, 2.0):
-                kj = kc + j - 1.0
-                slo, shi = _mul(kj, kj, PI[0], PI[1])
-                blo, bhi = _add(alo, ahi, slo, shi)
-                qlo, qhi = _maximum(xlo, blo), _minimum(xhi, bhi)
-                hit = qlo <= qhi
-                plo = _where(hit, _minimum(plo, qlo), plo)
-                phi = _where(hit, _maximum(phi, qhi), phi)
-    lo = _where(pole, _where(narrow, plo, xlo), lo)
-    hi = _where(pole, _where(narrow, phi, xhi), hi)
-    return lo, hi
+    return _run(_E.vec_bwd_tan, zlo, zhi, xlo, xhi)
