@@ -204,9 +204,10 @@ class _LinkTable:
 
 def _compiled(compiled: bool | None) -> bool:
     """Whether to run the sweeps compiled (:func:`cuik.kinematics.se2_kernel.sweep_links`):
-    ``compiled`` if given, else when the compiled backend is on."""
+    ``compiled`` if given, else wherever the path kernels run
+    (:func:`~cuik.kinematics.se2_kernel.paths_available`)."""
     if compiled is None:
-        return se2_kernel.paths_compiled(se2)
+        return se2_kernel.paths_available(se2)
     return bool(compiled)
 
 
@@ -503,8 +504,8 @@ def enclosures(session: SlamSession, *, sweeps: int = 2, tree: bool = True,
     compiled : bool, optional
         Run the sweeps compiled (:func:`cuik.kinematics.se2_kernel.sweep_links`)
         or, if False, on numpy (:func:`_move` and :func:`_intersect`, the same
-        boxes); default: compiled when the compiled backend is on
-        (:func:`cuik.core.kernel.backend`). The paths' products are always the
+        boxes); default: compiled wherever the path kernels run
+        (:func:`cuik.kinematics.se2_kernel.paths_available`). The paths' products are always the
         compiled kernel's (:func:`path_products`).
 
     Returns

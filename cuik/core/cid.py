@@ -9,6 +9,15 @@ for all ``j`` are intersected::
 Every solution lies in some slice and survives its propagation, so it stays in
 the hull (Trombettoni & Chabert 2007, "Constructive interval disjunction"). It is
 a contraction, not a bisection: nothing is branched on.
+
+On a propagator of HC4 contractors only, the shaving is one call of the compiled engine
+(:func:`cuik.core.kernel.shave`), which also shaves inside the search. The slicing here
+in Python is only for propagators with contractors that live in Python (SLAM's
+:class:`~cuik.kinematics.planar_loop.PlanarLoop` networks in ``slam/tight.py``, a
+store's own contractors in the final polish): its slices are propagated by
+:meth:`Propagator.run`, which composes those contractors with the compiled HC4 ones.
+(The numpy twin over numpy HC4, the reference of the compiled shaving, is in
+``tests/helpers/reference_engine.py``.)
 """
 
 from __future__ import annotations
@@ -36,8 +45,9 @@ class CIDShaving:
     max_steps : int, optional
         The propagation budget of each slice run (see :meth:`Propagator.run`).
     use_agenda : bool
-        Start each slice's propagation from the contractors that read the sliced
-        variable only (right when the boxes are already a fixpoint of the others).
+        With Python contractors: start each slice's propagation from the contractors
+        that read the sliced variable only (right when the boxes are already a fixpoint
+        of the others). The compiled shaving always does.
 
     Examples
     --------
@@ -62,12 +72,13 @@ class CIDShaving:
 
     def contract(self, lo: np.ndarray, hi: np.ndarray,
                  columns: Sequence[int] | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Shave the boxes ``(B, n)`` along ``columns`` (default: the contractor's);
-        all ``B · k · slices`` slices run as one batch when there is no agenda, or
-        one batch per variable with it. On the compiled path
-        (:func:`cuik.core.kernel.shave`) each box is shaved alone, every slice
-        propagated from the contractors reading its variable, and each column
-        works on the box the previous one left: tighter, and one call per batch."""
+        """Shave the boxes ``(B, n)`` along ``columns`` (default: the contractor's).
+
+        HC4 contractors only: compiled (:func:`cuik.core.kernel.shave`), one call per
+        batch; each box is shaved alone, every slice propagated from the contractors
+        reading its variable, each column working on the box the previous one left.
+        With Python contractors: all ``B · k · slices`` slices propagated as one batch
+        when there is no agenda, or one batch per variable with it."""
         B, n = lo.shape
         w = hi - lo
         if columns is None:
@@ -78,7 +89,7 @@ class CIDShaving:
             return lo, hi
         prop = self.propagator
         fp = prop.fused(n)
-        if fp is not None:  # compiled: one box at a time, each column on what the last left
+        if fp is not None:  # HC4 only: compiled, one box at a time, each column on what the last left
             limit = self.max_steps or prop.max_steps or 50 * max(len(prop.contractors), 1) + 1000
             lo, hi = np.array(lo, dtype=float), np.array(hi, dtype=float)
             lo, hi, steps = kernel.shave(fp, lo, hi, cols, self.slices, limit, prop.ratio)

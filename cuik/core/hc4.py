@@ -10,7 +10,6 @@ from typing import Sequence
 
 import numpy as np
 
-from . import interval as iv
 from . import kernel
 from .tape import Tape
 
@@ -58,33 +57,9 @@ class HC4Contractor:
 
         With several equations the tape is their common DAG (shared
         subexpressions evaluated once) and every root is intersected with 0.
-        On the compiled path (:mod:`cuik.core.kernel`) the whole pass is one call.
+        The whole pass is one call of the compiled engine (:func:`cuik.core.kernel.contract`).
         """
-        prog = kernel.program(self.tape)
-        if prog is not None:
-            return kernel.contract(prog, lo, hi, None if self.equalities_only else self.targets)
-        B = lo.shape[0]
-        tape = self.tape
-        L, H = tape.forward(lo, hi)
-        empty = np.zeros(B, dtype=bool)
-        if tape.forward_empty is not None:  # an array, or a scalar for constant subexpressions
-            empty |= tape.forward_empty
-        for root, (tlo, thi) in zip(tape.outputs, self.targets):  # each root ∩ its target
-            rl, rh = iv.intersect(L[root], H[root], tlo, thi)
-            np.logical_or(empty, rl > rh, out=empty)
-            if root < tape.nvars:  # the equation is a bare variable: x = 0
-                L[root], H[root] = np.maximum(L[root], rl), np.minimum(H[root], rh)
-            else:
-                L[root], H[root] = np.broadcast_to(rl, (B,)), np.broadcast_to(rh, (B,))
-        empty |= tape.backward(L, H, B)
-        for v in tape.used_vars:
-            lo[:, v] = np.maximum(lo[:, v], L[v])
-            hi[:, v] = np.minimum(hi[:, v], H[v])
-        if empty.any():
-            cols = self.variables
-            lo[np.ix_(empty, cols)] = np.inf
-            hi[np.ix_(empty, cols)] = -np.inf
-        return lo, hi
+        return kernel.contract(kernel.program(self.tape), lo, hi, None if self.equalities_only else self.targets)
 
 
 class Contradiction:

@@ -1,21 +1,22 @@
 """The compiled engine's Python side: a tape as data, run by code compiled at install.
 
-A :class:`~cuik.core.tape.Tape` costs one numpy call per instruction and per batch;
-on the solver's small batches (3–25 boxes) that is almost all dispatch. Here the
-tape becomes a :class:`Program` — arrays of opcodes, argument slots and constants —
-and the C++ engine (:mod:`cuik.core._engine`, wrapped by :mod:`cuik.core.kernel_ops`,
-compiled once by ``pip install .``) runs any program over a batch of boxes in one call:
+A :class:`~cuik.core.tape.Tape` becomes a :class:`Program` — arrays of opcodes,
+argument slots and constants — and the C++ engine (:mod:`cuik.core._engine`, wrapped by
+:mod:`cuik.core.kernel_ops`, compiled once by ``pip install .``) runs any program over a
+batch of boxes in one call. The engine is the package's one implementation of these
+algorithms; their naive numpy twins are the tests' reference
+(``tests/helpers/reference_engine.py``, ``reference_search.py``, ``se2_reference.py``):
 
 =====================  ===================================================  ==========================
-entry point            computes                                             replaces (numpy path)
+entry point            computes                                             called by
 =====================  ===================================================  ==========================
 :func:`forward`        every slot over the boxes                            :meth:`Tape.forward`
-:func:`backward`       the reverse projections (HC4-revise)                 :meth:`Tape.backward`
+:func:`backward`       the reverse projections (HC4-revise)                 (tests)
 :func:`contract`       forward, roots ``∩`` targets, backward, write-back   :meth:`HC4Contractor.contract`
 :func:`propagate`      HC4 of many contractors to a fixpoint                :meth:`Propagator.run`
 :func:`shave`          CID shaving                                          :class:`~cuik.core.cid.CIDShaving`
-:func:`newton`         one interval Newton step                             :meth:`HansenSengupta.contract`
-:func:`search`         the whole depth-first branch-and-prune               ``tests/helpers/reference_search.py``
+:func:`newton`         one interval Newton step                             :meth:`Krawczyk.contract`
+:func:`search`         the whole depth-first branch-and-prune               :class:`cuik.core.solver.Solver`
 =====================  ===================================================  ==========================
 
 The program of a tape, on *compact* slots (the variables the tape reads first, then
@@ -26,21 +27,21 @@ one slot per instruction)::
     fpar[i] = (lo, hi)             the enclosure of ``const``; (c, c) for ``scale``
 
 Every operation of the tape is compiled (``const neg sqr pow sqrt exp log sin cos tan
-abs scale add sub mul div``); a tape with anything else (an instruction added to the
-tape later, an exponent beyond 64 bits) gets no program and stays on numpy.
+abs scale add sub mul div``); an integer power beyond the engine's 62-bit exponents is
+written by the tape as squares of smaller ones, so no tape has an instruction the engine
+cannot run (:class:`Unsupported` guards the encoding all the same, at compile time).
 
-**Rigor.** The compiled operations are a line-by-line port of
-:mod:`cuik.core.interval`; results built from ``+ - · / √`` are bit-identical to the
-numpy path, and the transcendental functions carry a wider margin, so that their
-enclosures contain numpy's (see :mod:`cuik.core.kernel_ops`). ``tests/core/test_kernel.py``
-checks both on random expressions, random boxes and every pair of special values.
+**The engine is required.** Where it cannot be imported (a source tree never installed),
+the first use raises an :class:`ImportError` saying to reinstall (:func:`require`); there
+is no fallback.
 
-**Backend.** ``CUIK_KERNEL=numpy`` keeps the numpy path of the operations above (the
-reference the tests compare with; the search loop itself is compiled only, its reference
-is ``tests/helpers/reference_search.py``); the default (``auto``) is the compiled engine (``"compiled"``), unless the
-engine is not built (a source tree never installed: ``pip install -e .``) or its
-constants disagree with :mod:`cuik.core.interval`, where a warning says so and the numpy
-path runs.
+**Rigor.** The compiled operations are a line-by-line port of the numpy interval
+arithmetic (``tests/helpers/reference_interval.py``); results built from ``+ - · / √``
+are bit-identical to it, and the transcendental functions carry a wider margin, so that
+their enclosures contain numpy's (see :mod:`cuik.core.kernel_ops`).
+``tests/core/test_kernel.py`` and ``tests/core/test_engine.py`` check both against the
+reference on random expressions, random boxes, every pair of special values and
+planted roots.
 
 Examples
 --------
@@ -57,24 +58,17 @@ Examples
 
 from __future__ import annotations
 
-import contextlib
-import os
-import warnings
-
 import numpy as np
-
-from . import interval as iv
-
-#: the environment variable choosing the backend: ``auto`` (default: compiled), ``numpy``
-ENV = "CUIK_KERNEL"
-BACKENDS = ("auto", "numpy", "compiled")
-
-_state: dict = {"backend": None, "reason": ""}  # resolved on first use
-_NO_PROGRAM = object()  # a tape's cached "no program" (unsupported operation)
 
 
 class Unsupported(ValueError):
-    """A tape the compiled interpreter does not run (it stays on numpy)."""
+    """An instruction the engine does not run, found when a tape is compiled into a
+    :class:`Program` (a tape of :class:`~cuik.core.tape.Tape` has none: it writes an
+    exponent beyond :data:`MAX_EXPONENT` as squares of smaller powers)."""
+
+
+#: the largest ``|n|`` of an integer power the engine runs as one ``pow`` instruction
+MAX_EXPONENT = 2 ** 62 - 1
 
 
 class Program:
@@ -146,8 +140,8 @@ class Program:
                 fpar[i] = float(ins.const)
             elif op == ko.POW:
                 n = int(ins.const)
-                if abs(n) >= 2 ** 62:
-                    raise Unsupported(f"exponent {n}")
+                if abs(n) > MAX_EXPONENT:
+                    raise Unsupported(f"exponent {n} beyond the engine's {MAX_EXPONENT}")
                 ipar[i] = n
             partial |= ins.op in ("sqrt", "log", "div", "pow")
         self.code, self.ipar, self.fpar, self.is_const = code, ipar, fpar, const
@@ -194,123 +188,38 @@ class Program:
         return cls(tape.instructions, tape.nvars, tape.outputs)
 
 
-# -- backend ---------------------------------------------------------------------------
+# -- the engine -----------------------------------------------------------------------------
 
-def check_constants() -> list[str]:
-    """The constants of the compiled engine that disagree with :mod:`cuik.core.interval`.
+def require():
+    """The compiled engine :mod:`cuik.core._engine`; an :class:`ImportError` of one line
+    when it cannot be imported (a source tree never installed), saying how to build it.
 
-    The engine holds them as literals of its C++ source (:data:`cuik.core.kernel_ops.CONSTANTS`);
-    an empty list means the compiled margins are still those documented there:
-    ``KERNEL_ULPS = 2·TRANS_ULPS + 1``, ``REL_ROOT = 2·_REL_ROOT``, the rest equal. (The
-    search's thresholds ``TIGHT``, ``INFLATIONS`` and ``NARROW``, which the numpy loop has
-    too, are compared by ``tests/core/test_kernel.py``: this module may not import
-    :mod:`cuik.core.newton`, which imports it.)
+    Every entry point of this module needs it: there is no other implementation.
     """
-    from . import kernel_ops as ko
-
-    c = ko.CONSTANTS
-    pairs = {
-        "TRANS_ULPS": (c.get("TRANS_ULPS"), iv.TRANS_ULPS),
-        "KERNEL_ULPS": (c.get("KERNEL_ULPS"), 2 * iv.TRANS_ULPS + 1),
-        "REL_K": (c.get("REL_K"), (2 * iv.TRANS_ULPS + 2) * 2.0 ** -52),
-        "TINY_K": (c.get("TINY_K"), (2 * iv.TRANS_ULPS + 1) * 2.0 ** -1074),
-        "TRIG_ABS": (c.get("TRIG_ABS"), iv.TRIG_ABS),
-        "REL_ROOT": (c.get("REL_ROOT"), 2 * iv._REL_ROOT),
-        "REL_PERIOD": (c.get("REL_PERIOD"), iv._REL_PERIOD),
-        "ABS_PERIOD": (c.get("ABS_PERIOD"), iv._ABS_PERIOD),
-        "PI": (c.get("PI"), iv.PI),
-        "TWO_PI": (c.get("TWO_PI"), iv.TWO_PI),
-        "HALF_PI": (c.get("HALF_PI"), iv.HALF_PI),
-        "FOUR_PI": (c.get("FOUR_PI"), iv._FOUR_PI),
-        "INV_PI": (c.get("INV_PI"), iv._INV_PI),
-        "INV_TWO_PI": (c.get("INV_TWO_PI"), iv._INV_TWO_PI),
-        "Y_RANGE": (c.get("Y_RANGE"), (iv._Y_MIN, iv._Y_MAX)),
-        "MAX": (c.get("MAX"), iv.MAX),
-    }
-    return [name for name, (a, b) in pairs.items() if a != b]
-
-
-def _resolve() -> tuple[str, str]:
-    """(backend, reason) from ``CUIK_KERNEL`` and whether the engine is built."""
-    want = os.environ.get(ENV, "auto").strip().lower() or "auto"
-    if want not in BACKENDS:
-        warnings.warn(f"{ENV}={want!r} is not one of {BACKENDS}; using 'auto'", RuntimeWarning, stacklevel=3)
-        want = "auto"
-    if want == "numpy":
-        return "numpy", f"{ENV}=numpy"
     from . import kernel_ops as ko
 
     if ko._engine is None:
-        warnings.warn(f"the compiled engine cuik.core._engine is not built ({ko.IMPORT_ERROR}); using the numpy "
-                      "path (reinstall: pip install -e .)", RuntimeWarning, stacklevel=3)
-        return "numpy", "the compiled engine is not built"
-    bad = check_constants()
-    if bad:
-        warnings.warn(f"the compiled engine's constants {bad} disagree with cuik.core.interval; "
-                      "using the numpy path", RuntimeWarning, stacklevel=3)
-        return "numpy", f"constants out of date: {bad}"
-    return "compiled", "the compiled engine"
+        raise ImportError(f"the compiled engine cuik.core._engine cannot be imported ({ko.IMPORT_ERROR}): "
+                          "reinstall cuik with `pip install .`")
+    return ko._engine
 
 
-def backend() -> str:
-    """The backend in use, ``"compiled"`` or ``"numpy"`` (resolved on the first call)."""
-    if _state["backend"] is None:
-        _state["backend"], _state["reason"] = _resolve()
-    return _state["backend"]
+def program(tape) -> Program:
+    """The compiled program of ``tape``, built once and kept on it.
 
-
-def reason() -> str:
-    """Why :func:`backend` is what it is (for messages)."""
-    backend()
-    return _state["reason"]
-
-
-@contextlib.contextmanager
-def use(name: str):
-    """Run a block with the backend ``name`` (``"numpy"``, ``"compiled"`` or ``"auto"``).
-
-    For tests and measurements; ``"compiled"`` needs the engine built.
+    Raises
+    ------
+    ImportError
+        Where the engine is not built (:func:`require`).
+    Unsupported
+        For an instruction the engine does not run (a tape built by
+        :class:`~cuik.core.tape.Tape` has none).
     """
-    saved = dict(_state)
-    if name == "auto":
-        _state["backend"], _state["reason"] = _resolve()
-    elif name == "compiled":
-        from . import kernel_ops as ko
-
-        if ko._engine is None:
-            raise RuntimeError(f"the compiled engine is not built: {ko.IMPORT_ERROR}")
-        _state["backend"], _state["reason"] = "compiled", "use('compiled')"
-    elif name == "numpy":
-        _state["backend"], _state["reason"] = "numpy", "use('numpy')"
-    else:
-        raise ValueError(f"unknown backend {name!r}")
-    try:
-        yield
-    finally:
-        _state.update(saved)
-
-
-def program(tape) -> Program | None:
-    """The compiled program of ``tape`` when the compiled path is on, else None.
-
-    Built once per tape (kept on it); None too for a tape with an unsupported instruction.
-    """
-    if backend() != "compiled":
-        return None
-    return compiled_program(tape)
-
-
-def compiled_program(tape) -> Program | None:
-    """The compiled program of ``tape`` whatever :func:`backend` says (None for a tape
-    with an unsupported instruction); built once per tape, kept on it."""
     p = getattr(tape, "_kernel_program", None)
     if p is None:
-        try:
-            p = Program.of(tape)
-        except Unsupported:
-            p = _NO_PROGRAM
-        tape._kernel_program = p
-    return None if p is _NO_PROGRAM else p
+        require()
+        p = tape._kernel_program = Program.of(tape)
+    return p
 
 
 # -- entry points ----------------------------------------------------------------------------
@@ -444,20 +353,27 @@ class FusedProgram:
         return ridx[rptr[v]:rptr[v + 1]]
 
 
-def fused(contractors, nvars: int) -> FusedProgram | None:
-    """The :class:`FusedProgram` of ``contractors`` when the compiled path is on and
-    every one of them is an HC4 contractor with a program; else None."""
-    if backend() != "compiled" or not contractors:
-        return None
+def _is_hc4(c) -> bool:
+    """Whether the contractor ``c`` is an HC4 one the engine runs (a tape and targets)."""
+    return getattr(c, "tape", None) is not None and hasattr(c, "targets")
+
+
+def _fuse(contractors, nvars: int) -> FusedProgram:
     programs, targets = [], []
     for c in contractors:
-        tape = getattr(c, "tape", None)
-        prog = program(tape) if tape is not None and hasattr(c, "targets") else None
-        if prog is None:
-            return None
+        prog = program(c.tape)
         programs.append(prog)
         targets.append(prog.targets(None if getattr(c, "equalities_only", False) else c.targets))
     return FusedProgram(programs, targets, nvars)
+
+
+def fused(contractors, nvars: int) -> FusedProgram | None:
+    """The :class:`FusedProgram` of ``contractors`` when every one of them is an HC4
+    contractor (a tape the engine runs); None when there is none, or some contractor
+    lives in Python (:meth:`cuik.core.propagate.Propagator.run` composes them then)."""
+    if not contractors or not all(_is_hc4(c) for c in contractors):
+        return None
+    return _fuse(contractors, nvars)
 
 
 def _agenda(fp: FusedProgram, agenda) -> np.ndarray:
@@ -531,9 +447,7 @@ def make_plan(**fields):
     ...
     TypeError: the engine's Plan has no field 'epsilom'
     """
-    from . import kernel_ops as ko
-
-    plan = _engine_or_raise(ko).Plan()
+    plan = require().Plan()
     for name, value in fields.items():
         if not hasattr(plan, name):
             raise TypeError(f"the engine's Plan has no field {name!r}")
@@ -541,31 +455,13 @@ def make_plan(**fields):
     return plan
 
 
-def _engine_or_raise(ko):
-    if ko._engine is None:
-        raise RuntimeError(f"the compiled engine cuik.core._engine is not built ({ko.IMPORT_ERROR}): "
-                           "reinstall cuik (pip install .)")
-    return ko._engine
-
-
 def search_program(contractors, nvars: int) -> tuple[FusedProgram, list[int]]:
     """The search's compiled contractors: the :class:`FusedProgram` of every HC4
-    contractor with a program (whatever :func:`backend` says: the search loop exists
-    only compiled), and the indices of the others, which run in Python between calls
+    contractor, and the indices of the others, which run in Python between calls
     (the stage of :func:`search`)."""
-    from . import kernel_ops as ko
-
-    _engine_or_raise(ko)
-    programs, targets, python = [], [], []
-    for k, c in enumerate(contractors):
-        tape = getattr(c, "tape", None)
-        prog = compiled_program(tape) if tape is not None and hasattr(c, "targets") else None
-        if prog is None:
-            python.append(k)
-            continue
-        programs.append(prog)
-        targets.append(prog.targets(None if getattr(c, "equalities_only", False) else c.targets))
-    return FusedProgram(programs, targets, nvars), python
+    require()
+    hc4 = [c for c in contractors if _is_hc4(c)]
+    return _fuse(hc4, nvars), [k for k, c in enumerate(contractors) if not _is_hc4(c)]
 
 
 def search(fp: FusedProgram, newton_programs, rows, cols, columns, free, w0, plan,

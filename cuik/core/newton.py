@@ -2,6 +2,8 @@
 
 Both contract a box towards the zeros of ``F`` and certify the boxes that hold
 exactly one zero (see :class:`cuik.core.store.Contractor` for the batch convention).
+A step is one call of the compiled engine (:func:`cuik.core.kernel.newton`); the
+operators' numpy form, the tests' reference, is in ``tests/helpers/reference_engine.py``.
 """
 
 from __future__ import annotations
@@ -10,48 +12,12 @@ from typing import Sequence
 
 import numpy as np
 
-from . import interval as iv
 from . import kernel
 from .expr import derivative, num
 from .tape import Tape
 
 #: boxes whose midpoint Jacobian is worse conditioned than this get no Newton step
 MAX_CONDITION = 1e14
-
-
-def _point_times_interval(C, xlo, xhi):
-    """Element-wise ``c · [x]`` for float arrays ``c`` (exact), rounded outward."""
-    with np.errstate(invalid="ignore"):
-        a, b = C * xlo, C * xhi
-    a = np.where(np.isnan(a), 0.0, a)
-    b = np.where(np.isnan(b), 0.0, b)
-    return iv.down(np.minimum(a, b)), iv.up(np.maximum(a, b))
-
-
-def _sum_last(lo, hi):
-    """Rigorous sum over the last axis: ``Σ [x_k]`` with one rounding per term."""
-    slo, shi = lo[..., 0], hi[..., 0]
-    for k in range(1, lo.shape[-1]):
-        slo, shi = iv.add(slo, shi, lo[..., k], hi[..., k])
-    return slo, shi
-
-
-def _preconditioned(C, fl, fh, jl, jh):
-    """``C·F(m)`` (B, n) and ``C·J(X)`` (B, n, n) for float matrices ``C``, rigorously."""
-    cf = _sum_last(*_point_times_interval(C, fl[:, None, :], fh[:, None, :]))
-    plo, phi = _point_times_interval(C[:, :, :, None], jl[:, None, :, :], jh[:, None, :, :])
-    cj = _sum_last(np.moveaxis(plo, 2, 3), np.moveaxis(phi, 2, 3))  # sum over the middle index
-    return cf, cj
-
-
-def _write_back(lo, hi, idx, nlo, nhi):
-    """Copies of the boxes with rows ``idx`` replaced; empty rows get ``[+inf, -inf]``."""
-    empty = np.any(~(nlo <= nhi), axis=1)
-    nlo[empty] = np.inf
-    nhi[empty] = -np.inf
-    lo, hi = lo.copy(), hi.copy()
-    lo[idx], hi[idx] = nlo, nhi
-    return lo, hi, empty
 
 
 class Linearization:
@@ -145,44 +111,16 @@ class Krawczyk(Linearization):
             raise ValueError(f"Krawczyk needs a square system, got {len(exprs)} equations in {len(symbols)} unknowns")
         super().__init__(exprs, symbols)
 
-    def _programs(self):
-        """The compiled programs of ``J`` and ``F`` (None on the numpy path)."""
-        j, f = kernel.program(self.j_tape), kernel.program(self.f_tape)
-        return None if j is None or f is None else (j, f)
-
-    def compiled_programs(self):
-        """The compiled programs of ``J`` and ``F`` whatever the backend (the search
-        loop's), or None where a tape has an instruction the engine does not run."""
-        j, f = kernel.compiled_program(self.j_tape), kernel.compiled_program(self.f_tape)
-        return None if j is None or f is None else (j, f)
-
-    def _prepare(self, lo, hi):
-        """What every Newton operator needs: for the boxes where ``J(X)`` and
-        ``F(m)`` are finite and ``mid J(X)`` is well conditioned, their indices,
-        ``C = mid(J(X))⁻¹``, ``m = mid X``, ``F(m)`` and ``J(X)``; None if no box
-        qualifies. ``J(X)`` of every box is kept in ``_last_jacobian``."""
-        jl, jh = self.jacobian(lo, hi)
-        self._last_jacobian = (jl, jh)
-        m = iv.midpoint(lo, hi)
-        fl, fh = self.values(m, m)
-        finite = (np.isfinite(jl).all(axis=(1, 2)) & np.isfinite(jh).all(axis=(1, 2))
-                  & np.isfinite(fl).all(axis=1) & np.isfinite(fh).all(axis=1)
-                  & np.isfinite(lo).all(axis=1) & np.isfinite(hi).all(axis=1))
-        idx = np.nonzero(finite)[0]
-        if len(idx) == 0:
-            return None
-        Jm = 0.5 * (jl[idx] + jh[idx])
-        with np.errstate(all="ignore"):
-            conds = np.linalg.cond(Jm)
-        ok = np.isfinite(conds) & (conds < MAX_CONDITION)
-        idx = idx[ok]
-        if len(idx) == 0:
-            return None
-        C = np.linalg.inv(Jm[ok])
-        return idx, C, m[idx], fl[idx], fh[idx], jl[idx], jh[idx]
+    def programs(self):
+        """The compiled programs of ``J`` and ``F`` (built once, kept on the tapes): what
+        :func:`cuik.core.kernel.newton` and the search take."""
+        return kernel.program(self.j_tape), kernel.program(self.f_tape)
 
     def contract(self, lo, hi):
-        """One Krawczyk step on a batch of boxes.
+        """One Newton step on a batch of boxes (:attr:`GAUSS_SEIDEL`: Hansen-Sengupta,
+        else Krawczyk), compiled (:func:`cuik.core.kernel.newton`). Only boxes where
+        ``J(X)`` and ``F(mid X)`` are finite and ``mid J(X)`` has a condition number
+        below :data:`MAX_CONDITION` are stepped; the others are returned as they came.
 
         Returns
         -------
@@ -193,36 +131,8 @@ class Krawczyk(Linearization):
         jacobian : pair of arrays ``(B, n, n)``
             ``J(X)`` on the input boxes, for the bisection heuristic.
         """
-        B, n = lo.shape
-        progs = self._programs()
-        if progs is not None:
-            return kernel.newton(progs[0], self.rows, self.cols, progs[1], self.GAUSS_SEIDEL,
-                                 MAX_CONDITION, lo, hi)
-        p = self._prepare(lo, hi)
-        certified = np.zeros(B, dtype=bool)
-        if p is None:
-            return lo, hi, certified, self._last_jacobian
-        idx = p[0]
-        nlo, nhi, cert = self._step(lo[idx], hi[idx], *p[1:])
-        lo, hi, empty = _write_back(lo, hi, idx, nlo, nhi)
-        certified[idx] = cert & ~empty
-        return lo, hi, certified, self._last_jacobian
-
-    def _step(self, X_lo, X_hi, C, mm, fl, fh, jl, jh):
-        """``X ∩ K(X)`` and ``K(X) ⊂ int X`` on the boxes ``_prepare`` kept."""
-        n = self.n
-        (cflo, cfhi), (cjlo, cjhi) = _preconditioned(C, fl, fh, jl, jh)
-        eye = np.eye(n)[None]
-        rlo, rhi = iv.sub(eye, eye, cjlo, cjhi)          # I - C·J(X)
-        dlo, dhi = iv.sub(X_lo, X_hi, mm, mm)            # X - m
-        qlo, qhi = iv.mul(rlo, rhi, dlo[:, None, :], dhi[:, None, :])
-        slo, shi = _sum_last(qlo, qhi)                  # (I - CJ)(X - m)
-        klo, khi = iv.sub(mm, mm, cflo, cfhi)            # m - C·F(m)
-        klo, khi = iv.add(klo, khi, slo, shi)
-        ok = np.isfinite(klo).all(axis=1) & np.isfinite(khi).all(axis=1)
-        cert = ok & np.all((X_lo < klo) & (khi < X_hi), axis=1)
-        nlo, nhi = iv.intersect(X_lo, X_hi, klo, khi)
-        return np.where(ok[:, None], nlo, X_lo), np.where(ok[:, None], nhi, X_hi), cert
+        j, f = self.programs()
+        return kernel.newton(j, self.rows, self.cols, f, self.GAUSS_SEIDEL, MAX_CONDITION, lo, hi)
 
 
 class HansenSengupta(Krawczyk):
@@ -241,79 +151,6 @@ class HansenSengupta(Krawczyk):
 
     GAUSS_SEIDEL = True
 
-    def _step(self, X_lo, X_hi, C, mm, fl, fh, jl, jh):
-        """One Gauss-Seidel sweep over ``y = X - m``; ``contract`` as :meth:`Krawczyk.contract`."""
-        n = self.n
-        (cflo, cfhi), (alo, ahi) = _preconditioned(C, fl, fh, jl, jh)   # A = C·J(X)
-        blo, bhi = -cfhi, -cflo                                   # b = -C·F(m)
-        ylo, yhi = iv.sub(X_lo, X_hi, mm, mm)                     # y = X - m
-        inside = np.ones(len(X_lo), dtype=bool)
-        for i in range(n):
-            slo, shi = blo[:, i], bhi[:, i]
-            for j in range(n):
-                if j != i:
-                    tlo, thi = iv.mul(alo[:, i, j], ahi[:, i, j], ylo[:, j], yhi[:, j])
-                    slo, shi = iv.sub(slo, shi, tlo, thi)
-            diag_lo, diag_hi = alo[:, i, i], ahi[:, i, i]
-            regular = (diag_lo > 0) | (diag_hi < 0)
-            qlo, qhi = iv.div(slo, shi, diag_lo, diag_hi)
-            inside &= regular & (ylo[:, i] < qlo) & (qhi < yhi[:, i])
-            nlo, nhi, _, _ = iv.bwd_mul(slo, shi, ylo[:, i], yhi[:, i], diag_lo, diag_hi)
-            ylo[:, i], yhi[:, i] = nlo, nhi
-        nlo, nhi = iv.add(ylo, yhi, mm, mm)
-        nlo, nhi = iv.intersect(X_lo, X_hi, nlo, nhi)
-        return nlo, nhi, inside
-
 
 #: the interval Newton operators, by name (``SolverOptions.newton_method``)
 NEWTON = {"gauss-seidel": HansenSengupta, "krawczyk": Krawczyk}
-
-
-#: a box Newton did not certify is "tight" when every width is at most TIGHT·(1 + |x|);
-#: the ε-inflations (δ, η) then tried on it, in order (the compiled loop's
-#: ``kernel_ops.TIGHT`` and ``INFLATIONS`` are the same: ``tests/core/test_kernel.py``)
-TIGHT = 1e-6
-INFLATIONS = ((0.1, 1e-12), (1.0, 1e-10))
-
-
-def certify_tight(newton: Krawczyk, lo, hi, certified):
-    """ε-inflation (Rump) on the tight boxes Newton did not certify, in place.
-
-    A box shaved or narrowed down to the rounding level cannot show
-    ``K(X) ⊂ int X``. On an inflated ``X' = m + (1 + δ)(X - m) ± η(1 + |m|) ⊇ X``,
-    if Newton proves that ``X'`` holds exactly one zero, that zero lies in
-    ``X' ∩ K(X')``, which replaces ``X``: every zero of ``X`` is in ``X'``, so none is
-    lost. ``lo, hi`` (B, n) and ``certified`` (B,) are updated in place.
-
-    Examples
-    --------
-    √2 in a box two ulps wide: too thin for Newton's test, but its inflation passes.
-
-    >>> import sympy as sp
-    >>> x = sp.Symbol("x")
-    >>> newton = HansenSengupta([x ** 2 - 2], [x])
-    >>> r = 2 ** 0.5
-    >>> lo, hi = np.array([[np.nextafter(r, 0)]]), np.array([[np.nextafter(r, 2)]])
-    >>> bool(newton.contract(lo.copy(), hi.copy())[2][0])
-    False
-    >>> certified = np.array([False])
-    >>> certify_tight(newton, lo, hi, certified)
-    >>> bool(certified[0]), bool(lo[0, 0] < r < hi[0, 0]), float(hi[0, 0] - lo[0, 0]) < 1e-12
-    (True, True, True)
-    """
-    with np.errstate(invalid="ignore"):
-        scale = 1.0 + np.maximum(np.abs(lo), np.abs(hi))
-        todo = ~certified & ~np.any(lo > hi, axis=1) & np.all(hi - lo <= TIGHT * scale, axis=1)
-    for delta, eta in INFLATIONS:
-        idx = np.nonzero(todo)[0]
-        if not len(idx):
-            return
-        blo, bhi = lo[idx], hi[idx]
-        m = iv.midpoint(blo, bhi)
-        r = 0.5 * (bhi - blo) * (1.0 + delta) + eta * (1.0 + np.abs(m))
-        xlo, xhi = iv.down(np.minimum(blo, m - r)), iv.up(np.maximum(bhi, m + r))
-        klo, khi, cert, _ = newton.contract(xlo, xhi)
-        ok = idx[cert]
-        lo[ok], hi[ok] = klo[cert], khi[cert]
-        certified[ok] = True
-        todo[ok] = False

@@ -6,6 +6,15 @@ back on the agenda; so information from a new constraint flows on through shared
 variables to old ones (the paper's back-propagation), and a constraint whose
 variables did not move is never re-run. This is the AC3 scheme of ibex's
 ``CtcPropag``.
+
+When every contractor is an HC4 one, the whole fixpoint is one call of the compiled
+engine (:func:`cuik.core.kernel.propagate`). The agenda loop of :meth:`Propagator.run`
+in Python is only the loop that composes the contractors that live in Python (a store's
+own, such as :class:`cuik.kinematics.planar_loop.PlanarLoop`, or a contradiction) with
+the compiled HC4 ones: each HC4 contractor there is still one compiled call
+(:func:`cuik.core.kernel.contract`); there is no other HC4 implementation. (Its numpy
+twin over numpy HC4, the reference of the compiled fixpoint, is in
+``tests/helpers/reference_engine.py``.)
 """
 
 from __future__ import annotations
@@ -46,7 +55,7 @@ class Propagator:
         self.ratio = ratio
         self.max_steps = max_steps
         self.steps = 0  # contractor calls, over the propagator's life
-        self._fused = None  # (backend, nvars) -> the compiled fused program or None, built on first use
+        self._fused = None  # (nvars, the compiled fused program or None), built on first use
         for c in contractors:
             self.add(c)
 
@@ -91,10 +100,9 @@ class Propagator:
 
     def fused(self, nvars: int):
         """The compiled :class:`~cuik.core.kernel.FusedProgram` of the contractors, or
-        None (numpy path, or a contractor without a program)."""
-        key = (kernel.backend(), nvars)
-        if self._fused is None or self._fused[0] != key:
-            self._fused = (key, kernel.fused(self.contractors, nvars))
+        None when some contractor lives in Python (or there is none)."""
+        if self._fused is None or self._fused[0] != nvars:
+            self._fused = (nvars, kernel.fused(self.contractors, nvars))
         return self._fused[1]
 
     def run(self, lo: np.ndarray, hi: np.ndarray, agenda: Iterable[int] | None = None,
@@ -117,8 +125,9 @@ class Propagator:
         lo, hi : arrays (B, n)
             Empty boxes have ``lo > hi`` in some component; they are left as they are.
 
-        On the compiled path (every contractor an HC4 one with a program, see
-        :func:`cuik.core.kernel.fused`) the agenda runs box by box in one call.
+        With every contractor an HC4 one (:func:`cuik.core.kernel.fused`) the agenda
+        runs compiled, box by box, in one call; else this loop composes the Python
+        contractors with the compiled HC4 ones, on the whole batch at each step.
         """
         limit = max_steps or self.max_steps or 50 * max(len(self.contractors), 1) + 1000
         fp = self.fused(lo.shape[1])

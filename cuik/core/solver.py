@@ -606,9 +606,7 @@ class _Run:
         # a slowly converging fixpoint costs more than a bisection: cap each run
         self.budget = opts.propagation_budget * max(len(self.prop.contractors), 1)
         self.newton = solver.newton()
-        self.newton_programs = None if self.newton is None else self.newton.compiled_programs()
-        if self.newton_programs is None:   # no Newton, or a tape the engine does not run
-            self.newton = None
+        self.newton_programs = None if self.newton is None else self.newton.programs()
         self.plan = search_plan(opts, n, newton=self.newton is not None,
                                 gauss_seidel=self.newton is not None and self.newton.GAUSS_SEIDEL,
                                 ratio=self.prop.ratio, budget=self.budget)

@@ -5,11 +5,13 @@ expression is first crossed over (:func:`~cuik.core.expr.from_sympy`), after sym
 common-subexpression elimination (``sympy.cse``, for expressions of at most
 :data:`CSE_MAX_NODES` nodes), which finds shared sub-sums and sub-products. Every
 node of the expression DAG becomes one instruction ``(op, arguments)`` on a numbered
-slot (equal nodes once); slots ``0 … n-1`` are the variables. :meth:`Tape.forward`
-evaluates every slot on a batch of boxes; :meth:`Tape.backward` walks the
-instructions in reverse and projects each result back onto its arguments
-(HC4-revise). Because the tape is a topological order of the DAG, a shared
-subexpression is projected only after all its users have narrowed it.
+slot (equal nodes once); slots ``0 … n-1`` are the variables. The compiled engine runs
+the tape (:mod:`cuik.core.kernel`): :meth:`Tape.forward` evaluates every slot on a batch
+of boxes, and HC4 (:class:`cuik.core.hc4.HC4Contractor`) walks the instructions in
+reverse, projecting each result back onto its arguments (HC4-revise). Because the tape
+is a topological order of the DAG, a shared subexpression is projected only after all
+its users have narrowed it. (The numpy evaluation of a tape, instruction by
+instruction, is the tests' reference: ``tests/helpers/reference_engine.py``.)
 
 The tape is printable (``str(tape)``) so that what the solver runs can be read.
 
@@ -272,7 +274,6 @@ class Tape:
         for sym, sub in replacements:
             self._slot[sym] = self._emit(sub)
         self.outputs = [self._emit(e) for e in exprs]
-        self._const_slots = frozenset(ins.out for ins in self.instructions if ins.op == "const")
         self.used_vars = sorted({a for ins in self.instructions for a in ins.args if a < self.nvars}
                                 | {o for o in self.outputs if o < self.nvars})
 
@@ -385,7 +386,7 @@ class Tape:
         b = self._emit(base)
         n = exponent.value if exponent.op == "num" else None
         if n is not None and n.denominator == 1:
-            return self._new("sqr", (b,)) if n == 2 else self._new("pow", (b,), int(n))
+            return self._integer_power(b, int(n))
         if n == Fraction(1, 2):
             return self._new("sqrt", (b,))
         if n == Fraction(-1, 2):
@@ -398,78 +399,38 @@ class Tape:
             prod = self._new("mul", (logb, self._emit(exponent)))
         return self._new("exp", (prod,))
 
+    def _integer_power(self, b: int, n: int) -> int:
+        """``b^n`` for an integer ``n``: ``sqr`` for 2, one ``pow`` up to the engine's
+        :data:`~cuik.core.kernel.MAX_EXPONENT`; beyond, ``b^n = (b^(n//2))² · b^(n mod 2)``
+        and ``b^-n = 1 / b^n`` (sound, if less tight by the one product), so that every
+        instruction is one the engine runs.
+
+        Examples
+        --------
+        >>> x = ex.symbol("x")
+        >>> [ins.op for ins in Tape([x ** (2 ** 63 + 1)], [x]).instructions if ins.op != "const"]
+        ['pow', 'sqr', 'sqr', 'mul']
+        """
+        if n == 2:
+            return self._new("sqr", (b,))
+        if abs(n) <= kernel.MAX_EXPONENT:
+            return self._new("pow", (b,), n)
+        if n < 0:
+            return self._new("div", (self._const(ex.num(1)), self._integer_power(b, -n)))
+        square = self._new("sqr", (self._integer_power(b, n // 2),))
+        return self._new("mul", (square, b)) if n % 2 else square
+
     # -- evaluation ------------------------------------------------------------
     def forward(self, lo: np.ndarray, hi: np.ndarray):
-        """Evaluate every slot on a batch of boxes ``(B, n)``.
+        """Evaluate every slot on a batch of boxes ``(B, n)``, compiled, in one call.
 
-        Returns two lists of arrays (or floats for constants) indexed by slot, and
-        sets ``self.forward_empty``: True for boxes where some partial operation
-        (``sqrt`` of negatives, division by ``[0, 0]``…) had an empty result.
-        On the compiled path (:mod:`cuik.core.kernel`) the two are arrays
-        ``(nslots, B)``, indexed by slot the same way, computed in one call.
+        Returns two arrays ``(nslots, B)`` indexed by slot (NaN for the variables the
+        tape does not read), and sets ``self.forward_empty``: True for boxes where some
+        partial operation (``sqrt`` of negatives, division by ``[0, 0]``…) had an empty
+        result, None when the tape has no partial operation.
         """
-        prog = kernel.program(self)
-        if prog is not None:
-            L, H, self.forward_empty = kernel.forward(prog, lo, hi)
-            return L, H
-        L: list = [None] * self._nslots
-        H: list = [None] * self._nslots
-        for i in self.used_vars:  # only the variables read: a store may hold thousands
-            L[i], H[i] = lo[:, i], hi[:, i]
-        empty = None
-        for ins in self.instructions:
-            op, a = ins.op, ins.args
-            if op == "const":
-                L[ins.out], H[ins.out] = ins.const
-                continue
-            if op in BINARY:
-                f = _FORWARD2[op]
-                r = f(L[a[0]], H[a[0]], L[a[1]], H[a[1]])
-            elif op == "scale":
-                r = iv.scale(ins.const, L[a[0]], H[a[0]])
-            elif op == "pow":
-                r = iv.pow_int(L[a[0]], H[a[0]], ins.const)
-            else:
-                r = _FORWARD1[op](L[a[0]], H[a[0]])
-            L[ins.out], H[ins.out] = r
-            if op in PARTIAL:
-                bad = r[0] > r[1]
-                empty = bad if empty is None else (empty | bad)
-        self.forward_empty = empty
+        L, H, self.forward_empty = kernel.forward(kernel.program(self), lo, hi)
         return L, H
-
-    def backward(self, L: list, H: list, B: int):
-        """Project every instruction, in reverse, onto its arguments (in place).
-
-        Expects the output slots already intersected with their target values.
-        Returns a boolean array ``(B,)``: True where some slot became empty.
-        """
-        empty = np.zeros(B, dtype=bool)
-        for ins in reversed(self.instructions):
-            op, a, o = ins.op, ins.args, ins.out
-            if op == "const":
-                continue
-            zl, zh = L[o], H[o]
-            if op in BINARY:
-                x, y = a
-                nxl, nxh, nyl, nyh = _BACKWARD2[op](zl, zh, L[x], H[x], L[y], H[y])
-                if x not in self._const_slots:
-                    L[x], H[x] = nxl, nxh
-                    np.logical_or(empty, nxl > nxh, out=empty)
-                if y not in self._const_slots:
-                    L[y], H[y] = iv.intersect(L[y], H[y], nyl, nyh) if x == y else (nyl, nyh)
-                    np.logical_or(empty, L[y] > H[y], out=empty)
-                continue
-            (x,) = a
-            if op == "scale":
-                r = iv.bwd_scale(ins.const, zl, zh, L[x], H[x])
-            elif op == "pow":
-                r = iv.bwd_pow_int(zl, zh, L[x], H[x], ins.const)
-            else:
-                r = _BACKWARD1[op](zl, zh, L[x], H[x])
-            L[x], H[x] = r
-            np.logical_or(empty, r[0] > r[1], out=empty)
-        return empty
 
 
 def tree_size(exprs: Sequence, cap: int) -> int:
@@ -503,12 +464,3 @@ def _negated(t: ex.Expr) -> ex.Expr:
     if c == -1:
         return rest[0] if len(rest) == 1 else ex.Expr("mul", rest)
     return ex.Expr("mul", (ex.num(-c), *rest))
-
-
-_FORWARD2 = {"add": iv.add, "sub": iv.sub, "mul": iv.mul, "div": iv.div}
-_FORWARD1 = {"neg": iv.neg, "sqr": iv.sqr, "sqrt": iv.sqrt, "exp": iv.exp, "log": iv.log,
-             "sin": iv.sin, "cos": iv.cos, "tan": iv.tan, "abs": iv.abs_}
-_BACKWARD2 = {"add": iv.bwd_add, "sub": iv.bwd_sub, "mul": iv.bwd_mul, "div": iv.bwd_div}
-_BACKWARD1 = {"neg": iv.bwd_neg, "sqr": iv.bwd_sqr, "sqrt": iv.bwd_sqrt, "exp": iv.bwd_exp,
-              "log": iv.bwd_log, "sin": iv.bwd_sin, "cos": iv.bwd_cos, "tan": iv.bwd_tan,
-              "abs": iv.bwd_abs}

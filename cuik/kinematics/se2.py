@@ -335,39 +335,13 @@ def pose_suffixes(kind, vlo, vhi):
     >>> [round(float(b[0, 0]), 9) for b in S[2:]]
     [1.0, 1.0, 1.0, 1.0]
 
-    With the compiled engine (the default backend of :mod:`cuik.core.kernel`), the scan
-    runs compiled (:mod:`cuik.kinematics.se2_kernel`: the same formulas, a suffix that
-    contains this one).
+    The scan runs compiled (:func:`cuik.kinematics.se2_kernel.pose_suffixes`, one call);
+    its numpy form, one :func:`rotate` per rotation, is the tests' reference
+    (``tests/helpers/se2_reference.py``).
     """
-    import sys
+    from .se2_kernel import pose_suffixes as compiled
 
-    from .se2_kernel import compiled
-    fast = compiled(sys.modules[__name__])
-    if fast is not None:
-        return fast(kind, vlo, vhi)
-    return _pose_suffixes_numpy(kind, vlo, vhi)
-
-
-def _pose_suffixes_numpy(kind, vlo, vhi):
-    """:func:`pose_suffixes` on the numpy path (one :func:`rotate` per rotation)."""
-    n, B = vlo.shape
-    tlo, thi = np.zeros((n + 1, B)), np.zeros((n + 1, B))
-    xlo, xhi = np.zeros((n + 1, B)), np.zeros((n + 1, B))
-    ylo, yhi = np.zeros((n + 1, B)), np.zeros((n + 1, B))
-    for k in range(n - 1, -1, -1):
-        a, b = vlo[k], vhi[k]
-        if kind[k] == RZ:
-            tlo[k], thi[k] = iv.add(a, b, tlo[k + 1], thi[k + 1])
-            xlo[k], xhi[k], ylo[k], yhi[k] = rotate(a, b, xlo[k + 1], xhi[k + 1], ylo[k + 1], yhi[k + 1])
-        else:
-            tlo[k], thi[k] = tlo[k + 1], thi[k + 1]
-            if kind[k] == TX:
-                xlo[k], xhi[k] = iv.add(a, b, xlo[k + 1], xhi[k + 1])
-                ylo[k], yhi[k] = ylo[k + 1], yhi[k + 1]
-            else:
-                xlo[k], xhi[k] = xlo[k + 1], xhi[k + 1]
-                ylo[k], yhi[k] = iv.add(a, b, ylo[k + 1], yhi[k + 1])
-    return tlo, thi, xlo, xhi, ylo, yhi
+    return compiled(kind, vlo, vhi)
 
 
 def pose_products(kind, vlo, vhi):

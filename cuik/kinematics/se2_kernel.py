@@ -18,8 +18,10 @@ tests of :func:`~cuik.core.interval.may_hold_angle`, whose margins are 2^-44 rel
 ``cos`` and ``sin`` come from the C library there and from numpy's own
 implementations here, an ulp or two apart: the relative margin of the end values of
 the suffix scan is :data:`TRIG_REL` ``= 16·2^-52``, twice the numpy path's, which covers
-that difference with room to spare, so a compiled suffix contains numpy's (tested in
-``tests/kinematics/test_se2_kernel.py``, with the exact products of random points).
+that difference with room to spare, so a compiled suffix contains numpy's (the numpy
+scan is the tests' reference, ``tests/helpers/se2_reference.py``; tested in
+``tests/core/test_engine.py`` and ``tests/kinematics/test_se2_kernel.py``, with the exact
+products of random points).
 
 The second half compiles the pose enclosures of :mod:`slam.enclosure`:
 :func:`chain_boxes` (the products of many paths through a map of links, with their
@@ -27,18 +29,17 @@ mean value forms, one scalar loop per path; :func:`chain_box` for one chain) and
 :func:`sweep_links` (the sweeps that narrow every frame by its neighbours').
 
 :func:`chain_boxes` is the package's one implementation of a path's product: the
-final enclosures and :func:`slam.enclosure.path_product` both call it, whatever the
-backend. Its readable numpy version is the tests' reference
-(``tests/helpers/se2_reference.py``); the kernel keeps its margins exactly, not wider
-ones, so the boxes are bit-identical to it where the C library's cos, sin and hypot
+final enclosures and :func:`slam.enclosure.path_product` both call it. Its readable
+numpy version is the tests' reference (``tests/helpers/se2_reference.py``); the kernel
+keeps its margins exactly, not wider ones, so the boxes are bit-identical to it where the C library's cos, sin and hypot
 are numpy's (``tests/slam/test_slam_path_kernel.py``, with the exact products of the
 box's points inside).
 
-Backend: :func:`pose_suffixes` and the sweeps run compiled when
-:func:`cuik.core.kernel.backend` is ``"compiled"`` (``CUIK_KERNEL=numpy`` keeps numpy);
-the path products whenever the engine is built (:func:`paths_available`). The engine's
-constants are checked against :mod:`cuik.kinematics.se2` and :mod:`cuik.core.interval`
-before use (:func:`check_constants`, :func:`check_path_constants`).
+The engine is required (:func:`cuik.core.kernel.require`): :func:`pose_suffixes` has no
+other implementation in the package. The path products and the sweeps run compiled
+where their constants agree with :mod:`cuik.kinematics.se2` and :mod:`cuik.core.interval`
+(:func:`paths_available`, :func:`check_path_constants`; :mod:`slam.enclosure` keeps its
+own sweeps and the pose forms for the rest); :func:`check_constants` is held by the tests.
 """
 
 from __future__ import annotations
@@ -107,24 +108,16 @@ def pose_suffixes(kind, vlo, vhi):
     >>> [round(float(b[0, 0]), 9) for b in S[2:]]
     [1.0, 1.0, 1.0, 1.0]
     """
+    from cuik.core.kernel import require
+
     vlo, vhi = _f64(vlo), _f64(vhi)
     n, B = vlo.shape
     out = [np.zeros((n + 1, B)) for _ in range(6)]
-    _engine.pose_suffixes(_i64(kind), vlo, vhi, *out)
+    require().pose_suffixes(_i64(kind), vlo, vhi, *out)
     return tuple(out)
 
 
 _state: dict = {}
-
-
-def compiled(se2):
-    """:func:`pose_suffixes` when the compiled backend is on (the engine built, its
-    constants in agreement with ``se2``, the module :mod:`cuik.kinematics.se2`), else
-    None; checked at every call, so that ``kernel.use("numpy")`` selects numpy."""
-    if "ok" not in _state:
-        _state["ok"] = _engine is not None and not check_constants(se2)
-    from cuik.core import kernel
-    return pose_suffixes if _state["ok"] and kernel.backend() == "compiled" else None
 
 
 def chain_boxes(el_off, el_kind, el_col, box_lo, box_hi, node_up, node_link, node_fwd, ends, npad):
@@ -230,23 +223,15 @@ def sweep_links(src, dst, llo, lhi, root, has, blo, bhi, start=0, stop=None):
 
 
 def paths_available(se2) -> bool:
-    """True when :func:`chain_boxes` can run: the engine built and its path constants in
-    agreement with ``se2`` (:mod:`cuik.kinematics.se2`), whichever backend
-    :mod:`cuik.core.kernel` has (the path products have no numpy twin in the package:
-    its reference is ``tests/helpers/se2_reference.py``)."""
+    """True when :func:`chain_boxes` and :func:`sweep_links` can run: the engine built and
+    its path constants in agreement with ``se2`` (:mod:`cuik.kinematics.se2`) (the path
+    products have no numpy twin in the package: their reference is
+    ``tests/helpers/se2_reference.py``)."""
     if _engine is None:
         return False
     if "paths" not in _state:
         _state["paths"] = not check_path_constants(se2)
     return _state["paths"]
-
-
-def paths_compiled(se2) -> bool:
-    """True when :func:`sweep_links` runs compiled: :func:`paths_available` and the
-    compiled backend of :mod:`cuik.core.kernel` on (checked at every call, so that
-    ``kernel.use("numpy")`` selects the sweeps' numpy version)."""
-    from cuik.core import kernel
-    return paths_available(se2) and kernel.backend() == "compiled"
 
 
 # scalar kernels, for the tests: the engine's own

@@ -24,6 +24,9 @@ def test_a_solve_prints_nothing_on_stderr_and_loads_no_jit():
 
 
 def test_the_engine_is_an_installed_extension():
-    from cuik.core import kernel
+    import importlib.machinery
 
-    assert kernel.backend() == "compiled", kernel.reason()
+    from cuik.core import kernel, kernel_ops
+
+    assert kernel.require() is kernel_ops._engine
+    assert kernel_ops._engine.__file__.endswith(tuple(importlib.machinery.EXTENSION_SUFFIXES))

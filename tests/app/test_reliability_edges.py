@@ -198,7 +198,7 @@ def test_minibex_nesting_is_bounded_and_hyperbolic_functions_do_not_blow_up(tmp_
     nested.write_text("Variables\n x in [0, 1];\nConstraints\n " + "sinh(" * 25 + "x" + ")" * 25 + " = 0.5;\nend\n")
     rc, out, err, _ = cuik("equations", str(nested), timeout=60)
     assert rc == 0 and out.count("sinh(") == 25, err
-    rc, out, err, _ = cuik("solve", str(nested), "--timeout", "60", timeout=120, env={"CUIK_KERNEL": "numpy"})
+    rc, out, err, _ = cuik("solve", str(nested), "--timeout", "60", timeout=120)
     assert rc == 0 and "yes" in out, err
 
 

@@ -1,13 +1,14 @@
 """The compiled engine's fused operations against their numpy references, on random input.
 
 :mod:`tests.core.test_kernel` compares the tape (forward, backward, HC4) operation by
-operation and :mod:`tests.core.test_interval` the scalar operations against mpmath, on
-both paths. Here the operations that work on a whole store at once: the propagation
-to a fixpoint, CID shaving, one interval Newton step (Hansen-Sengupta and Krawczyk) and
-the SE(2) suffix scan of the planar loop contractor. Each must keep a planted solution
-and never grow a box; the suffix scan must contain numpy's; and the whole compiled
-search must count the reference loop's solutions (``tests/helpers/reference_search.py``)
-where both certify every cluster.
+operation and :mod:`tests.core.test_interval` the scalar operations against mpmath.
+Here the operations that work on a whole store at once, each against its naive numpy
+twin of ``tests/helpers/reference_engine.py``: the propagation to a fixpoint, CID
+shaving, one interval Newton step (Hansen-Sengupta and Krawczyk) and the SE(2) suffix
+scan of the planar loop contractor (``tests/helpers/se2_reference.py``). Each must keep
+a planted solution and never grow a box (both of them: a reference that lost the root
+would fail as well); the suffix scan must contain numpy's; and the whole compiled search must count the reference loop's
+solutions (``tests/helpers/reference_search.py``) where both certify every cluster.
 """
 
 from __future__ import annotations
@@ -19,13 +20,14 @@ import sympy as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cuik.core import interval as iv
-from cuik.core import kernel
 from cuik.core.cid import CIDShaving
 from cuik.core.newton import HansenSengupta, Krawczyk
 from cuik.core.propagate import Propagator
 from cuik.core.store import ConstraintStore
 from cuik.kinematics import se2, se2_kernel
+from tests.helpers import reference_engine as ref
+from tests.helpers import reference_interval as iv
+from tests.helpers import se2_reference
 
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -78,11 +80,10 @@ def _check(lo, hi, out_lo, out_hi, p, what):
 def test_compiled_propagation_keeps_the_root_and_never_grows(system, grouped):
     store, exprs, p, lo, hi = system
     prop = Propagator.from_store(store, grouped=grouped)
-    with kernel.use("compiled"):
-        assert prop.fused(lo.shape[1]) is not None  # the compiled path runs
-        clo, chi = prop.run(lo.copy(), hi.copy())
-    with kernel.use("numpy"):
-        nlo, nhi = prop.run(lo.copy(), hi.copy())
+    assert prop.fused(lo.shape[1]) is not None  # the compiled path runs
+    clo, chi = prop.run(lo.copy(), hi.copy())
+    with iv.quiet():
+        nlo, nhi = ref.Propagator(prop).run(lo.copy(), hi.copy())
     _check(lo, hi, clo, chi, p, exprs)
     _check(lo, hi, nlo, nhi, p, exprs)
 
@@ -91,11 +92,12 @@ def test_compiled_propagation_keeps_the_root_and_never_grows(system, grouped):
 @given(system=planted(), slices=st.sampled_from([2, 5, 16]))
 def test_compiled_cid_shaving_keeps_the_root(system, slices):
     store, exprs, p, lo, hi = system
-    cid = CIDShaving(Propagator.from_store(store), slices)
-    with kernel.use("compiled"):
-        clo, chi = cid.contract(lo.copy(), hi.copy())
-    with kernel.use("numpy"):
-        nlo, nhi = cid.contract(lo.copy(), hi.copy())
+    prop = Propagator.from_store(store)
+    cid = CIDShaving(prop, slices)
+    assert prop.fused(lo.shape[1]) is not None  # the compiled shaving runs
+    clo, chi = cid.contract(lo.copy(), hi.copy())
+    with iv.quiet():
+        nlo, nhi = ref.CIDShaving(ref.Propagator(prop), slices).contract(lo.copy(), hi.copy())
     _check(lo, hi, clo, chi, p, exprs)
     _check(lo, hi, nlo, nhi, p, exprs)
 
@@ -105,11 +107,9 @@ def test_compiled_cid_shaving_keeps_the_root(system, slices):
 def test_compiled_newton_keeps_the_root_and_certifies_only_around_it(system, operator):
     store, exprs, p, lo, hi = system
     newton = operator(exprs, store.symbols)
-    with kernel.use("compiled"):
-        assert newton._programs() is not None
-        clo, chi, cert, _ = newton.contract(lo.copy(), hi.copy())
-    with kernel.use("numpy"):
-        nlo, nhi, ncert, _ = newton.contract(lo.copy(), hi.copy())
+    clo, chi, cert, _ = newton.contract(lo.copy(), hi.copy())
+    with iv.quiet():
+        nlo, nhi, ncert, _ = ref.Newton(newton).contract(lo.copy(), hi.copy())
     _check(lo, hi, clo, chi, p, (operator.__name__, exprs))
     _check(lo, hi, nlo, nhi, p, (operator.__name__, exprs))
     # a certified box holds exactly one root: where the input held p, that root is p
@@ -154,9 +154,10 @@ def _suffix_points(kind, v):
 def test_compiled_suffixes_contain_numpys_and_the_exact_products(chain, t):
     kind, vlo, vhi = chain
     with iv.quiet():
-        ref = se2._pose_suffixes_numpy(kind, vlo, vhi)
-    got = se2_kernel.pose_suffixes(kind, vlo, vhi)
-    for a, b, (nlo, nhi) in zip(got[0::2], got[1::2], zip(ref[0::2], ref[1::2])):
+        want = se2_reference.pose_suffixes(kind, vlo, vhi)
+    got = se2.pose_suffixes(kind, vlo, vhi)
+    assert all(np.array_equal(a, b) for a, b in zip(got, se2_kernel.pose_suffixes(kind, vlo, vhi)))
+    for a, b, (nlo, nhi) in zip(got[0::2], got[1::2], zip(want[0::2], want[1::2])):
         assert np.all(a <= nlo) and np.all(nhi <= b)
     for col in range(vlo.shape[1]):
         v = vlo[:, col] + t * (vhi[:, col] - vlo[:, col])

@@ -1,4 +1,4 @@
-"""The compiled tape interpreter against the numpy path, its reference.
+"""The compiled tape interpreter against its numpy reference (``tests/helpers/reference_engine.py``).
 
 Results built from ``+ - · / √`` only must be bit-identical (NaN = NaN, ``-0 = +0``);
 with transcendental functions the compiled enclosure must contain numpy's (the
@@ -17,11 +17,12 @@ import sympy as sp
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from cuik.core import interval as iv
 from cuik.core import kernel
 from cuik.core.hc4 import HC4Contractor
 from cuik.core.newton import HansenSengupta
 from cuik.core.tape import Instruction, Tape
+from tests.helpers import reference_engine as ref
+from tests.helpers import reference_interval as iv
 from tests.helpers.strategies import expressions
 
 x, y = sp.symbols("x y", real=True)  # as the store makes them
@@ -115,7 +116,7 @@ def _single(op, nargs, const=None, same_arg=False):
     tape = Tape([x + y], SYMS)
     args = (0,) if nargs == 1 else ((0, 0) if same_arg else (0, 1))
     tape.instructions = [Instruction(op, 2, args, const)]
-    tape._nslots, tape._const_slots, tape.outputs = 3, frozenset(), [2]
+    tape._nslots, tape.outputs = 3, [2]
     tape.used_vars = [0] if (nargs == 1 or same_arg) else [0, 1]
     return tape
 
@@ -143,9 +144,7 @@ def _check(op, const, c, n, what, valid):
 
 
 def _forward_both(tape, LO, HI):
-    with kernel.use("numpy"):
-        L, H = tape.forward(LO, HI)
-        ne = tape.forward_empty
+    L, H, ne = ref.forward(tape, LO, HI)
     prog = kernel.Program.of(tape)
     cL, cH, ce = kernel.forward(prog, LO, HI)
     return (L, H, ne), (cL, cH, ce)
@@ -180,12 +179,11 @@ def test_binary_forward_on_special_value_pairs(op):
 
 
 def _backward_both(tape, Z, X, Yv=None):
-    """Numpy's :meth:`Tape.backward` and the compiled one on given slot values."""
+    """The reference's backward pass and the compiled one on given slot values."""
     slots = [X, Yv, Z] if Yv is not None else [X, X, Z]
     L = [np.array(s[0], dtype=float) for s in slots]
     H = [np.array(s[1], dtype=float) for s in slots]
-    with kernel.use("numpy"):
-        ne = tape.backward(L, H, len(Z[0]))
+    ne = ref.backward(tape, L, H, len(Z[0]))
     cL, cH, ce = kernel.backward(kernel.Program.of(tape), np.array([s[0] for s in slots], dtype=float),
                                  np.array([s[1] for s in slots], dtype=float))
     return (L, H, ne), (cL, cH, ce)
@@ -220,22 +218,21 @@ def test_binary_backward_on_special_values(op, same_arg):
 
 def test_backward_of_a_whole_tape_with_constants():
     """Constants under binary operations stay as they are, under unary ones they narrow:
-    as :meth:`Tape.backward` (compiled ⊇ numpy, the tape holds ``exp`` and ``log``)."""
+    as the reference's backward pass (compiled ⊇ numpy, the tape holds ``exp`` and ``log``)."""
     tape = Tape([x * sp.Rational(1, 3) ** x - y, sp.sin(sp.Rational(1, 3)) * y - x / 7], SYMS)
     assert any(ins.op == "const" for ins in tape.instructions)
     lo, hi = _intervals(4)
     LO, HI = np.stack([lo, lo[::-1]], 1), np.stack([hi, hi[::-1]], 1)
     B = len(lo)
-    with kernel.use("numpy"):
-        L, H = tape.forward(LO, HI)
-        L = [None if v is None else _rows(v, B).copy() for v in L]
-        H = [None if v is None else _rows(v, B).copy() for v in H]
-        cL = np.array([np.full(B, np.nan) if v is None else v for v in L])
-        cH = np.array([np.full(B, np.nan) if v is None else v for v in H])
-        for o in tape.outputs:
-            L[o], H[o] = iv.intersect(L[o], H[o], 0.0, 0.0)
-            cL[o], cH[o] = L[o], H[o]
-        ne = tape.backward(L, H, B)
+    L, H, _ = ref.forward(tape, LO, HI)
+    L = [None if v is None else _rows(v, B).copy() for v in L]
+    H = [None if v is None else _rows(v, B).copy() for v in H]
+    cL = np.array([np.full(B, np.nan) if v is None else v for v in L])
+    cH = np.array([np.full(B, np.nan) if v is None else v for v in H])
+    for o in tape.outputs:
+        L[o], H[o] = iv.intersect(L[o], H[o], 0.0, 0.0)
+        cL[o], cH[o] = L[o], H[o]
+    ne = ref.backward(tape, L, H, B)
     cL, cH, ce = kernel.backward(kernel.Program.of(tape), cL, cH)
     for s in range(tape._nslots):
         if L[s] is not None:
@@ -286,12 +283,9 @@ def _compare_forward(e, box):
     tape = Tape([e], SYMS)
     LO, HI = box
     B = LO.shape[0]
-    with kernel.use("numpy"):
-        L, H = tape.forward(LO, HI)
-        ne = tape.forward_empty
-    with kernel.use("compiled"):
-        cL, cH = tape.forward(LO, HI)
-        ce = tape.forward_empty
+    L, H, ne = ref.forward(tape, LO, HI)
+    cL, cH = tape.forward(LO, HI)
+    ce = tape.forward_empty
     exact = _exact(tape)
     assert (ne is None) == (ce is None)
     # rows where numpy met an empty partial result: the later slots mean nothing there
@@ -330,10 +324,8 @@ def test_forward_of_rational_expressions_is_bit_identical(e, box):
 def _contract_both(eqs, box, targets=None):
     c = HC4Contractor(eqs, SYMS, targets=targets)
     lo, hi = box
-    with kernel.use("numpy"):
-        nlo, nhi = c.contract(lo.copy(), hi.copy())
-    with kernel.use("compiled"):
-        clo, chi = c.contract(lo.copy(), hi.copy())
+    nlo, nhi = ref.hc4(c.tape, c.targets, lo.copy(), hi.copy())
+    clo, chi = c.contract(lo.copy(), hi.copy())
     return c, (nlo, nhi), (clo, chi)
 
 
@@ -387,58 +379,38 @@ def test_compiled_hc4_keeps_a_planted_solution(e, p, box):
     lo = np.vstack([np.minimum(lo, P), P])  # boxes stretched to hold p, and p itself
     hi = np.vstack([np.maximum(hi, P), P])
     c = HC4Contractor(eq, SYMS)
-    with kernel.use("compiled"):
-        assert kernel.program(c.tape) is not None
-        nlo, nhi = c.contract(lo.copy(), hi.copy())
+    nlo, nhi = c.contract(lo.copy(), hi.copy())
     assert np.all(nlo <= P) and np.all(P <= nhi), (eq, p, lo, hi, nlo, nhi)
 
 
 # -- dispatch and data layout ----------------------------------------------------------------------
 
-def test_constants_agree_with_interval():
-    assert kernel.check_constants() == []
+def test_constants_agree_with_the_reference():
+    assert ref.constant_mismatches() == []
 
 
 def test_the_thresholds_of_the_search_are_the_same_on_both_loops():
     from cuik.core import kernel_ops as ko
     from cuik.core.bisection import NARROW
-    from cuik.core.newton import INFLATIONS, TIGHT
-    assert ko.TIGHT == TIGHT and ko.INFLATIONS == len(INFLATIONS) and ko.NARROW == NARROW
+    assert ko.TIGHT == ref.TIGHT and ko.INFLATIONS == len(ref.INFLATIONS) and ko.NARROW == NARROW
 
 
-def test_backend_choice(monkeypatch):
-    monkeypatch.setenv(kernel.ENV, "numpy")
-    assert kernel._resolve()[0] == "numpy"
-    monkeypatch.setenv(kernel.ENV, "auto")
-    assert kernel._resolve()[0] == "compiled"  # built by the install
-    with kernel.use("numpy"):
-        assert kernel.backend() == "numpy" and kernel.program(Tape([x], SYMS)) is None
-        L, H = Tape([x * y], SYMS).forward(np.ones((2, 2)), np.ones((2, 2)))
-        assert isinstance(L, list)
-    with kernel.use("compiled"):
-        L, H = Tape([x * y], SYMS).forward(np.ones((2, 2)), np.ones((2, 2)))
-        assert isinstance(L, np.ndarray) and L.shape == (3, 2)
-    monkeypatch.setenv(kernel.ENV, "numba")  # the JIT backend is gone: warned, then auto
-    with pytest.warns(RuntimeWarning, match="not one of"):
-        assert kernel._resolve()[0] == "compiled"
-
-
-def test_an_unbuilt_engine_or_stale_constants_fall_back_to_numpy(monkeypatch):
-    """Without the engine (a source tree never built) or with constants that disagree
-    with interval.py, ``auto`` keeps to numpy, and says so."""
+def test_the_engine_is_required(monkeypatch):
+    """Without the engine (a source tree never installed) the first use raises one line
+    saying to reinstall: there is no numpy fallback."""
     from cuik.core import kernel_ops as ko
 
-    monkeypatch.setenv(kernel.ENV, "auto")
-    monkeypatch.setitem(ko.CONSTANTS, "TRANS_ULPS", 3)
-    with pytest.warns(RuntimeWarning, match="disagree"):
-        assert kernel._resolve() == ("numpy", "constants out of date: ['TRANS_ULPS']")
-    monkeypatch.setitem(ko.CONSTANTS, "TRANS_ULPS", 4)
+    L, H = Tape([x * y], SYMS).forward(np.ones((2, 2)), np.ones((2, 2)))
+    assert isinstance(L, np.ndarray) and L.shape == (3, 2)
     monkeypatch.setattr(ko, "_engine", None)
-    with pytest.warns(RuntimeWarning, match="not built"):
-        assert kernel._resolve()[0] == "numpy"
-    with pytest.raises(RuntimeError, match="not built"):
-        with kernel.use("compiled"):
-            pass
+    monkeypatch.setattr(ko, "IMPORT_ERROR", "No module named 'cuik.core._engine'")
+    with pytest.raises(ImportError, match="pip install") as err:
+        Tape([x * y + 1], SYMS).forward(np.ones((2, 2)), np.ones((2, 2)))
+    assert "\n" not in str(err.value)
+    with pytest.raises(ImportError, match="pip install"):
+        HC4Contractor(x - y, SYMS).contract(np.zeros((1, 2)), np.ones((1, 2)))
+    with pytest.raises(ImportError, match="pip install"):
+        kernel.make_plan(epsilon=1e-6)
 
 
 def test_programs_pickle_without_the_engines_copy():
@@ -458,13 +430,31 @@ def test_programs_pickle_without_the_engines_copy():
     assert_same(got[1], ref[1])
 
 
-def test_unsupported_instruction_stays_on_numpy():
+def test_an_unsupported_instruction_is_an_error_at_compile_time():
     tape = Tape([x + y], SYMS)
     tape.instructions = [Instruction("atan", 2, (0,))]
     with pytest.raises(kernel.Unsupported):
         kernel.Program.of(tape)
-    with kernel.use("compiled"):
-        assert kernel.program(tape) is None
+    with pytest.raises(kernel.Unsupported, match="atan"):
+        kernel.program(tape)
+    tape.instructions = [Instruction("pow", 2, (0,), 2 ** 62)]
+    with pytest.raises(kernel.Unsupported, match="exponent"):
+        kernel.Program.of(tape)
+
+
+def test_an_exponent_beyond_the_engine_is_written_as_squares():
+    """``x^n`` with ``|n|`` beyond 62 bits: squares of smaller powers (no tape has an
+    instruction the engine cannot run), sound at ``±1`` and contracting onto the root."""
+    for n in (2 ** 63 + 1, 2 ** 64, -(2 ** 63 + 1)):
+        tape = Tape([x ** n], SYMS)
+        assert all(abs(int(ins.const)) <= kernel.MAX_EXPONENT for ins in tape.instructions if ins.op == "pow")
+        L, H = tape.forward(np.array([[-1.0, 0.0], [1.0, 0.0]]), np.array([[-1.0, 0.0], [1.0, 0.0]]))
+        want = (-1.0 if n % 2 else 1.0), 1.0
+        o = tape.outputs[0]
+        assert L[o, 0] <= want[0] <= H[o, 0] and L[o, 1] <= want[1] <= H[o, 1], n
+    c = HC4Contractor(x ** (2 ** 63 + 1) - 1, SYMS)
+    lo, hi = c.contract(np.array([[0.0, 0.0]]), np.array([[2.0, 0.0]]))
+    assert lo[0, 0] <= 1.0 <= hi[0, 0]
 
 
 def test_layouts_and_in_place_contraction():
@@ -472,44 +462,37 @@ def test_layouts_and_in_place_contraction():
     c = HC4Contractor(x ** 2 + y ** 2 - 1, [sp.Symbol("u"), x, y])  # column 0 unread
     lo = np.array([[7.0, -5.0, -5.0], [7.0, 2.0, 2.0], [7.0, 0.0, -0.5]])
     hi = np.array([[8.0, 5.0, 5.0], [8.0, 3.0, 3.0], [8.0, 0.5, 0.5]])
-    with kernel.use("numpy"):
-        ref = c.contract(lo.copy(), hi.copy())
+    want = ref.hc4(c.tape, c.targets, lo.copy(), hi.copy())
     for make in (np.asfortranarray, lambda a: np.repeat(a, 2, axis=0)[::2]):
         a, b = make(lo.copy()), make(hi.copy())
-        with kernel.use("compiled"):
-            ra, rb = c.contract(a, b)
+        ra, rb = c.contract(a, b)
         assert ra is a and rb is b
-        assert_same(a, ref[0])
-        assert_same(b, ref[1])
-    assert np.all(ref[0][1, 1:] > ref[1][1, 1:]) and ref[0][1, 0] == 7.0  # emptied: only the variables read
-    with kernel.use("compiled"):
-        empty = c.contract(np.zeros((0, 3)), np.zeros((0, 3)))
+        assert_same(a, want[0])
+        assert_same(b, want[1])
+    assert np.all(want[0][1, 1:] > want[1][1, 1:]) and want[0][1, 0] == 7.0  # emptied: only the variables read
+    empty = c.contract(np.zeros((0, 3)), np.zeros((0, 3)))
     assert empty[0].shape == (0, 3)
 
 
 def test_inequality_targets():
-    """x² + y² <= 1 and x = y: the compiled HC4 with targets, as numpy's."""
+    """x² + y² <= 1 and x = y: the compiled HC4 with targets, as the reference's."""
     c = HC4Contractor([x ** 2 + y ** 2 - 1, x - y], SYMS, targets=[(-math.inf, 0.0), (0.0, 0.0)])
     lo, hi = np.array([[-3.0, 0.5], [2.0, -3.0]]), np.array([[3.0, 3.0], [3.0, 3.0]])
-    with kernel.use("numpy"):
-        ref = c.contract(lo.copy(), hi.copy())
-    with kernel.use("compiled"):
-        got = c.contract(lo.copy(), hi.copy())
-    assert_same(got[0], ref[0])
-    assert_same(got[1], ref[1])
+    want = ref.hc4(c.tape, c.targets, lo.copy(), hi.copy())
+    got = c.contract(lo.copy(), hi.copy())
+    assert_same(got[0], want[0])
+    assert_same(got[1], want[1])
     assert 0.4999 < got[0][0, 0] <= 0.5 and got[1][0, 0] < 0.8661 and np.all(got[0][1] > got[1][1])
     with pytest.raises(ValueError):
         kernel.Program.of(c.tape).targets([(0.0, 0.0)])
 
 
-def test_newton_agrees_with_numpy():
-    """Newton reads F and J through Tape.forward: same contraction and certification."""
+def test_newton_agrees_with_the_reference():
+    """The compiled Hansen-Sengupta step and the numpy one: same contraction and certification."""
     k = HansenSengupta([x ** 2 + y ** 2 - 1, x - y], SYMS)
     lo, hi = np.array([[0.6, 0.6], [-1.0, -1.0]]), np.array([[0.8, 0.8], [1.0, 1.0]])
-    with kernel.use("numpy"):
-        ref = k.contract(lo.copy(), hi.copy())
-    with kernel.use("compiled"):
-        got = k.contract(lo.copy(), hi.copy())
-    for a, b in zip(got[:3], ref[:3]):
+    want = ref.Newton(k).contract(lo.copy(), hi.copy())
+    got = k.contract(lo.copy(), hi.copy())
+    for a, b in zip(got[:3], want[:3]):
         assert_same(a, b)
     assert got[2][0]

@@ -13,6 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from mpmath import mp, mpf
 
+from cuik.core import kernel
 from cuik.core.tape import Tape, enclose_number
 from tests.helpers.strategies import expressions
 
@@ -127,8 +128,8 @@ def test_backward_projection_on_a_known_equation():
     lo, hi = np.array([[2.0, 0.0]]), np.array([[3.0, 10.0]])
     L, H = tape.forward(lo, hi)
     o = tape.outputs[0]
-    L[o], H[o] = np.zeros(1), np.zeros(1)
-    empty = tape.backward(L, H, 1)
+    L[o], H[o] = 0.0, 0.0
+    L, H, empty = kernel.backward(kernel.program(tape), L, H)   # the compiled HC4-revise
     assert not empty[0]
     assert 2.0 - 1e-12 < L[1][0] <= 2.0 and 3.0 <= H[1][0] < 3.0 + 1e-12
 

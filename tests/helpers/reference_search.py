@@ -6,8 +6,11 @@ reference (as stumpy keeps ``tests/naive.py``): batches of boxes, each contracte
 propagator to a fixpoint, CID shaving rounds, interval Newton steps while they help,
 the ε-inflated Newton test of tight boxes, and the LP relaxations where asked; empty
 boxes dropped, certified or small boxes kept, the others bisected
-(:func:`cuik.core.bisection.bisect`). Every operation runs on numpy
-(``kernel.use("numpy")``), so the comparison is with an independent implementation.
+(:func:`cuik.core.bisection.bisect`). HC4, the propagation, the shaving, Newton and the
+ε-inflation are the numpy references of ``tests/helpers/reference_engine.py`` (on the
+numpy interval arithmetic of ``tests/helpers/reference_interval.py``), so the comparison
+is with an independent implementation. (The X-Taylor LP, a Python contractor of the
+package, is the package's.)
 
 It returns the raw solution boxes (no polish, no clusters): tests group them with
 :func:`cuik.core.clusters.group_boxes` and compare with :func:`cuik.solve`'s clusters.
@@ -19,14 +22,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cuik.core import kernel
 from cuik.core.bisection import WIDE, WIDE_UNSHAVED, bisect
-from cuik.core.cid import CIDShaving
 from cuik.core.clusters import group_boxes
-from cuik.core.newton import HansenSengupta, Krawczyk, certify_tight
+from cuik.core.newton import HansenSengupta, Krawczyk
 from cuik.core.propagate import Propagator
 from cuik.core.solver import _resolution
 from cuik.core.xtaylor import XTaylor
+from tests.helpers import reference_engine as ref
 
 NEWTON_STEPS = 8
 SHAVE_GAIN = 0.1
@@ -54,7 +56,7 @@ class ReferenceResult:
 
 def reference_solve(store, *, epsilon: float = 1e-8, slices: int = 16, rounds: int = 2, newton: str = "gauss-seidel",
                     lp: bool = False, max_boxes: int = 5000, batch: int = 64) -> ReferenceResult:
-    """Branch-and-prune on ``store``, every step on numpy.
+    """Branch-and-prune on ``store``, every step on the numpy references.
 
     Parameters
     ----------
@@ -72,51 +74,51 @@ def reference_solve(store, *, epsilon: float = 1e-8, slices: int = 16, rounds: i
     batch : int
         Boxes contracted together.
     """
-    with kernel.use("numpy"):
-        n = len(store.variables)
-        prop = Propagator.from_store(store, grouped=n <= 12)
-        budget = 10 * max(len(prop.contractors), 1)
-        shaving = CIDShaving(prop, slices, max_steps=budget) if slices else None
-        op = HansenSengupta if newton == "gauss-seidel" else Krawczyk
-        N = op([e.expr for e in store.primary_equations()], store.symbols) if store.is_square() else None
-        xtaylor = XTaylor(N) if lp and N is not None else None
-        read = sorted({v for c in prop.contractors for v in np.asarray(c.variables).tolist()})
-        cols = np.array(read, dtype=int)
-        free = [j for j in range(n) if j not in set(read)]
-        lo0, hi0 = store.initial_box()
-        w0 = hi0 - lo0
-        wide = WIDE if slices else WIDE_UNSHAVED
-        stack_lo, stack_hi = [lo0], [hi0]
-        sol_lo, sol_hi, sol_cert = [], [], []
-        processed = 0
-        while stack_lo and processed < max_boxes:
-            take = min(batch, len(stack_lo), max_boxes - processed)
-            lo = np.array(stack_lo[-take:])
-            hi = np.array(stack_hi[-take:])
-            del stack_lo[-take:], stack_hi[-take:]
-            processed += take
-            lo, hi, certified, jac = _contract(prop, budget, shaving, rounds, N, xtaylor, epsilon, lo, hi)
-            alive = ~np.any(lo > hi, axis=1) & ~np.any(np.isnan(lo) | np.isnan(hi), axis=1)
-            lo, hi, certified = lo[alive], hi[alive], certified[alive]
-            if jac is not None:
-                jac = (jac[0][alive], jac[1][alive])
-            if not len(lo):
-                continue
-            small = np.all((hi - lo)[:, cols] <= _resolution(lo[:, cols], hi[:, cols], epsilon), axis=1)
-            done = small | certified
-            sol_lo.extend(lo[done])
-            sol_hi.extend(hi[done])
-            sol_cert.extend(certified[done])
-            rest = ~done
-            if rest.any():
-                clo, chi = bisect(lo[rest], hi[rest], None if jac is None else (jac[0][rest], jac[1][rest]),
-                                  _resolution(lo[rest], hi[rest], epsilon), free, w0, wide)
-                stack_lo.extend(clo)
-                stack_hi.extend(chi)
-        shape = (0, n)
-        return ReferenceResult(np.array(sol_lo).reshape(shape if not sol_lo else (-1, n)),
-                               np.array(sol_hi).reshape(shape if not sol_hi else (-1, n)),
-                               np.array(sol_cert, dtype=bool), not stack_lo, processed)
+    n = len(store.variables)
+    prop = ref.Propagator(Propagator.from_store(store, grouped=n <= 12))
+    budget = 10 * max(len(prop.contractors), 1)
+    shaving = ref.CIDShaving(prop, slices, max_steps=budget) if slices else None
+    op = HansenSengupta if newton == "gauss-seidel" else Krawczyk
+    N = op([e.expr for e in store.primary_equations()], store.symbols) if store.is_square() else None
+    xtaylor = XTaylor(N) if lp and N is not None else None
+    N = ref.Newton(N) if N is not None else None
+    read = sorted({v for c in prop.contractors for v in np.asarray(c.variables).tolist()})
+    cols = np.array(read, dtype=int)
+    free = [j for j in range(n) if j not in set(read)]
+    lo0, hi0 = store.initial_box()
+    w0 = hi0 - lo0
+    wide = WIDE if slices else WIDE_UNSHAVED
+    stack_lo, stack_hi = [lo0], [hi0]
+    sol_lo, sol_hi, sol_cert = [], [], []
+    processed = 0
+    while stack_lo and processed < max_boxes:
+        take = min(batch, len(stack_lo), max_boxes - processed)
+        lo = np.array(stack_lo[-take:])
+        hi = np.array(stack_hi[-take:])
+        del stack_lo[-take:], stack_hi[-take:]
+        processed += take
+        lo, hi, certified, jac = _contract(prop, budget, shaving, rounds, N, xtaylor, epsilon, lo, hi)
+        alive = ~np.any(lo > hi, axis=1) & ~np.any(np.isnan(lo) | np.isnan(hi), axis=1)
+        lo, hi, certified = lo[alive], hi[alive], certified[alive]
+        if jac is not None:
+            jac = (jac[0][alive], jac[1][alive])
+        if not len(lo):
+            continue
+        small = np.all((hi - lo)[:, cols] <= _resolution(lo[:, cols], hi[:, cols], epsilon), axis=1)
+        done = small | certified
+        sol_lo.extend(lo[done])
+        sol_hi.extend(hi[done])
+        sol_cert.extend(certified[done])
+        rest = ~done
+        if rest.any():
+            clo, chi = bisect(lo[rest], hi[rest], None if jac is None else (jac[0][rest], jac[1][rest]),
+                              _resolution(lo[rest], hi[rest], epsilon), free, w0, wide)
+            stack_lo.extend(clo)
+            stack_hi.extend(chi)
+    shape = (0, n)
+    return ReferenceResult(np.array(sol_lo).reshape(shape if not sol_lo else (-1, n)),
+                           np.array(sol_hi).reshape(shape if not sol_hi else (-1, n)),
+                           np.array(sol_cert, dtype=bool), not stack_lo, processed)
 
 
 def _contract(prop, budget, shaving, rounds, newton, xtaylor, eps, lo, hi):
@@ -158,7 +160,7 @@ def _contract(prop, budget, shaving, rounds, newton, xtaylor, eps, lo, hi):
             break
         if step == 0:
             lo, hi = prop.run(lo, hi, max_steps=budget)
-    certify_tight(newton, lo, hi, certified)
+    ref.certify_tight(newton, lo, hi, certified)
     if xtaylor is not None:
         todo = np.nonzero(~certified & ~np.any(lo > hi, axis=1) & ~np.all(hi - lo <= eps, axis=1))[0]
         if len(todo):

@@ -21,7 +21,12 @@ translation, and the box is their intersection:
 
 The interval product counts every angle error once per later term; the mean
 value form counts it once in all, which is much tighter on a long chain of small
-errors. Every bound is rounded outward by :mod:`cuik.core.interval`.
+errors. Every bound is rounded outward by the numpy interval arithmetic of
+:mod:`tests.helpers.reference_interval`.
+
+:func:`pose_suffixes` is the reference of the compiled suffix scan of the planar loop
+contractor (:func:`cuik.kinematics.se2.pose_suffixes`, ``src/engine/se2.hpp``), whose
+enclosures must contain it.
 
 The kernel keeps these margins exactly, so its boxes are bit-identical to
 :func:`path_boxes_batched` wherever the C library's ``cos``, ``sin`` and
@@ -32,8 +37,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from cuik.core import interval as iv
 from cuik.kinematics.se2 import RZ, TX, TY, prefix_sums, rotate
+from tests.helpers import reference_interval as iv
 
 
 def prefixes_batched(kind, vlo, vhi):
@@ -189,3 +194,36 @@ def chain_columns(chains, pad: int | None = None):
         for r, (k, a, b) in enumerate(ch):
             kind[r0 + r, j], vlo[r0 + r, j], vhi[r0 + r, j] = k, a, b
     return kind, vlo, vhi
+
+
+def pose_suffixes(kind, vlo, vhi):
+    """The suffix products ``S_k = E_k ⋯ E_{n-1}``, k = 0..n, in the pose form ``(θ, x, y)``,
+    in numpy: the reference of :func:`cuik.kinematics.se2.pose_suffixes`.
+
+    The sequential scan ``S_n = I``, ``S_k = E_k · S_{k+1}``: ``Tx(v)·S`` and ``Ty(v)·S``
+    add ``v`` to a translation component of ``S``; ``Rz(v)·S = (v + θ_S, R(v) t_S)``
+    (one tight :func:`~cuik.kinematics.se2.rotate` per rotation).
+
+    Returns
+    -------
+    tlo, thi, xlo, xhi, ylo, yhi : ndarray, shape ``(n + 1, B)``
+        Row k is ``S_k``; row 0 is the whole product, row n the identity.
+    """
+    n, B = vlo.shape
+    tlo, thi = np.zeros((n + 1, B)), np.zeros((n + 1, B))
+    xlo, xhi = np.zeros((n + 1, B)), np.zeros((n + 1, B))
+    ylo, yhi = np.zeros((n + 1, B)), np.zeros((n + 1, B))
+    for k in range(n - 1, -1, -1):
+        a, b = vlo[k], vhi[k]
+        if kind[k] == RZ:
+            tlo[k], thi[k] = iv.add(a, b, tlo[k + 1], thi[k + 1])
+            xlo[k], xhi[k], ylo[k], yhi[k] = rotate(a, b, xlo[k + 1], xhi[k + 1], ylo[k + 1], yhi[k + 1])
+        else:
+            tlo[k], thi[k] = tlo[k + 1], thi[k + 1]
+            if kind[k] == TX:
+                xlo[k], xhi[k] = iv.add(a, b, xlo[k + 1], xhi[k + 1])
+                ylo[k], yhi[k] = ylo[k + 1], yhi[k + 1]
+            else:
+                xlo[k], xhi[k] = xlo[k + 1], xhi[k + 1]
+                ylo[k], yhi[k] = iv.add(a, b, ylo[k + 1], yhi[k + 1])
+    return tlo, thi, xlo, xhi, ylo, yhi

@@ -125,13 +125,11 @@ def test_compiled_numpy_and_former_enclosures_are_bit_identical(sessions, name):
             assert enc.contains(fast[landmark_frame(lm)], t, 1e-9), lm
 
 
-def test_the_default_is_compiled_with_the_compiled_backend():
-    from cuik.core import kernel
-    with kernel.use("compiled"):
-        assert enc._compiled(None) and K.paths_compiled(se2)
-    with kernel.use("numpy"):
-        assert not enc._compiled(None)
+def test_the_default_is_compiled_where_the_path_kernels_run(monkeypatch):
+    assert enc._compiled(None) and K.paths_available(se2)
     assert not K.check_path_constants(se2)
+    monkeypatch.setattr(K, "paths_available", lambda se2: False)
+    assert not enc._compiled(None) and enc._compiled(True)
 
 
 def test_the_chunked_sweeps_of_a_deadline_give_the_same_boxes(sessions):
