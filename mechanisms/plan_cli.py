@@ -201,7 +201,7 @@ def _polish(store, x, held):
 def run(args) -> int:
     """``cuik plan``: solve, trace, plan; table or JSON; the animation; the exit status."""
 
-    from cuik.app.cli import remaining, solver_options
+    from cuik.app.cli import command_timeout, remaining, solver_options
     from cuik.app.loading import load_model
     from cuik.core.solver import Solver
 
@@ -240,7 +240,7 @@ def run(args) -> int:
         check_step(store, result, args.step)
     except StepError as exc:
         raise CuikInputError(str(exc), file=args.model, field="--step") from None
-    timeout = None if opts.timeout is None else max(remaining(args.timeout or opts.timeout, args), 0.5)
+    timeout = None if opts.timeout is None else max(remaining(command_timeout(args, model), args), 0.5)
     curve = trace(store, result, max_step=args.step, timeout=timeout)
     p = plan(store, result, curve, start, goal, avoid_singular=args.avoid_singular, inputs=inputs)
     return _report(args, model, mech, p, start, goal, result)

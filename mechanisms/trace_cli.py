@@ -332,7 +332,7 @@ def run(args) -> int:
         check_step(store, result, args.step)
     except StepError as exc:
         raise CuikInputError(str(exc), file=args.model, field="--step") from None
-    timeout = None if opts.timeout is None else max(remaining(args.timeout or opts.timeout, args), 0.5)
+    timeout = None if opts.timeout is None else max(remaining(command_timeout(args, model), args), 0.5)
     curve = trace(store, result, max_step=args.step, timeout=timeout)
     coupler = None
     if point is not None:
