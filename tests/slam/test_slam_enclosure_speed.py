@@ -19,13 +19,13 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from cuik.core import interval as iv
 from cuik.kinematics import se2
 from cuik.kinematics import se2_kernel as K
 from cuik.kinematics.se2 import KIND_CODE
 from slam import enclosure as enc
 from slam.online import SlamSession, landmark_frame, pose_frame
 from slam.simulate import city, eight, lobby
+from tests.helpers import reference_interval as iv
 from tests.helpers.se2_reference import chain_columns, path_boxes_batched
 
 SCENARIOS = {
