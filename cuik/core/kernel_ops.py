@@ -36,8 +36,8 @@ numpy's. The roots ``z^(1/n)`` (``n ≥ 3``) get twice numpy's relative margin
 (:data:`REL_ROOT`). Soundness itself only needs the C library within ``K`` ulps.
 
 The constants live in the C++ source (``src/engine/interval.hpp``, ``search.hpp``) and
-are read from the module (:data:`CONSTANTS`); :func:`cuik.core.kernel.check_constants`
-compares them with :mod:`cuik.core.interval` before the engine is used.
+are read from the module (:data:`CONSTANTS`); the tests compare them with the numpy
+reference's (``tests/helpers/reference_engine.py``, ``constant_mismatches``).
 
 Examples
 --------
@@ -83,9 +83,9 @@ try:  # built by `pip install .`
     from . import _engine
 except ImportError as exc:
     # a source checkout imported before the installed copy: that copy's build serves
-    # (its constants are checked against interval.py before use, cuik.core.kernel)
+    # (cuik.core.kernel.require says how to build it where there is none)
     _engine = _installed_engine()
-    #: why the engine could not be imported (for :func:`cuik.core.kernel.reason`)
+    #: why the engine could not be imported (for :func:`cuik.core.kernel.require`)
     IMPORT_ERROR = "" if _engine is not None else f"{exc}"
 else:
     IMPORT_ERROR = ""
@@ -106,7 +106,7 @@ LIBM_ULPS = 1
 KERNEL_ULPS = CONSTANTS.get("KERNEL_ULPS")
 REL_ROOT = CONSTANTS.get("REL_ROOT")
 #: the inflations tried on a tight box Newton did not certify, and what "tight" is
-#: (:data:`cuik.core.newton.INFLATIONS` and ``TIGHT``: the same, tested)
+#: (the reference's ``INFLATIONS`` and ``TIGHT``, ``tests/helpers/reference_engine.py``: the same, tested)
 INFLATIONS = CONSTANTS.get("INFLATIONS")
 TIGHT = CONSTANTS.get("TIGHT")
 #: the bisection rule's correction (:data:`cuik.core.bisection.NARROW`, the same)
@@ -169,7 +169,7 @@ def run_forward(code, ipar, fpar, var_cols, full_index, nslots, lo, hi):
 
 def run_backward(code, ipar, fpar, is_const, full_index, L, H):
     """Backward projection of a program over a batch, on slot values ``L, H`` ``(nslots, B)``
-    indexed by tape slot, in place (as :meth:`cuik.core.tape.Tape.backward`; ``L, H`` must
+    indexed by tape slot, in place (HC4-revise, the reference's ``backward``; ``L, H`` must
     be C-contiguous float64). Returns ``empty``, a bool array ``(B,)``: where some slot
     became empty."""
     empty = np.zeros(L.shape[1], dtype=np.bool_)
