@@ -1058,7 +1058,12 @@ def run(args) -> int:
         print(json.dumps(workspace_json(ws)) if args.json else workspace_table(ws))
         sys.stdout.flush()
     if args.plot:
-        plot_workspace(ws, args.plot)
+        from cuik.app.cli import command_timeout
+        from cuik.app.deadline import draw_within
+
+        limit = command_timeout(args, SimpleNamespace(solve_options=arm.solve_options))
+        if not draw_within(args.plot, lambda: plot_workspace(ws, args.plot), args.started, limit):
+            return exit_code(Status.TIME_LIMIT)
         if not args.json:
             print(f"plot written to {args.plot}")
     cut = ws.classified and ws.stats["classification"]["cut_short"]

@@ -204,7 +204,7 @@ def run_slam3d(args, t0: float) -> int:
             lines.append(_stop_line(stop, done, len(todo)))
     if _write(lines):
         status = EXIT_LIMIT
-    return _plot(args, status, poses, lboxes, graph, done)
+    return _plot(args, status, poses, lboxes, graph, done, t0)
 
 
 def _boxes(graph, todo, boxes, done):
@@ -234,13 +234,20 @@ def _table(graph, poses, lboxes, head) -> list[str]:
     return lines
 
 
-def _plot(args, status, poses, lboxes, graph, done) -> int:
+def _plot(args, status, poses, lboxes, graph, done, t0: float) -> int:
+    """``--plot FILE``: the boxes drawn within the ``--timeout`` counted from ``t0``
+    (:func:`cuik.app.deadline.draw_within`); not drawn after a stopped run. The exit
+    status: ``status``, or the limit's when the drawing was stopped."""
     if args.plot:
         if status == EXIT_LIMIT:
             print(f"cuik: note: --plot {args.plot} not drawn: the run was stopped", file=sys.stderr)
             return status
-        draw3d([b for _, b, _ in poses], [b for _, b in lboxes], args.plot,
-               title=f"{graph.name}: {done} poses")
+        from cuik.app.deadline import draw_within
+
+        if not draw_within(args.plot, lambda: draw3d([b for _, b, _ in poses], [b for _, b in lboxes], args.plot,
+                                                     title=f"{graph.name}: {done} poses"),
+                           t0, getattr(args, "timeout", None)):
+            return EXIT_LIMIT
     return status
 
 
@@ -283,7 +290,7 @@ def _run_relaxed3d(args, graph, todo, q: int, sigma: float, landmarks: bool, t0:
                          f"the groups not run count with the boxes without closures")
     if _write(lines):
         status = EXIT_LIMIT
-    return _plot(args, status, poses, lboxes, graph, done)
+    return _plot(args, status, poses, lboxes, graph, done, t0)
 
 
 def draw3d(poses, landmarks, file, title: str = "") -> None:

@@ -163,3 +163,16 @@ def test_fast_drawings_under_a_generous_timeout_are_written(tmp_path, capsys):
     png = tmp_path / "singular.png"
     code, _, out, err = run(["singular", CHANGE_POINT, "--plot", str(png)], 60, capsys)
     assert code == 0 and png.stat().st_size > 1000 and f"plot written to {png}" in out and not err
+
+
+def test_workspace_plot_within_the_timeout(tmp_path, capsys, monkeypatch):
+    import mechanisms.workspace as workspace
+
+    draw = slow_drawing(1)
+    monkeypatch.setattr(workspace, "plot_workspace", draw)
+    png = tmp_path / "ws.png"
+    code, seconds, out, err = run(["singular", str(MODELS / "robots/planar-2r.urdf"), "--workspace", "--json",
+                                   "--plot", str(png)], 3, capsys)
+    assert_stopped(code, seconds, err, png, 3, draw)
+    doc = json.loads(out)   # the workspace's sets, written before
+    assert doc["kind"] == "workspace" and doc["complete"] and len(doc["sets"]) == 2

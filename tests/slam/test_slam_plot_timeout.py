@@ -54,3 +54,26 @@ def test_slam_fast_plot_under_a_generous_timeout(tmp_path, capsys, clock_from_no
     assert main(["slam", LOBBY, "--steps", "5", "--no-landmarks", "--plot", str(png), "--timeout", "60"]) == 0
     out, err = capsys.readouterr()
     assert png.stat().st_size > 1000 and out.startswith("scenario lobby") and "not" not in err
+
+
+def test_slam3d_plot_within_the_timeout(tmp_path, capsys, monkeypatch, clock_from_now):
+    import slam.cli3d
+
+    begun = []
+
+    def slow_draw(poses, landmarks, file, **kwargs):
+        begun.append(time.perf_counter())
+        Path(file).write_text("half a picture")
+        time.sleep(30)
+
+    monkeypatch.setattr(slam.cli3d, "draw3d", slow_draw)
+    png = tmp_path / "sphere.png"
+    t = time.perf_counter()
+    code = main(["slam", str(MODELS / "slam" / "sphere2500-100.txt"), "--json", "--steps", "20",
+                 "--plot", str(png), "--timeout", "4"])
+    seconds = time.perf_counter() - t
+    out, err = capsys.readouterr()
+    assert code == 3 and seconds < hard_limit(4) + 0.6 and begun and not png.exists()
+    assert err == f"cuik: note: {png}: the timeout came while it was drawn: not written\n"
+    doc = json.loads(out)   # the boxes, written before
+    assert doc["dimension"] == 3 and doc["steps"] == 20 and len(doc["poses"]) == 20
