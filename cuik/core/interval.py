@@ -193,25 +193,15 @@ def is_subset_interior(alo, ahi, blo, bhi):
 
 
 def _arrays(args):
-    """The arguments as C-contiguous float64 arrays, each of their broadcast shape or of
-    size 1 (which the engine reads as a scalar)."""
-    out, shape, same, ndim1 = [], None, True, 0
-    for a in args:
-        if not (type(a) is _ndarray and a.dtype == _F8 and a.flags.c_contiguous):
-            a = np.asarray(a, dtype=_F8)
-            if not a.flags.c_contiguous:
-                a = np.ascontiguousarray(a)
-        if a.size == 1:
-            ndim1 = max(ndim1, a.ndim)
-        elif shape is None:
-            shape = a.shape
-        elif a.shape != shape:
-            same = False
-        out.append(a)
-    if not same or (shape is not None and ndim1 > len(shape)):
-        shape = np.broadcast_shapes(*(a.shape for a in out))
-        out = [a if a.size == 1 or a.shape == shape else np.ascontiguousarray(np.broadcast_to(a, shape))
-               for a in out]
+    """The arguments as arrays, each of their broadcast shape or of size 1 (which the
+    engine reads as a scalar). The engine converts other dtypes and strides to
+    C-contiguous float64 (a copy), such as the views that broadcast here."""
+    out = [a if type(a) is _ndarray else np.asarray(a, dtype=_F8) for a in args]
+    shape = out[0].shape
+    for a in out:
+        if a.shape != shape:
+            shape = np.broadcast_shapes(*(a.shape for a in out))
+            return [a if a.shape == shape or a.size == 1 else np.broadcast_to(a, shape) for a in out]
     return out
 
 

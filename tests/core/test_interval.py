@@ -1,4 +1,6 @@
-"""Soundness of cuik.interval, and of the compiled engine's operations, against mpmath.
+"""Soundness of cuik.core.interval (the compiled operations over arrays), of the engine's
+scalar operations (cuik.core.kernel_ops) and of the numpy reference
+(tests/helpers/reference_interval.py), against mpmath.
 
 Every forward operation must contain the exact value ``f(p)`` at points ``p`` of its
 arguments (and, for monotone operations, mpmath.iv's enclosure of the range); every
@@ -23,6 +25,7 @@ from mpmath import mp, mpf
 
 from cuik.core import interval as iv
 from cuik.core import kernel_ops as ko
+from tests.helpers import reference_interval as ref
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -48,10 +51,11 @@ class _Compiled:
         return call
 
 
-@pytest.fixture(scope="module", params=["numpy", "compiled"])
+@pytest.fixture(scope="module", params=["reference", "interval", "scalar"])
 def ops(request):
-    """Each test on both implementations: the numpy reference and the compiled engine."""
-    return iv if request.param == "numpy" else _Compiled()
+    """Each test on the numpy reference, the compiled operations over arrays
+    (:mod:`cuik.core.interval`) and the engine's scalar operations."""
+    return {"reference": ref, "interval": iv, "scalar": _Compiled()}[request.param]
 
 
 MAX = float(np.finfo(float).max)
