@@ -9,10 +9,14 @@ wraps its array entry points with the signatures :mod:`cuik.core.kernel` calls
 (:func:`run_forward`, :func:`run_backward`, :func:`run_contract`, :func:`run_propagate`,
 :func:`run_shave`, :func:`run_newton`, :func:`run_search`): arrays in, arrays out.
 
-Everything in the engine is a faithful scalar port of :mod:`cuik.core.interval` (same
-formulas, same ``nextafter`` roundings, same handling of ``±inf``, NaN and empty
-intervals: ``np.minimum`` propagates a NaN, ``np.fmin`` skips it, and the port keeps
-each where the reference has it).
+The interval arithmetic exists once, here: the scalar operations of
+``src/engine/interval.hpp`` serve the tape and the search, and, looped over arrays
+(``src/engine/vector_ops.hpp``, the ``vec_*`` functions of the module), the vectorised
+:mod:`cuik.core.interval` that the front ends call. They are a faithful port of the
+numpy implementations that module had, now the tests' reference
+(``tests/helpers/reference_interval.py``): same formulas, same ``nextafter`` roundings,
+same handling of ``±inf``, NaN and empty intervals (``np.minimum`` propagates a NaN,
+``np.fmin`` skips it, and the port keeps each where the reference has it).
 
 Rounding and margins
 --------------------
@@ -20,14 +24,14 @@ The operations ``+ - · /`` and ``√`` are correctly rounded by IEEE 754 in num
 the engine alike: it is compiled without ``-ffast-math`` and with ``-ffp-contract=off``
 (no ``a·b + c`` fused into one rounding), and ``nextafter`` is an inline step of the IEEE
 bits (the same float as ``np.nextafter``, tested). So every result built from them alone
-is **bit-identical** to the numpy path (up to the sign of a zero bound, which numpy
+is **bit-identical** to the numpy reference (up to the sign of a zero bound, which numpy
 itself does not keep consistent and no operation depends on).
 
 The other functions (``sin cos tan exp log arccos arctan cbrt pow``) come from the C
 library there and from numpy's own (often SIMD) implementations here; the two differ by
 an ulp or a few. Their margin is therefore widened from ``TRANS_ULPS`` to
 :data:`KERNEL_ULPS` ``= 2·TRANS_ULPS + 1`` ulps: with numpy's value ``v`` within
-``TRANS_ULPS`` ulps of the exact value (the assumption the numpy path already makes) and
+``TRANS_ULPS`` ulps of the exact value (the assumption the numpy reference makes) and
 the C library's ``c`` within :data:`LIBM_ULPS` ``= 1`` (glibc's accuracy for them),
 ``|c - v| ≤ d = TRANS_ULPS + 1`` ulps, and
 ``c - (K+1)·|c|·2^-52 ≤ v - (TRANS_ULPS+1)·|v|·2^-52`` holds for ``K ≥ TRANS_ULPS + d``

@@ -1,12 +1,14 @@
-// Scalar interval operations with outward rounding: the port of cuik/core/interval.py.
+// Scalar interval operations with outward rounding: cuik's interval arithmetic, once.
+// The tape and the search call them; vector_ops.hpp loops them over arrays for
+// cuik/core/interval.py, the front ends' vectorised arithmetic.
 //
-// Every function here is a line-by-line port of the numba kernel it replaces (and so of
-// the numpy reference in cuik/core/interval.py): the same formulas, in the same order,
+// Every function here is a line-by-line port of the numba kernel it replaced (and so of
+// the numpy reference, tests/helpers/reference_interval.py): the same formulas, in the same order,
 // the same `nextafter` roundings, the same NaN rules for min and max. The build keeps
 // IEEE 754 semantics (no -ffast-math, -ffp-contract=off: see CMakeLists.txt), so that
 //
 //   * `+ - * /` and `sqrt` are correctly rounded, as in numpy, and results built from
-//     them alone are bit-identical to the numpy path;
+//     them alone are bit-identical to the numpy reference;
 //   * expressions such as `b + 0.0` (which turns -0 into +0) and `(|x| + 2^52) - 2^52`
 //     (round to an integer) are evaluated as written, never simplified;
 //   * the transcendental functions come from the C library (the same as numba's), with
