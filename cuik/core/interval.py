@@ -195,14 +195,22 @@ def is_subset_interior(alo, ahi, blo, bhi):
 def _arrays(args):
     """The arguments as arrays, each of their broadcast shape or of size 1 (which the
     engine reads as a scalar). The engine converts other dtypes and strides to
-    C-contiguous float64 (a copy), such as the views that broadcast here."""
+    C-contiguous float64 (a copy)."""
     out = [a if type(a) is _ndarray else np.asarray(a, dtype=_F8) for a in args]
-    shape = out[0].shape
+    shape, ndim1 = None, 0
     for a in out:
-        if a.shape != shape:
-            shape = np.broadcast_shapes(*(a.shape for a in out))
-            return [a if a.shape == shape or a.size == 1 else np.broadcast_to(a, shape) for a in out]
-    return out
+        if a.size == 1:
+            ndim1 = max(ndim1, a.ndim)
+        elif shape is None:
+            shape = a.shape
+        elif a.shape != shape:
+            break
+    else:
+        if shape is None or ndim1 <= len(shape):
+            return out
+    shape = np.broadcast_shapes(*(a.shape for a in out))
+    return [a if a.shape == shape or a.size == 1 else np.ascontiguousarray(np.broadcast_to(a, shape))
+            for a in out]
 
 
 def _run(fn, *args):
