@@ -113,10 +113,14 @@ def test_unary_bit_identical(name, data):
 @given(data=st.data(), c=st.one_of(elements, st.sampled_from([0.0, -0.0, 1.0, -1.0, 0.1, -3.0])))
 def test_scale_bit_identical(data, c):
     args = data.draw(batches(1))
-    got, want = iv.scale(c, *args), ref.scale(c, *args)
+    with ref.quiet():   # numpy warns where c·x or z/c rounds past the largest float
+        want = ref.scale(c, *args)
+    got = iv.scale(c, *args)
     assert same(got, want), (c, args, mismatch(got, want))
     z = data.draw(batches(1, size=len(args[0])))
-    got, want = iv.bwd_scale(c, *z, *args), ref.bwd_scale(c, *z, *args)
+    with ref.quiet():
+        want = ref.bwd_scale(c, *z, *args)
+    got = iv.bwd_scale(c, *z, *args)
     assert same(got, want), (c, z, args, mismatch(got, want))
 
 
