@@ -32,56 +32,45 @@ WIDE_UNSHAVED = 0.75
 NARROW = 1e-6
 
 
-def bisection_scores(lo, hi, jac, w0=None, wide=WIDE):
-    """Which variable to split.
-
-    While some variable is wider than ``wide`` of its initial range ``w0``
-    (never, by default: :data:`WIDE`), the relatively widest one. Else *smear-sum-relative*
-    where the Jacobian is finite,
-    ``score_j = Σ_i |J_ij| w_j / Σ_k |J_ik| w_k`` with ``|J_ij|`` the magnitude of
-    the interval derivative and ``w`` the widths (Kearfott's smear heuristic);
-    else the widest variable.
-    """
-    w = hi - lo
-    scores = np.where(np.isfinite(w), w, 1e300)
-    if jac is not None:
-        jl, jh = jac
-        mag = np.maximum(np.abs(jl), np.abs(jh))
-        with np.errstate(all="ignore"):
-            smear = mag * w[:, None, :]
-            rel = smear / smear.sum(axis=2, keepdims=True)
-            s = np.nansum(rel, axis=1)
-        good = np.isfinite(s).all(axis=1) & (s.sum(axis=1) > 0) & np.isfinite(w).all(axis=1)
-        # never split a variable already below the resolution when others are not
-        s = np.where(w > 0, s, -1.0)
-        scores = np.where(good[:, None], s, scores)
-    if w0 is not None:
-        with np.errstate(all="ignore"):
-            relw = w / np.where(np.isfinite(w0) & (w0 > 0), w0, 1.0)
-        is_wide = np.max(np.where(np.isfinite(relw), relw, 0.0), axis=1) > wide
-        scores = np.where(is_wide[:, None], np.where(np.isfinite(relw), relw, 1e300), scores)
-    return scores
-
-
-def bisect(lo, hi, jac, epsilon, free=(), w0=None, wide=WIDE):
-    """Split every box in two along its best variable (:func:`bisection_scores`;
-    given ``w0``, the relatively widest one instead where that choice is
+def bisect(lo, hi, epsilon, free=(), w0=None, scores=None):
+    """Split every box in two along the variable of highest ``scores`` (default: the
+    widest; given ``w0``, the relatively widest one instead where that choice is
     :data:`NARROW` times narrower, relatively), at :data:`SPLIT` of its width; both
     halves share the cut, so no point is lost. Returns the ``2B`` children (right
     halves first).
 
+    The search's own rule, smear-sum-relative on the interval Jacobian
+    (``score_j = Σ_i |J_ij| w_j / Σ_k |J_ik| w_k``), runs in the engine
+    (``src/engine/search.hpp``); its readable twin, which passes its scores here, is the
+    tests' reference (``tests/helpers/reference_search.py``). The package splits with
+    this function where no Jacobian is known: the distributed driver's first pieces.
+
+    Parameters
+    ----------
+    lo, hi : arrays (B, n)
+        The boxes.
+    epsilon : float or array (B, n)
+        A variable at this width or less is never split while another is wider.
+    free : sequence of int
+        Variables never split (no equation constrains them).
+    w0 : array (n,), optional
+        The initial widths (for the relative widths of the :data:`NARROW` rule).
+    scores : array (B, n), optional
+        The choice of each box's variable (default: the widths, ``inf`` as ``1e300``).
+
     Examples
     --------
-    Smear picks ``x`` (it alone moves the first equation), but ``x`` is a
-    millionth as wide as ``y``, relatively: ``y`` is split.
+    The scores pick ``x``, but ``x`` is a millionth as wide as ``y``, relatively:
+    ``y`` is split, at 0.4551 of its width.
 
     >>> lo, hi = np.array([[0.0, 0.0]]), np.array([[1e-9, 2.0]])
-    >>> jac = (np.array([[[1.0, 0.0], [1.0, 1e-12]]]), np.array([[[1.0, 0.0], [1.0, 1e-12]]]))
-    >>> clo, chi = bisect(lo, hi, jac, 1e-12, w0=np.array([1.0, 2.0]))
+    >>> clo, chi = bisect(lo, hi, 1e-12, w0=np.array([1.0, 2.0]), scores=np.array([[1.5, 0.5]]))
     >>> chi[1].tolist()
     [1e-09, 0.9102]
     """
-    scores = bisection_scores(lo, hi, jac, w0, wide)
+    w = hi - lo
+    if scores is None:
+        scores = np.where(np.isfinite(w), w, 1e300)
     # a variable at resolution (``epsilon``: a float, or one per box and variable)
     # is never split while another is wider
     scores = np.where((hi - lo) > epsilon, scores, -np.inf)

@@ -522,7 +522,7 @@ class _Drive:
                 wide = np.any((hi - lo)[:, constrained] > floor, axis=1)
                 if not wide.any():
                     break
-                parts = bisect(lo[wide], hi[wide], None, floor, free, w0)
+                parts = bisect(lo[wide], hi[wide], floor, free, w0)
                 lo, hi = np.concatenate([lo[~wide], parts[0]]), np.concatenate([hi[~wide], parts[1]])
             self.pool.put(lo, hi, None)
             self.timeline["split_boxes"] = len(lo)

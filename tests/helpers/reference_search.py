@@ -6,7 +6,7 @@ reference (as stumpy keeps ``tests/naive.py``): batches of boxes, each contracte
 propagator to a fixpoint, CID shaving rounds, interval Newton steps while they help,
 the ε-inflated Newton test of tight boxes, and the LP relaxations where asked; empty
 boxes dropped, certified or small boxes kept, the others bisected
-(:func:`cuik.core.bisection.bisect`). HC4, the propagation, the shaving, Newton and the
+(:func:`smear_scores`, cut by :func:`cuik.core.bisection.bisect`). HC4, the propagation, the shaving, Newton and the
 ε-inflation are the numpy references of ``tests/helpers/reference_engine.py`` (on the
 numpy interval arithmetic of ``tests/helpers/reference_interval.py``), so the comparison
 is with an independent implementation. (The X-Taylor LP, a Python contractor of the
@@ -111,14 +111,46 @@ def reference_solve(store, *, epsilon: float = 1e-8, slices: int = 16, rounds: i
         sol_cert.extend(certified[done])
         rest = ~done
         if rest.any():
-            clo, chi = bisect(lo[rest], hi[rest], None if jac is None else (jac[0][rest], jac[1][rest]),
-                              _resolution(lo[rest], hi[rest], epsilon), free, w0, wide)
+            scores = smear_scores(lo[rest], hi[rest], None if jac is None else (jac[0][rest], jac[1][rest]),
+                                  w0, wide)
+            clo, chi = bisect(lo[rest], hi[rest], _resolution(lo[rest], hi[rest], epsilon), free, w0, scores)
             stack_lo.extend(clo)
             stack_hi.extend(chi)
     shape = (0, n)
     return ReferenceResult(np.array(sol_lo).reshape(shape if not sol_lo else (-1, n)),
                            np.array(sol_hi).reshape(shape if not sol_hi else (-1, n)),
                            np.array(sol_cert, dtype=bool), not stack_lo, processed)
+
+
+def smear_scores(lo, hi, jac, w0=None, wide=WIDE):
+    """Which variable of each box to split: the search's rule (``src/engine/search.hpp``).
+
+    While some variable is wider than ``wide`` of its initial range ``w0`` (never, by
+    default: :data:`~cuik.core.bisection.WIDE`), the relatively widest one. Else
+    *smear-sum-relative* where the Jacobian ``jac = (jl, jh)``, arrays ``(B, m, n)``, is
+    finite, ``score_j = Σ_i |J_ij| w_j / Σ_k |J_ik| w_k`` with ``|J_ij|`` the magnitude
+    of the interval derivative and ``w`` the widths (Kearfott's smear heuristic); else
+    the widest variable.
+    """
+    w = hi - lo
+    scores = np.where(np.isfinite(w), w, 1e300)
+    if jac is not None:
+        jl, jh = jac
+        mag = np.maximum(np.abs(jl), np.abs(jh))
+        with np.errstate(all="ignore"):
+            smear = mag * w[:, None, :]
+            rel = smear / smear.sum(axis=2, keepdims=True)
+            s = np.nansum(rel, axis=1)
+        good = np.isfinite(s).all(axis=1) & (s.sum(axis=1) > 0) & np.isfinite(w).all(axis=1)
+        # never split a variable already below the resolution when others are not
+        s = np.where(w > 0, s, -1.0)
+        scores = np.where(good[:, None], s, scores)
+    if w0 is not None:
+        with np.errstate(all="ignore"):
+            relw = w / np.where(np.isfinite(w0) & (w0 > 0), w0, 1.0)
+        is_wide = np.max(np.where(np.isfinite(relw), relw, 0.0), axis=1) > wide
+        scores = np.where(is_wide[:, None], np.where(np.isfinite(relw), relw, 1e300), scores)
+    return scores
 
 
 def _contract(prop, budget, shaving, rounds, newton, xtaylor, eps, lo, hi):
