@@ -17,9 +17,9 @@ first three are IEEE operations; ``hypot`` and ``atan2`` feed only margins and t
 tests of :func:`~cuik.core.interval.may_hold_angle`, whose margins are 2^-44 relative).
 ``cos`` and ``sin`` come from the C library there and from numpy's own
 implementations here, an ulp or two apart: the relative margin of the end values of
-the suffix scan is :data:`TRIG_REL` ``= 16·2^-52``, twice the numpy path's, which covers
-that difference with room to spare, so a compiled suffix contains numpy's (the numpy
-scan is the tests' reference, ``tests/helpers/se2_reference.py``; tested in
+the suffix scan is :data:`TRIG_REL` ``= 16·2^-52``, twice the numpy reference's, which
+covers that difference with room to spare, so a compiled suffix contains numpy's (the
+numpy scan is the tests' reference, ``tests/helpers/se2_reference.py``; tested in
 ``tests/core/test_engine.py`` and ``tests/kinematics/test_se2_kernel.py``, with the exact
 products of random points).
 
@@ -61,7 +61,8 @@ SE2_TRIG_REL = _C.get("SE2_TRIG_REL")
 
 
 def check_constants(se2) -> list[str]:
-    """The names of the engine's SE(2) constants that disagree with the numpy path (empty: all agree).
+    """The names of the engine's SE(2) constants that disagree with
+    :mod:`cuik.kinematics.se2`'s (empty: all agree; the tests check it).
 
     ``se2`` is :mod:`cuik.kinematics.se2`, passed in by its caller (so that this module,
     which it imports, does not import it back).
