@@ -128,6 +128,8 @@ class XTaylor:
         """
         if self.slopes == "taylor":
             jl, jh = self.newton.jacobian(lo, hi)
+        else:   # every box's two corners in one evaluation of the Jacobian's tape
+            hl_lo, hh_lo, hl_hi, hh_hi = self._hansen(lo, hi)
         fl_lo, fh_lo = self.newton.values(lo, lo)
         fl_hi, fh_hi = self.newton.values(hi, hi)
         with iv.quiet():
@@ -135,7 +137,7 @@ class XTaylor:
                 if self.slopes == "taylor":
                     at_lo = at_hi = (jl[b], jh[b])
                 else:
-                    at_lo, at_hi = self._hansen(lo[b], hi[b], lo[b]), self._hansen(lo[b], hi[b], hi[b])
+                    at_lo, at_hi = (hl_lo[b], hh_lo[b]), (hl_hi[b], hh_hi[b])
                 rows = self._polytope(lo[b], hi[b], at_lo, at_hi, fl_lo[b], fh_lo[b], fl_hi[b], fh_hi[b])
                 if rows is None:
                     continue
@@ -146,24 +148,35 @@ class XTaylor:
                     break
         return lo, hi
 
-    def _hansen(self, lo, hi, corner):
-        """Hansen's slope matrix of one box from ``corner``: column ``j`` is ``∂F/∂x_j`` on the
-        box whose first ``j`` unknowns are fixed at the corner (``c_1..c_{j-1}, X_j..X_n``),
-        so that ``F(x) ∈ F(c) + H (x - c)`` for every ``x`` of the box (each step of
+    def _hansen(self, lo, hi):
+        """Hansen's slope matrices of a batch of boxes ``(B, n)`` from their lower and upper
+        corners: from corner ``c``, column ``j`` is ``∂F/∂x_j`` on the box whose first ``j``
+        unknowns are fixed at the corner (``c_1..c_{j-1}, X_j..X_n``), so that
+        ``F(x) ∈ F(c) + H (x - c)`` for every ``x`` of the box (each step of
         ``F(c_1..c_{j-1}, x_j..x_n) - F(c_1..c_j, x_{j+1}..x_n)`` a mean value in
-        ``x_j``): narrower than the Jacobian on the whole box. Two arrays ``(m, n)``."""
-        n, N = self.n, self.newton
-        fixed = np.tri(n, n, -1, dtype=bool)          # fixed[j, k]: k < j
-        blo = np.where(fixed, corner[None], lo[None])
-        bhi = np.where(fixed, corner[None], hi[None])
-        hl, hh = np.zeros((self.m, n)), np.zeros((self.m, n))
+        ``x_j``): narrower than the Jacobian on the whole box.
+
+        Returns ``lo(H), hi(H)`` from the lower corner, then from the upper one: four
+        arrays ``(B, m, n)``. The ``2 B n`` partly fixed boxes are evaluated in one call
+        of the Jacobian's tape (one call a box and corner cost more in Python than the
+        LPs' solver itself: 1.6 s of 7.6 s in the LP stage on transistor)."""
+        n, m, N = self.n, self.m, self.newton
+        B = lo.shape[0]
+        fixed = np.tri(n, n, -1, dtype=bool)[None, None]          # fixed[.., j, k]: k < j
+        corner = np.stack([lo, hi], axis=1)[:, :, None, :]          # (B, 2, 1, n)
+        blo = np.where(fixed, corner, lo[:, None, None, :]).reshape(-1, n)   # (B·2·n, n)
+        bhi = np.where(fixed, corner, hi[:, None, None, :]).reshape(-1, n)
+        hl, hh = np.zeros((B, 2, m, n)), np.zeros((B, 2, m, n))
         if len(N.rows):
-            L, H = N.j_tape.forward(blo, bhi)
+            L, H = N.j_tape.forward(blo, bhi)       # (slots, B·2·n)
+            out = np.asarray(N.j_tape.outputs)
+            # entry k of the Jacobian, column cols[k], from the box whose first cols[k] are fixed
+            L = L[out].reshape(len(out), B, 2, n)
+            H = H[out].reshape(len(out), B, 2, n)
             k = np.arange(len(N.rows))
-            Lm = np.array([np.broadcast_to(L[o], (n,)) for o in N.j_tape.outputs])
-            Hm = np.array([np.broadcast_to(H[o], (n,)) for o in N.j_tape.outputs])
-            hl[N.rows, N.cols], hh[N.rows, N.cols] = Lm[k, N.cols], Hm[k, N.cols]
-        return hl, hh
+            hl[:, :, N.rows, N.cols] = np.moveaxis(L[k, :, :, N.cols], 0, -1)
+            hh[:, :, N.rows, N.cols] = np.moveaxis(H[k, :, :, N.cols], 0, -1)
+        return hl[:, 0], hh[:, 0], hl[:, 1], hh[:, 1]
 
     def _box(self, lo, hi, b, A, rhs, w, deadline) -> str:
         """The LPs of box ``b``: "empty", "stopped" or "done"."""
