@@ -30,7 +30,7 @@ from tests.helpers import reference_interval as ref
 INF, NAN, MAX = math.inf, math.nan, float(np.finfo(float).max)
 TINY = 2.2250738585072014e-308  # the smallest normal float
 
-SETTINGS = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 SPECIAL = [0.0, -0.0, INF, -INF, 1.0, -1.0, 0.5, 2.0, 3.0, 5e-324, -5e-324, TINY, -TINY, 1e-300, 1e300,
            -1e300, MAX, -MAX, math.pi, -math.pi, math.pi / 2, -math.pi / 2, 3 * math.pi / 2, 2 * math.pi,

@@ -365,11 +365,11 @@ def bwd_scale(c: float, zlo, zhi, xlo, xhi):
     c = float(c)
     if c == 0:
         return xlo, xhi
-    with quiet():
+    with quiet():   # z/c, and a step past the largest float, may overflow to ±inf: no warning
         a, b = np.divide(zlo, c), np.divide(zhi, c)
-    if c < 0:
-        a, b = b, a
-    return _maximum(xlo, _nextafter(a, -INF)), _minimum(xhi, _nextafter(b, INF))
+        if c < 0:
+            a, b = b, a
+        return _maximum(xlo, _nextafter(a, -INF)), _minimum(xhi, _nextafter(b, INF))
 
 
 def bwd_div(zlo, zhi, xlo, xhi, ylo, yhi):
