@@ -336,6 +336,21 @@ def test_batch_projection_keeps_solutions(name, data, n):
             v = f(mpmath.mpf(float(xi)))
             zlo[i] = float(mpmath.mpf(v) - abs(v) * mpmath.mpf(2) ** -40 - mpmath.mpf(2) ** -1000)
             zhi[i] = float(mpmath.mpf(v) + abs(v) * mpmath.mpf(2) ** -40 + mpmath.mpf(2) ** -1000)
+            # a value beyond the floats: float() rounds both ends to the same ±inf, which
+            # encloses no real number; its enclosure is [-inf, -MAX] (or [MAX, inf]), as the
+            # forward operations give (x = -1.34e-104, n = -3: x^n = -4.2e311)
+            zlo[i], zhi[i] = min(zlo[i], MAX), max(zhi[i], -MAX)
     args = (zlo, zhi, lo, hi, n) if name == "bwd_pow_int" else (zlo, zhi, lo, hi)
     nlo, nhi = getattr(iv, name)(*args)
     assert np.all((nlo <= x) & (x <= nhi)), (name, x[~((nlo <= x) & (x <= nhi))])
+
+
+def test_a_power_beyond_the_floats_keeps_its_point():
+    """x = -1.34e-104, n = -3: x^n = -4.2e311 lies beyond the floats; the forward
+    enclosure is [-inf, -MAX], and the projection through it keeps x (hypothesis found
+    this case with a z of [-inf, -inf], which encloses no real number)."""
+    x = np.array([-1.33927218e-104])
+    zlo, zhi = iv.pow_int(x, x, -3)
+    assert zlo[0] == -INF and zhi[0] == -MAX
+    nlo, nhi = iv.bwd_pow_int(zlo, zhi, x, np.zeros(1), -3)
+    assert nlo[0] <= x[0] <= nhi[0]
