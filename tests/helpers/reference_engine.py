@@ -13,8 +13,8 @@ reference                              compiled twin
 :func:`forward`                        :func:`cuik.core.kernel.forward` (:meth:`Tape.forward`)
 :func:`backward`                       :func:`cuik.core.kernel.backward`
 :func:`hc4`, :class:`HC4`              :func:`cuik.core.kernel.contract` (:class:`HC4Contractor`)
-:class:`Propagator`                    :func:`cuik.core.kernel.propagate`
-:class:`CIDShaving`                    :func:`cuik.core.kernel.shave`
+:func:`Propagator`                     :func:`cuik.core.kernel.propagate` (the package's Python loop)
+:func:`CIDShaving`                     :func:`cuik.core.kernel.shave` (the package's Python slicing)
 :class:`Newton`                        :func:`cuik.core.kernel.newton` (:class:`Krawczyk`, :class:`HansenSengupta`)
 :func:`certify_tight`                  the search's ε-inflation of tight boxes (``src/engine/search.hpp``)
 ``tests/helpers/reference_search.py``  :func:`cuik.core.kernel.search`
@@ -23,16 +23,18 @@ reference                              compiled twin
 
 Structure parallel to the package: a tape (:class:`cuik.core.tape.Tape`) supplies the
 instructions, a package contractor its tape and targets; nothing here calls the engine.
+The fixpoint and CID's slicing are the package's own Python loops (which compose the
+contractors that live in Python), run over the reference HC4: they exist once.
 """
 
 from __future__ import annotations
 
-from collections import deque
-
 import numpy as np
 
+from cuik.core.cid import CIDShaving as PackageCIDShaving
 from cuik.core.hc4 import HC4Contractor
 from cuik.core.newton import MAX_CONDITION, HansenSengupta
+from cuik.core.propagate import Propagator as PackagePropagator
 from tests.helpers import reference_interval as iv
 
 BINARY = ("add", "sub", "mul", "div")
@@ -174,13 +176,18 @@ class HC4:
         return hc4(self.of.tape, self.of.targets, lo, hi)
 
 
-# -- propagation to a fixpoint (AC3 agenda) --------------------------------------------------
+# -- propagation to a fixpoint (AC3 agenda) and CID shaving -------------------------------------
 
-class Propagator:
-    """The agenda loop of :func:`cuik.core.kernel.propagate`, on the reference contractors.
+def Propagator(prop) -> PackagePropagator:
+    """The fixpoint of the reference contractors: the package's Python agenda loop
+    (:meth:`cuik.core.propagate.Propagator.run`, the loop it runs when some contractor
+    lives in Python) over the reference twins of ``prop``'s contractors.
 
     A contractor that narrows a variable by more than ``ratio`` of its width (in some
     box still alive) puts every contractor reading that variable back on the agenda.
+    The reference contractors have no tape the engine could fuse, so the loop, not
+    :func:`cuik.core.kernel.propagate`, runs them: comparing the two holds the compiled
+    fixpoint to the Python loop, and the Python loop to it.
 
     Parameters
     ----------
@@ -188,101 +195,26 @@ class Propagator:
         The package's propagator: its HC4 contractors become :class:`HC4`, the others
         (the contradiction of a false constant equation) are kept.
     """
-
-    def __init__(self, prop):
-        self.contractors = [HC4(c) if isinstance(c, HC4Contractor) else c for c in prop.contractors]
-        self.readers: dict[int, list[int]] = {}
-        for k, c in enumerate(self.contractors):
-            for v in np.asarray(c.variables).tolist():
-                self.readers.setdefault(v, []).append(k)
-        self.ratio = prop.ratio
-        self.max_steps = prop.max_steps
-        self.steps = 0
-
-    def run(self, lo, hi, agenda=None, max_steps=None):
-        """Contract the boxes ``(B, n)`` to a fixpoint, at most ``max_steps`` contractor
-        calls (default ``50·contractors + 1000``); as :meth:`cuik.core.propagate.Propagator.run`."""
-        limit = max_steps or self.max_steps or 50 * max(len(self.contractors), 1) + 1000
-        queue = deque(range(len(self.contractors)) if agenda is None else agenda)
-        queued = set(queue)
-        steps = 0
-        alive = ~np.any(lo > hi, axis=1)
-        while queue and steps < limit:
-            k = queue.popleft()
-            queued.discard(k)
-            c = self.contractors[k]
-            cols = c.variables
-            old_w = hi[:, cols] - lo[:, cols]
-            lo, hi = c.contract(lo, hi)
-            steps += 1
-            new_w = hi[:, cols] - lo[:, cols]
-            now_alive = ~np.any(lo > hi, axis=1)
-            if not now_alive.any():
-                break
-            alive = now_alive
-            with np.errstate(invalid="ignore"):
-                shrunk = (new_w < old_w * (1.0 - self.ratio)) | (np.isinf(old_w) & np.isfinite(new_w))
-            moved = shrunk[alive].any(axis=0)
-            for v in cols[moved].tolist():
-                for r in self.readers.get(v, ()):
-                    if r not in queued:
-                        queue.append(r)
-                        queued.add(r)
-        self.steps += steps
-        return lo, hi
+    twins = [HC4(c) if isinstance(c, HC4Contractor) else c for c in prop.contractors]
+    ref = PackagePropagator(twins, ratio=prop.ratio, max_steps=prop.max_steps)
+    assert ref.fused(1 + max(ref.readers, default=0)) is None, "the reference must not run compiled"
+    return ref
 
 
-# -- CID shaving --------------------------------------------------------------------------------
-
-class CIDShaving:
-    """CID shaving over a reference :class:`Propagator`, all slices in one batch::
+def CIDShaving(propagator, slices: int, max_steps: int | None = None) -> PackageCIDShaving:
+    """CID shaving over a reference :func:`Propagator`, all slices in one batch::
 
         X ← ∩_j hull_k propagate(X with x_j ∈ slice_k)
 
-    Each variable ``j`` of ``columns`` is cut into ``slices`` equal slices, every slice
-    propagated; the hull of the surviving slices, intersected over the variables,
-    replaces the box (Trombettoni & Chabert 2007). The compiled :func:`cuik.core.kernel.shave`
-    shaves one box at a time, each column on the box the previous one left (tighter):
-    the comparisons check that both keep every solution.
+    Each variable ``j`` is cut into ``slices`` equal slices, every slice propagated;
+    the hull of the surviving slices, intersected over the variables, replaces the box
+    (Trombettoni & Chabert 2007). This is the package's slicing in Python
+    (:class:`cuik.core.cid.CIDShaving`, for propagators with Python contractors) over
+    the reference propagation. The compiled :func:`cuik.core.kernel.shave` shaves one
+    box at a time, each column on the box the previous one left (tighter): the
+    comparisons check that both keep every solution.
     """
-
-    def __init__(self, propagator: Propagator, slices: int, max_steps: int | None = None):
-        self.propagator = propagator
-        self.slices = max(int(slices), 1)
-        self.max_steps = max_steps
-
-    def contract(self, lo, hi, columns=None):
-        B, n = lo.shape
-        w = hi - lo
-        candidates = range(n) if columns is None else columns
-        cols = [j for j in candidates if np.any(np.isfinite(w[:, j]) & (w[:, j] > 0))]
-        if not cols:
-            return lo, hi
-        k, s = len(cols), self.slices
-        slo = np.repeat(np.repeat(lo[:, None, None, :], k, axis=1), s, axis=2)  # (B, k, s, n)
-        shi = np.repeat(np.repeat(hi[:, None, None, :], k, axis=1), s, axis=2)
-        for a, j in enumerate(cols):
-            cuts = self._cuts(lo[:, j], hi[:, j])
-            slo[:, a, :, j] = cuts[:, :-1]
-            shi[:, a, :, j] = cuts[:, 1:]
-        flo, fhi = self.propagator.run(slo.reshape(-1, n), shi.reshape(-1, n), max_steps=self.max_steps)
-        flo, fhi = flo.reshape(B, k, s, n), fhi.reshape(B, k, s, n)
-        dead = np.any(flo > fhi, axis=3, keepdims=True)
-        hlo = np.where(dead, np.inf, flo).min(axis=2)    # hull over the slices: (B, k, n)
-        hhi = np.where(dead, -np.inf, fhi).max(axis=2)
-        return np.maximum(lo, hlo.max(axis=1)), np.minimum(hi, hhi.min(axis=1))  # ∩ over the variables
-
-    def _cuts(self, a, b):
-        """``slices + 1`` cut points from ``a`` to ``b`` (the ends exact), ``(B, slices + 1)``;
-        an unbounded range gets every inner cut at one finite point inside it."""
-        frac = np.arange(self.slices + 1) / self.slices
-        with np.errstate(invalid="ignore", over="ignore"):
-            cuts = a[:, None] + frac[None, :] * (b - a)[:, None]
-        bad = ~np.all(np.isfinite(cuts[:, 1:-1]), axis=1)
-        if bad.any():
-            cuts[bad, 1:-1] = iv.midpoint(a[bad], b[bad])[:, None]
-        cuts[:, 0], cuts[:, -1] = a, b
-        return cuts
+    return PackageCIDShaving(propagator, slices, max_steps=max_steps)
 
 
 # -- interval Newton: Krawczyk and Hansen-Sengupta ------------------------------------------------
