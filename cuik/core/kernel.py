@@ -67,6 +67,9 @@ class Unsupported(ValueError):
     exponent beyond :data:`MAX_EXPONENT` as squares of smaller powers)."""
 
 
+#: the instructions whose result can be empty on a non-empty argument
+PARTIAL = frozenset({"sqrt", "log", "div", "pow"})
+
 #: the largest ``|n|`` of an integer power the engine runs as one ``pow`` instruction
 MAX_EXPONENT = 2 ** 62 - 1
 
@@ -143,7 +146,7 @@ class Program:
                 if abs(n) > MAX_EXPONENT:
                     raise Unsupported(f"exponent {n} beyond the engine's {MAX_EXPONENT}")
                 ipar[i] = n
-            partial |= ins.op in ("sqrt", "log", "div", "pow")
+            partial |= ins.op in PARTIAL
         self.code, self.ipar, self.fpar, self.is_const = code, ipar, fpar, const
         self.var_cols = np.array(used, dtype=np.int64)
         self.full_index = np.array(sorted(compact, key=compact.get), dtype=np.int64)

@@ -37,8 +37,6 @@ from . import kernel
 #: instruction names and their arity (``const`` and ``var`` are leaves)
 UNARY = ("neg", "sqr", "pow", "sqrt", "exp", "log", "sin", "cos", "tan", "abs", "scale")
 BINARY = ("add", "sub", "mul", "div")
-#: instructions whose result can be empty on a non-empty argument
-PARTIAL = frozenset({"sqrt", "log", "div", "pow"})
 
 
 #: the most nodes (counted as a tree) on which a tape runs ``sympy.cse``: its search for

@@ -33,13 +33,11 @@ import numpy as np
 
 from cuik.core.cid import CIDShaving as PackageCIDShaving
 from cuik.core.hc4 import HC4Contractor
+from cuik.core.kernel import PARTIAL
 from cuik.core.newton import MAX_CONDITION, HansenSengupta
 from cuik.core.propagate import Propagator as PackagePropagator
+from cuik.core.tape import BINARY
 from tests.helpers import reference_interval as iv
-
-BINARY = ("add", "sub", "mul", "div")
-#: instructions whose result can be empty on a non-empty argument
-PARTIAL = frozenset({"sqrt", "log", "div", "pow"})
 
 _FORWARD2 = {"add": iv.add, "sub": iv.sub, "mul": iv.mul, "div": iv.div}
 _FORWARD1 = {"neg": iv.neg, "sqr": iv.sqr, "sqrt": iv.sqrt, "exp": iv.exp, "log": iv.log,
