@@ -9,7 +9,8 @@ same names, so that tests can compare the compiled operations with them:
 transcendental ones (whose compiled margin, ``KERNEL_ULPS``, is wider) by containment.
 
 The set helpers with no compiled twin (``quiet``, ``intersect``, ``hull``, the
-enclosures of π) are taken from ``cuik.core.interval``, where they still live.
+enclosures of π) and the margins (``TRANS_ULPS``, ``TRIG_ABS``, ``_REL_K`` …, documented
+there) are taken from ``cuik.core.interval``, where they still live.
 """
 
 from __future__ import annotations
@@ -17,11 +18,22 @@ from __future__ import annotations
 import numpy as np
 
 from cuik.core.interval import (  # noqa: F401  (re-exported for the tests)
+    _ABS_PERIOD,
     _FOUR_PI,
     _INV_PI,
     _INV_TWO_PI,
+    _REL_K,
+    _REL_PERIOD,
+    _REL_ROOT,
+    _TINY_K,
+    _Y_MAX,
+    _Y_MIN,
     HALF_PI,
+    INF,
+    MAX,
     PI,
+    TRANS_ULPS,
+    TRIG_ABS,
     TWO_PI,
     contains,
     fix_nan,
@@ -32,29 +44,6 @@ from cuik.core.interval import (  # noqa: F401  (re-exported for the tests)
     quiet,
     width,
 )
-
-INF = np.inf
-#: the largest finite float
-MAX = float(np.finfo(float).max)
-
-#: margin, in ulps, added outward to numpy's sin, cos, tan, exp, log, sqrt, power
-TRANS_ULPS = 4
-#: absolute margin added to sin/cos results (guards results near 0, whose ulp is tiny)
-TRIG_ABS = 2.0 ** -60
-
-#: relative form of the margin: ``|x| · _REL_K`` is at least ``TRANS_ULPS + 1`` ulps of
-#: any float of magnitude up to ``2|x|`` (an ulp of ``x`` is at most ``|x| · 2^-52``),
-#: so it still covers :data:`TRANS_ULPS` ulps after the rounding of the subtraction
-_REL_K = (TRANS_ULPS + 1) * 2.0 ** -52
-#: absolute form of the margin (results in the subnormal range)
-_TINY_K = TRANS_ULPS * 2.0 ** -1074
-#: relative margin of a root computed as ``z ** fl(1/n)``: the exponent is off by at
-#: most ``2^-53 / n``, which moves the result by ``|log z| · 2^-53 / n < 2^-44`` relative
-_REL_ROOT = 2.0 ** -43
-#: relative and absolute margins of the tests "may [x] hold a point where x·s - c is an
-#: integer" (the product x·s carries a relative error below 2^-51)
-_REL_PERIOD = 2.0 ** -44
-_ABS_PERIOD = 2.0 ** -40
 
 _nextafter = np.nextafter
 _minimum, _maximum, _fmin, _fmax = np.minimum, np.maximum, np.fmin, np.fmax
@@ -481,10 +470,6 @@ def _acos_enclosure(zlo, zhi):
     return (_maximum(a * (1.0 - _REL_K) - TRIG_ABS, 0.0),
             _minimum(b * (1.0 + _REL_K) + TRIG_ABS, PI[1]))
 
-
-#: bounds of the reduced argument ``y = x - 2kπ`` within which :func:`_bwd_cos_shifted`
-#: contracts: the five pieces it looks at cover every solution in ``[-π, 4π]``
-_Y_MIN, _Y_MAX = -3.0, 12.5
 
 
 def _bwd_cos_shifted(zlo, zhi, xlo, xhi, olo, ohi):
