@@ -47,9 +47,14 @@ import time
 import numpy as np
 
 from . import interval as iv
-from . import safe_lp
+from . import kernel, safe_lp
 from .newton import Linearization
 from .safe_lp import _lp
+
+#: Hansen's slopes evaluate the Jacobian's tape on 2n partly fixed boxes a box: at most
+#: this many slot values at once (a chunk of boxes a call; 32 MB for both bounds), so
+#: that a batch of wide systems (n = 200, thousands of slots) does not hold them all
+HANSEN_SLOT_ROWS = 1 << 21
 
 #: a bound moves only when it gains more than this fraction of the width
 MIN_GAIN = 1e-3
@@ -168,11 +173,18 @@ class XTaylor:
         bhi = np.where(fixed, corner, hi[:, None, None, :]).reshape(-1, n)
         hl, hh = np.zeros((B, 2, m, n)), np.zeros((B, 2, m, n))
         if len(N.rows):
-            L, H = N.j_tape.forward(blo, bhi)       # (slots, B·2·n)
             out = np.asarray(N.j_tape.outputs)
+            # the tape's slots over 2n rows a box: a chunk of boxes at a time, so that the
+            # slot arrays stay within HANSEN_SLOT_ROWS values (one box at a time at least)
+            per = max(1, HANSEN_SLOT_ROWS // (2 * n * kernel.program(N.j_tape).nslots))
+            L, H = np.empty((len(out), B * 2 * n)), np.empty((len(out), B * 2 * n))
+            for start in range(0, B * 2 * n, per * 2 * n):
+                rows = slice(start, start + per * 2 * n)
+                cl, ch = N.j_tape.forward(blo[rows], bhi[rows])       # (slots, rows)
+                L[:, rows], H[:, rows] = cl[out], ch[out]
             # entry k of the Jacobian, column cols[k], from the box whose first cols[k] are fixed
-            L = L[out].reshape(len(out), B, 2, n)
-            H = H[out].reshape(len(out), B, 2, n)
+            L = L.reshape(len(out), B, 2, n)
+            H = H.reshape(len(out), B, 2, n)
             k = np.arange(len(N.rows))
             hl[:, :, N.rows, N.cols] = np.moveaxis(L[k, :, :, N.cols], 0, -1)
             hh[:, :, N.rows, N.cols] = np.moveaxis(H[k, :, :, N.cols], 0, -1)
